@@ -1,0 +1,249 @@
+"""Typed run configs: TOML presets and files, ``--set`` overrides, validation.
+
+A config file is TOML. Top-level keys are the run's own settings (:class:`RunSettings`);
+tables are sections: the algorithm's (``[gaot]`` or ``[steady_state]``), ``[evaluation]``,
+and the task's (for example ``[world]`` and ``[brain]`` for ``task = "foraging"``)::
+
+    task = "function"
+    description = "GAOT's 1-D demo"
+    population = 80
+    generations = 30
+
+    [function]
+    name = "gaot_demo"
+
+A file may start from a preset with ``extends = "preset-name"``; its tables merge key by key.
+``--set key=value`` overrides a top-level key, ``--set section.key=value`` a table's key;
+values are TOML (``--set gaot.heuristic_xover=[2,3]``), else taken as strings.
+
+Every error is one :class:`~evobrains.params.ConfigError` line naming the key.
+"""
+
+from __future__ import annotations
+
+import copy
+import tomllib
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import tomli_w
+
+from .evaluate.problem import ProblemSpec
+from .evolution import ALGORITHMS
+from .params import Boolean, ConfigError, Interval, Options, Params, Text, param, suggest
+
+__all__ = [
+    "Config",
+    "RunSettings",
+    "EvaluationParams",
+    "load_config",
+    "config_from_dict",
+    "preset_names",
+    "preset_path",
+    "parse_override",
+]
+
+
+@dataclass(frozen=True)
+class RunSettings(Params):
+    task: str = param("function", Text(), "what is evolved: function, foraging, transport")
+    description: str = param("", Text(), "one line shown by `evobrains presets`")
+    seed: int = param(0, Interval(int, 0, 2**63 - 1), "the run seed: every stream derives from it")
+    population: int = param(500, Interval(int, 2, 1_000_000), "individuals per generation")
+    generations: int = param(100, Interval(int, 1, 1_000_000), "generations (GAOT's maxGen)")
+    algorithm: str = param("gaot", Options(tuple(ALGORITHMS)), "the evolutionary algorithm")
+    checkpoint_every: int = param(10, Interval(int, 1, None), "generations between checkpoints")
+    traces: bool = param(True, Boolean(), "record the best individual's traces for the report")
+
+
+@dataclass(frozen=True)
+class EvaluationParams(Params):
+    episodes: int = param(1, Interval(int, 1, 10_000), "episodes averaged per evaluation")
+    backend: str = param("local", Options(("local", "ray")), "where evaluations run")
+    threads: int = param(0, Interval(int, 0, 4096), "local: numba threads; 0 = all cores")
+    address: str = param("", Text(), "ray: cluster address ('auto', HOST:PORT); '' = local")
+    workers: int = param(0, Interval(int, 0, 100_000), "ray: workers; 0 = one per CPU")
+    chunk_size: int = param(0, Interval(int, 0, None), "rows per task; 0 = sized automatically")
+    task_timeout_s: float = param(
+        600.0,
+        Interval(float, 0, None, closed="neither"),
+        "ray: seconds before a chunk is retried elsewhere",
+    )
+    max_retries: int = param(3, Interval(int, 0, 100), "ray: retries of a lost chunk")
+
+
+_TOP = RunSettings.field_names()
+
+
+@dataclass(frozen=True)
+class Config:
+    """A validated config: the run's settings, the algorithm's and evaluation's params, and
+    the task's sections (name -> params)."""
+
+    run: RunSettings
+    algorithm: Params
+    evaluation: EvaluationParams
+    sections: dict[str, Params]
+    name: str = ""
+
+    def to_dict(self) -> dict[str, Any]:
+        out: dict[str, Any] = dict(self.run.to_dict())
+        out[self.run.algorithm] = self.algorithm.to_dict()
+        out["evaluation"] = self.evaluation.to_dict()
+        for k, v in self.sections.items():
+            out[k] = v.to_dict()
+        return out
+
+    def to_toml(self) -> str:
+        head = (
+            f"# evobrains run config (fully resolved){' from ' + self.name if self.name else ''}\n"
+        )
+        return head + tomli_w.dumps(self.to_dict())
+
+    def problem_spec(self) -> ProblemSpec:
+        return ProblemSpec(
+            self.run.task, {k: v.to_dict() for k, v in self.sections.items()}, self.run.seed
+        )
+
+    def with_run(self, **changes: Any) -> Config:
+        return Config(
+            self.run.replace(**changes), self.algorithm, self.evaluation, self.sections, self.name
+        )
+
+
+# -- presets -------------------------------------------------------------------------------
+
+
+def _preset_dir() -> Any:
+    return resources.files("evobrains.experiments") / "presets"
+
+
+def preset_names() -> list[str]:
+    return sorted(p.name[:-5] for p in _preset_dir().iterdir() if p.name.endswith(".toml"))
+
+
+def preset_path(name: str) -> Any:
+    names = preset_names()
+    if name not in names:
+        raise ConfigError(
+            f"preset: got {name!r}{suggest(name, names)}; allowed: {', '.join(names)} "
+            "or a path to a .toml file"
+        )
+    return _preset_dir() / f"{name}.toml"
+
+
+def _read_toml(source: Any, what: str) -> dict[str, Any]:
+    try:
+        text = source.read_text(encoding="utf-8")
+    except OSError as e:
+        raise ConfigError(f"{what}: cannot read ({e.strerror or e})") from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        raise ConfigError(f"{what}: not valid TOML ({e})") from None
+
+
+def _merge(base: dict[str, Any], top: Mapping[str, Any]) -> dict[str, Any]:
+    out = copy.deepcopy(base)
+    for k, v in top.items():
+        if isinstance(v, Mapping) and isinstance(out.get(k), dict):
+            out[k] = _merge(out[k], v)
+        else:
+            out[k] = copy.deepcopy(v)
+    return out
+
+
+def _resolve_extends(data: dict[str, Any], what: str, depth: int = 0) -> dict[str, Any]:
+    parent = data.pop("extends", None)
+    if parent is None:
+        return data
+    if not isinstance(parent, str):
+        raise ConfigError(f"extends: got {parent!r}; allowed: a preset name")
+    if depth > 8:
+        raise ConfigError(f"extends: chain too deep at {parent!r} (a cycle?)")
+    base = _read_toml(preset_path(parent), f"preset {parent}")
+    return _merge(_resolve_extends(base, parent, depth + 1), data)
+
+
+def parse_override(text: str) -> tuple[list[str], Any]:
+    """``'gaot.selection_q=0.1'`` -> (['gaot', 'selection_q'], 0.1)."""
+    if "=" not in text:
+        raise ConfigError(f"--set: got {text!r}; allowed: key=value or section.key=value")
+    key, raw = text.split("=", 1)
+    key = key.strip()
+    if not key or any(not part.isidentifier() for part in key.split(".")):
+        raise ConfigError(f"--set: got key {key!r}; allowed: key or section.key")
+    try:
+        value = tomllib.loads(f"v = {raw.strip()}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = raw.strip()
+    return key.split("."), value
+
+
+def _apply_overrides(data: dict[str, Any], overrides: Iterable[str]) -> dict[str, Any]:
+    data = copy.deepcopy(data)
+    for text in overrides:
+        path, value = parse_override(text)
+        node = data
+        for part in path[:-1]:
+            node = node.setdefault(part, {})
+            if not isinstance(node, dict):
+                raise ConfigError(f"--set {'.'.join(path)}: {part} is not a table")
+        node[path[-1]] = value
+    return data
+
+
+# -- validation ----------------------------------------------------------------------------
+
+
+def config_from_dict(data: Mapping[str, Any], *, name: str = "") -> Config:
+    """Validate a config mapping (already merged); every problem is one ConfigError."""
+    from .experiments.tasks import TASKS  # the task registry sits above config
+
+    data = dict(data)
+    tables = {k: v for k, v in data.items() if isinstance(v, dict)}
+    top = {k: v for k, v in data.items() if not isinstance(v, dict)}
+    run = RunSettings.from_dict(top)
+    if run.task not in TASKS:
+        raise ConfigError(
+            f"task: got {run.task!r}{suggest(run.task, list(TASKS))}; allowed: {', '.join(TASKS)}"
+        )
+    task = TASKS[run.task]
+    algo_params_cls = ALGORITHMS[run.algorithm][0]
+    allowed = {run.algorithm: algo_params_cls, "evaluation": EvaluationParams, **task.sections}
+    for key in tables:
+        if key not in allowed:
+            other = " (a table of another algorithm)" if key in ALGORITHMS else ""
+            raise ConfigError(
+                f"{key}: unknown table{other}{suggest(key, list(allowed) + _TOP)}; "
+                f"allowed tables for task {run.task!r}: {', '.join(allowed)}"
+            )
+    built = {k: cls.from_dict(tables.get(k), prefix=f"{k}.") for k, cls in allowed.items()}
+    sections = {k: built[k] for k in task.sections}
+    config = Config(run, built[run.algorithm], built["evaluation"], sections, name)
+    task.check(config)
+    return config
+
+
+def load_config(
+    source: str | Path,
+    overrides: Iterable[str] = (),
+    *,
+    seed: int | None = None,
+) -> Config:
+    """A preset name or a TOML path, with ``--set`` overrides and an optional seed."""
+    path = Path(source)
+    if str(source).endswith(".toml") or path.exists():
+        if not path.is_file():
+            raise ConfigError(f"config: got {str(source)!r}; allowed: an existing .toml file")
+        data, name = _read_toml(path, str(source)), path.stem
+    else:
+        data, name = _read_toml(preset_path(str(source)), f"preset {source}"), str(source)
+    data = _resolve_extends(data, name)
+    data = _apply_overrides(data, overrides)
+    if seed is not None:
+        data["seed"] = seed
+    return config_from_dict(data, name=name)

@@ -1,0 +1,46 @@
+"""Evolutionary algorithms (ask/tell, no evaluation inside) and GAOT's operators.
+
+``ALGORITHMS`` maps a config's ``algorithm`` name to its (params class, algorithm class).
+"""
+
+from .base import EvalRequest, GenerationStats, population_stats
+from .gaot import GaotGA, GaotParams
+from .operators import (
+    arith_xover,
+    boundary_mutation,
+    heuristic_xover,
+    multi_nonunif_mutation,
+    nonunif_delta,
+    nonunif_mutation,
+    simple_xover,
+    unif_mutation,
+)
+from .selection import norm_geom_probabilities, norm_geom_select, range_proportional_probabilities
+from .steady_state import SteadyStateEA, SteadyStateParams
+
+ALGORITHMS = {
+    "gaot": (GaotParams, GaotGA),
+    "steady_state": (SteadyStateParams, SteadyStateEA),
+}
+
+__all__ = [
+    "ALGORITHMS",
+    "EvalRequest",
+    "GaotGA",
+    "GaotParams",
+    "GenerationStats",
+    "SteadyStateEA",
+    "SteadyStateParams",
+    "arith_xover",
+    "boundary_mutation",
+    "heuristic_xover",
+    "multi_nonunif_mutation",
+    "nonunif_delta",
+    "nonunif_mutation",
+    "norm_geom_probabilities",
+    "norm_geom_select",
+    "population_stats",
+    "range_proportional_probabilities",
+    "simple_xover",
+    "unif_mutation",
+]

@@ -1,0 +1,103 @@
+"""What every algorithm shares: the evaluation request and per-generation statistics."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+__all__ = ["EvalRequest", "GenerationStats", "PopulationCheckpoint", "population_stats"]
+
+
+@dataclass(frozen=True)
+class EvalRequest:
+    """Rows an algorithm wants evaluated.
+
+    ``genomes`` is ``(M, G)``; ``ids`` are the rows' stable identities within the
+    generation (population indices), which with ``generation`` and ``phase`` seed the
+    episodes (:func:`evobrains.seeding.episode_seeds`). ``M`` may be 0.
+    """
+
+    genomes: np.ndarray
+    ids: np.ndarray
+    generation: int
+    phase: int
+
+
+@dataclass(frozen=True)
+class GenerationStats:
+    generation: int
+    evaluations: int
+    best: float
+    mean: float
+    std: float
+
+
+def population_stats(generation: int, evaluations: int, fitness: np.ndarray) -> GenerationStats:
+    f = np.asarray(fitness, dtype=np.float64)
+    return GenerationStats(generation, evaluations, float(f.max()), float(f.mean()), float(f.std()))
+
+
+class PopulationCheckpoint:
+    """Checkpointing shared by the population algorithms: the state between generations is
+    the population, its stored fitness, the counters and the generator's state."""
+
+    name: str
+    pop: np.ndarray
+    fitness: np.ndarray
+    generation: int
+    evaluations: int
+    started: bool
+    rng: np.random.Generator
+
+    def _between_generations(self) -> bool:
+        return getattr(self, "_pending", None) is None
+
+    def best(self) -> tuple[np.ndarray, float]:
+        i = int(np.argmax(self.fitness))
+        return self.pop[i].copy(), float(self.fitness[i])
+
+    def state(self) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+        """Plain arrays and JSON-able scalars; only between generations."""
+        if not self._between_generations():
+            raise RuntimeError("state() is only defined between generations")
+        arrays = {"population": self.pop.copy(), "fitness": self.fitness.copy()}
+        meta = {
+            "algorithm": self.name,
+            "generation": self.generation,
+            "evaluations": self.evaluations,
+            "started": self.started,
+            "rng": self.rng.bit_generator.state,
+        }
+        return arrays, meta
+
+    @classmethod
+    def from_state(
+        cls,
+        layout: Any,
+        params: Any,
+        arrays: dict[str, np.ndarray],
+        meta: dict[str, Any],
+        *,
+        population: int,
+        generations: int,
+    ) -> Any:
+        if meta.get("algorithm") != cls.name:
+            raise ValueError(
+                f"checkpoint is of algorithm {meta.get('algorithm')!r}, not {cls.name!r}"
+            )
+        rng = np.random.Generator(np.random.PCG64())
+        rng.bit_generator.state = meta["rng"]
+        algo = cls(layout, params, population=population, generations=generations, rng=rng)
+        if arrays["population"].shape != (population, layout.size):
+            raise ValueError(
+                f"checkpoint population has shape {arrays['population'].shape}, "
+                f"config expects {(population, layout.size)}"
+            )
+        algo.pop = np.array(arrays["population"], dtype=np.float64)
+        algo.fitness = np.array(arrays["fitness"], dtype=np.float64)
+        algo.generation = int(meta["generation"])
+        algo.evaluations = int(meta["evaluations"])
+        algo.started = bool(meta["started"])
+        return algo

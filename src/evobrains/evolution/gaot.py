@@ -1,0 +1,274 @@
+"""GAOT's generational real-valued GA, with ask/tell so that evaluation lives outside it.
+
+Houck, C. R., Joines, J. A. & Kay, M. G. (1995). A genetic algorithm for function
+optimization: a Matlab implementation (GAOT). Used with the Table 1 settings by Capi, G. &
+Doya, K. (2005), Evolution of neural architecture fitting environmental dynamics, Adaptive
+Behavior 13(1).
+
+One reproduction cycle, as GAOT's ``ga.m`` runs it (``shared/notes/gaot.md``):
+
+1. remember the best row; 2. normalized geometric selection builds a full mating population;
+3. crossovers in list order (arithmetic, heuristic, simple), each call on two rows drawn with
+replacement, children overwriting those rows; 4. mutations in list order (boundary,
+multi-non-uniform, non-uniform, uniform), each on one random row; 5. lazy evaluation: only
+changed rows are evaluated (a child equal to a parent keeps that parent's fitness); 6. the
+remembered best replaces the worst row.
+
+GAOT evaluates each child the moment it is made; the only operator that reads fitness is
+the heuristic crossover, which may pick a child of the arithmetic crossover. So a cycle asks
+for evaluations in at most two batches: the rows changed before the heuristic crossover
+(phase 0, only when some exist), then all the rest (phase 1). The results are those of
+GAOT's one-at-a-time order.
+
+Generation counting is GAOT's: the initial population is generation 1 and ``generations``
+(maxGen) = 100 runs 99 cycles; operators see gen = 1..99.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..genome import GenomeLayout
+from ..params import Boolean, Interval, ListOf, Params, param
+from . import operators as ops
+from .base import EvalRequest, GenerationStats, PopulationCheckpoint, population_stats
+from .selection import norm_geom_select
+
+__all__ = ["GaotParams", "GaotGA"]
+
+_count = Interval(int, 0, None)
+
+
+@dataclass(frozen=True)
+class GaotParams(Params):
+    """GAOT options; the defaults are Capi & Doya's Table 1."""
+
+    selection_q: float = param(
+        0.08, Interval(float, 0, 1, closed="neither"), "normGeomSelect: P(best)"
+    )
+    arith_xover: int = param(2, _count, "arithmetic crossover calls per generation")
+    heuristic_xover: tuple = param(
+        (2, 3), ListOf(_count, length=2), "[calls, retries] of heuristic crossover"
+    )
+    simple_xover: int = param(2, _count, "one-point crossover calls per generation")
+    boundary_mutation: int = param(4, _count, "boundary mutation calls per generation")
+    multi_nonunif_mutation: tuple = param(
+        (6, 3.0),
+        ListOf(Interval(float, 0, None), length=2),
+        "[calls, shape b] of multi-non-uniform mutation (Gmax = generations)",
+    )
+    nonunif_mutation: tuple = param(
+        (4, 3.0),
+        ListOf(Interval(float, 0, None), length=2),
+        "[calls, shape b] of non-uniform mutation (Gmax = generations)",
+    )
+    unif_mutation: int = param(4, _count, "uniform mutation calls per generation")
+    functional_mutation: bool = param(
+        True, Boolean(), "mutations touch only genes the phenotype uses (Capi & Doya 2.2)"
+    )
+    elitism: bool = param(True, Boolean(), "the previous best replaces the worst row")
+    reevaluate: bool = param(
+        False, Boolean(), "beyond GAOT: re-evaluate every row (and the elite) every generation"
+    )
+
+    def _check_fields(self) -> None:
+        for name in ("multi_nonunif_mutation", "nonunif_mutation"):
+            calls = getattr(self, name)[0]
+            if calls != int(calls):
+                self._fail(name, list(getattr(self, name)), "[calls, b] with whole calls")
+
+
+class GaotGA(PopulationCheckpoint):
+    """Ask/tell GAOT GA on a genome layout. Maximises fitness.
+
+    >>> ga = GaotGA(layout, GaotParams(), population=500, generations=100,
+    ...             rng=evobrains.seeding.generator(seed))
+    >>> while not ga.done:
+    ...     req = ga.ask()
+    ...     ga.tell(evaluate(req.genomes))
+    """
+
+    name = "gaot"
+
+    def __init__(
+        self,
+        layout: GenomeLayout,
+        params: GaotParams,
+        *,
+        population: int,
+        generations: int,
+        rng: np.random.Generator,
+    ) -> None:
+        self.layout, self.params = layout, params
+        self.population, self.generations, self.rng = population, generations, rng
+        self.low, self.high = layout.low, layout.high
+        self.pop = np.empty((population, layout.size))
+        self.fitness = np.full(population, np.nan)
+        self.generation = 1  # GAOT's gen counter: the label of the current population
+        self.evaluations = 0
+        self.started = False
+        self._pending: EvalRequest | None = None
+        self._cycle: dict[str, Any] | None = None
+
+    # -- public interface ------------------------------------------------------------------
+    @property
+    def done(self) -> bool:
+        return self.started and self._pending is None and self.generation >= self.generations
+
+    def ask(self) -> EvalRequest:
+        """The rows to evaluate next (possibly none). Idempotent until ``tell``."""
+        if self._pending is not None:
+            return self._pending
+        if self.done:
+            raise RuntimeError("the GA has finished: no more generations to ask for")
+        if not self.started:
+            self.pop[:] = self.layout.random(self.rng, self.population)
+            ids = np.arange(self.population)
+            self._pending = EvalRequest(self.pop.copy(), ids, self.generation, 0)
+            return self._pending
+        self._begin_cycle()
+        return self._pending  # type: ignore[return-value]
+
+    def tell(self, fitness: np.ndarray) -> GenerationStats | None:
+        """Fitness of the asked rows. Returns the generation's stats when it completes."""
+        req = self._pending
+        if req is None:
+            raise RuntimeError("tell() without a pending ask()")
+        f = np.asarray(fitness, dtype=np.float64).reshape(-1)
+        if f.shape[0] != req.ids.shape[0]:
+            raise ValueError(f"fitness: got {f.shape[0]} values for {req.ids.shape[0]} rows")
+        if not np.all(np.isfinite(f)):
+            raise ValueError("fitness: values must be finite")
+        self._pending = None
+        self.evaluations += f.size
+        if not self.started:
+            self.fitness[:] = f
+            self.started = True
+            return population_stats(self.generation, self.evaluations, self.fitness)
+        cyc = self._cycle
+        assert cyc is not None
+        if req.phase == 0:
+            self._store(req.ids, f)
+            self._second_half()
+            return None
+        self._store(req.ids, f)
+        return self._finish_cycle()
+
+    # -- the cycle ---------------------------------------------------------------------------
+    def _store(self, ids: np.ndarray, f: np.ndarray) -> None:
+        cyc = self._cycle
+        assert cyc is not None
+        for i, v in zip(ids, f):
+            if i == self.population:  # the re-measured elite
+                cyc["best_f"] = float(v)
+            else:
+                cyc["fit"][i] = v
+                cyc["stale"][i] = False
+
+    def _begin_cycle(self) -> None:
+        p, rng = self.params, self.rng
+        b = int(np.argmax(self.fitness))
+        sel = norm_geom_select(self.fitness, p.selection_q, rng)
+        cyc = {
+            "best_x": self.pop[b].copy(),
+            "best_f": float(self.fitness[b]),
+            "pop": self.pop[sel].copy(),
+            "fit": self.fitness[sel].copy(),
+            "stale": np.zeros(self.population, dtype=bool),
+        }
+        self._cycle = cyc
+        for _ in range(p.arith_xover):
+            a, c = self._two_rows()
+            ca, cc = ops.arith_xover(cyc["pop"][a], cyc["pop"][c], rng)
+            self._put_children(a, c, ca, cc)
+        if p.heuristic_xover[0] > 0 and cyc["stale"].any():
+            ids = np.flatnonzero(cyc["stale"])
+            self._pending = EvalRequest(cyc["pop"][ids].copy(), ids, self.generation + 1, 0)
+            return
+        self._second_half()
+
+    def _second_half(self) -> None:
+        p, rng, cyc = self.params, self.rng, self._cycle
+        assert cyc is not None
+        calls, retries = p.heuristic_xover
+        for _ in range(calls):
+            a, c = self._two_rows()
+            ca, cc = ops.heuristic_xover(
+                cyc["pop"][a], cyc["pop"][c], cyc["fit"][a], cyc["fit"][c],
+                self.low, self.high, rng, retries=retries,
+            )  # fmt: skip
+            self._put_children(a, c, ca, cc)
+        for _ in range(p.simple_xover):
+            a, c = self._two_rows()
+            ca, cc = ops.simple_xover(cyc["pop"][a], cyc["pop"][c], rng)
+            self._put_children(a, c, ca, cc)
+        g, gmax = self.generation, self.generations
+        mutations = (
+            (p.boundary_mutation, lambda x, m: ops.boundary_mutation(
+                x, self.low, self.high, rng, mask=m)),
+            (int(p.multi_nonunif_mutation[0]), lambda x, m: ops.multi_nonunif_mutation(
+                x, self.low, self.high, g, gmax, rng, b=p.multi_nonunif_mutation[1], mask=m)),
+            (int(p.nonunif_mutation[0]), lambda x, m: ops.nonunif_mutation(
+                x, self.low, self.high, g, gmax, rng, b=p.nonunif_mutation[1], mask=m)),
+            (p.unif_mutation, lambda x, m: ops.unif_mutation(
+                x, self.low, self.high, rng, mask=m)),
+        )  # fmt: skip
+        for count, mutate in mutations:
+            for _ in range(count):
+                a = int(rng.integers(0, self.population))
+                x = cyc["pop"][a]
+                child = mutate(x, self._mask(x))
+                if not np.array_equal(child, x):
+                    cyc["pop"][a] = child
+                    cyc["stale"][a] = True
+        if p.reevaluate:
+            cyc["stale"][:] = True
+            ids = np.arange(self.population + (1 if p.elitism else 0))
+            genomes = np.vstack([cyc["pop"], cyc["best_x"][None, :]])[ids]
+        else:
+            ids = np.flatnonzero(cyc["stale"])
+            genomes = cyc["pop"][ids].copy()
+        self._pending = EvalRequest(genomes, ids, self.generation + 1, 1)
+
+    def _finish_cycle(self) -> GenerationStats:
+        cyc = self._cycle
+        assert cyc is not None
+        pop, fit = cyc["pop"], cyc["fit"]
+        if self.params.elitism:
+            w = int(np.argmin(fit))
+            pop[w] = cyc["best_x"]
+            fit[w] = cyc["best_f"]
+        self.pop, self.fitness = pop, fit
+        self.generation += 1
+        self._cycle = None
+        return population_stats(self.generation, self.evaluations, self.fitness)
+
+    def _two_rows(self) -> tuple[int, int]:
+        a, c = self.rng.integers(0, self.population, size=2)
+        return int(a), int(c)
+
+    def _put_children(self, a: int, c: int, ca: np.ndarray, cc: np.ndarray) -> None:
+        """Children overwrite rows a and c; a child equal to a parent keeps its fitness."""
+        cyc = self._cycle
+        assert cyc is not None
+        pa, pc = cyc["pop"][a].copy(), cyc["pop"][c].copy()
+        parents = ((pa, cyc["fit"][a], cyc["stale"][a]), (pc, cyc["fit"][c], cyc["stale"][c]))
+        for row, child in ((a, ca), (c, cc)):
+            cyc["pop"][row] = child
+            for genes, f, stale in parents:
+                if np.array_equal(child, genes):
+                    cyc["fit"][row], cyc["stale"][row] = f, stale
+                    break
+            else:
+                cyc["stale"][row] = True
+
+    def _mask(self, x: np.ndarray) -> np.ndarray | None:
+        if not self.params.functional_mutation or self.layout.active is None:
+            return None
+        return self.layout.active_mask(x[None, :])[0]
+
+    def _between_generations(self) -> bool:
+        return self._pending is None and self._cycle is None

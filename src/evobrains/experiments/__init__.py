@@ -1,0 +1,1 @@
+"""Paper presets, the task registry and the ``reproduce`` drivers."""

@@ -1,0 +1,183 @@
+"""Genome layouts: the shared vocabulary of brains and algorithms.
+
+A genome is one row of real numbers; a population is an ``(N, G)`` float64 array. A
+:class:`GenomeLayout` names the slices of a row (``Segment``), gives every gene its bounds,
+says which genes are *structural* (reals decoded with ``ceil`` and clamped to an integer
+range, e.g. the number of hidden units) and, through ``active``, which genes the phenotype
+actually uses, so that mutation can be told to touch only functional genes
+(Capi & Doya 2005, sec. 2.2).
+
+Brains build layouts; algorithms read ``low``, ``high`` and ``active_mask``; neither imports
+the other.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = ["Genomes", "Fitness", "Segment", "GenomeLayout", "check_genomes"]
+
+Genomes = np.ndarray  # (N, G) float64
+Fitness = np.ndarray  # (N,) float64
+
+
+@dataclass(frozen=True)
+class Segment:
+    """A named, contiguous block of genes.
+
+    ``shape`` is the block's logical shape (``(7, 5)`` for a 7x5 weight matrix stored row
+    major). ``int_range=(lo, hi)`` marks a structural segment: genes are decoded as
+    ``clip(ceil(x), lo, hi)``; give it bounds ``(lo - 1, hi)`` so that every integer is equally
+    likely under a uniform draw.
+    """
+
+    name: str
+    shape: tuple[int, ...]
+    low: float
+    high: float
+    int_range: tuple[int, int] | None = None
+    help: str = ""
+
+    @property
+    def size(self) -> int:
+        return int(np.prod(self.shape, dtype=np.int64))
+
+    def __post_init__(self) -> None:
+        if not self.name.isidentifier():
+            raise ValueError(f"segment name {self.name!r} must be an identifier")
+        if not (np.isfinite(self.low) and np.isfinite(self.high) and self.low < self.high):
+            raise ValueError(f"segment {self.name}: bounds must satisfy low < high")
+        if self.int_range is not None and self.int_range[0] > self.int_range[1]:
+            raise ValueError(f"segment {self.name}: int_range must be (lo, hi) with lo <= hi")
+
+
+ActiveFn = Callable[["GenomeLayout", np.ndarray], np.ndarray]
+
+
+@dataclass(frozen=True)
+class GenomeLayout:
+    """Segments in order, with per-gene bounds and an optional functional-gene rule.
+
+    ``active(layout, genomes) -> (N, G) bool`` says which genes the phenotype of each row
+    uses; without it every gene is functional.
+    """
+
+    segments: tuple[Segment, ...]
+    active: ActiveFn | None = None
+    name: str = ""
+    _slices: dict = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        names = [s.name for s in self.segments]
+        if len(set(names)) != len(names):
+            raise ValueError(f"duplicate segment names in {names}")
+        slices, start = {}, 0
+        for s in self.segments:
+            slices[s.name] = slice(start, start + s.size)
+            start += s.size
+        object.__setattr__(self, "_slices", slices)
+
+    # -- shape and bounds ---------------------------------------------------------------
+    @property
+    def size(self) -> int:
+        return sum(s.size for s in self.segments)
+
+    @property
+    def low(self) -> np.ndarray:
+        return np.concatenate([np.full(s.size, s.low, dtype=np.float64) for s in self.segments])
+
+    @property
+    def high(self) -> np.ndarray:
+        return np.concatenate([np.full(s.size, s.high, dtype=np.float64) for s in self.segments])
+
+    @property
+    def names(self) -> list[str]:
+        return [s.name for s in self.segments]
+
+    def segment(self, name: str) -> Segment:
+        for s in self.segments:
+            if s.name == name:
+                return s
+        raise KeyError(f"no segment {name!r}; segments: {', '.join(self.names)}")
+
+    def slice(self, name: str) -> slice:
+        self.segment(name)
+        return self._slices[name]
+
+    # -- reading genomes ----------------------------------------------------------------
+    def get(self, genomes: np.ndarray, name: str) -> np.ndarray:
+        """The segment of every row, shaped ``(N, *shape)`` (or ``shape`` for one row)."""
+        g = np.asarray(genomes)
+        seg = self.segment(name)
+        block = g[..., self._slices[name]]
+        return block.reshape(g.shape[:-1] + seg.shape)
+
+    def decode_int(self, genomes: np.ndarray, name: str) -> np.ndarray:
+        """A structural segment as integers: ``clip(ceil(x), lo, hi)``."""
+        seg = self.segment(name)
+        if seg.int_range is None:
+            raise ValueError(f"segment {name!r} is not structural")
+        lo, hi = seg.int_range
+        return np.clip(np.ceil(self.get(genomes, name)), lo, hi).astype(np.int64)
+
+    def active_mask(self, genomes: np.ndarray) -> np.ndarray:
+        """``(N, G)`` bool: the genes each row's phenotype uses."""
+        g = np.atleast_2d(np.asarray(genomes, dtype=np.float64))
+        if self.active is None:
+            return np.ones(g.shape, dtype=bool)
+        mask = np.asarray(self.active(self, g), dtype=bool)
+        if mask.shape != g.shape:
+            raise ValueError(f"active mask has shape {mask.shape}, expected {g.shape}")
+        return mask
+
+    def random(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        """``n`` genomes, every gene uniform in its bounds (GAOT's initialisation)."""
+        lo, hi = self.low, self.high
+        return lo + rng.random((n, self.size)) * (hi - lo)
+
+    def describe(self) -> list[dict]:
+        """One dict per segment (name, start, stop, shape, bounds): for docs and best.json."""
+        out = []
+        for s in self.segments:
+            sl = self._slices[s.name]
+            out.append(
+                {
+                    "name": s.name,
+                    "start": sl.start,
+                    "stop": sl.stop,
+                    "shape": list(s.shape),
+                    "low": s.low,
+                    "high": s.high,
+                    "int_range": list(s.int_range) if s.int_range else None,
+                    "help": s.help,
+                }
+            )
+        return out
+
+
+def check_genomes(
+    genomes: object, layout: GenomeLayout | int, *, what: str = "genomes"
+) -> np.ndarray:
+    """A C-contiguous (N, G) float64 copy-or-view; clear errors on wrong shape or NaN/inf."""
+    size = layout if isinstance(layout, int) else layout.size
+    g = np.asarray(genomes, dtype=np.float64)
+    if g.ndim == 1:
+        g = g[None, :]
+    if g.ndim != 2 or g.shape[1] != size:
+        raise ValueError(
+            f"{what}: got shape {tuple(np.shape(genomes))}; allowed: (N, {size}) for this layout"
+        )
+    if not np.all(np.isfinite(g)):
+        bad = np.argwhere(~np.isfinite(g))[0]
+        raise ValueError(
+            f"{what}: row {bad[0]} gene {bad[1]} is {g[bad[0], bad[1]]}; allowed: finite numbers"
+        )
+    return np.ascontiguousarray(g)
+
+
+def concat_masks(parts: Sequence[np.ndarray]) -> np.ndarray:
+    """Join per-segment (N, size) masks into one (N, G) mask."""
+    return np.concatenate([np.asarray(p, dtype=bool) for p in parts], axis=1)

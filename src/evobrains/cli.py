@@ -1,0 +1,264 @@
+"""The ``evobrains`` command: a thin layer over the library.
+
+Every command is a call a user could make from Python. Bad input is one line on stderr and
+exit status 2, without a traceback, and nothing half-written is left behind.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import os
+import sys
+from pathlib import Path
+
+from .params import ConfigError
+
+__all__ = ["main"]
+
+BENCHES = {
+    "foraging": "evobrains.worlds.foraging_bench",
+    "transport": "evobrains.worlds.transport_bench",
+}
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # argparse's usage errors: exit 2, one line
+        self.print_usage(sys.stderr)
+        print(f"evobrains: error: {message}", file=sys.stderr)
+        raise SystemExit(2)
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="evobrains", description=__doc__.splitlines()[0])
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    sub.add_parser("presets", help="list presets with one-line descriptions")
+
+    run = sub.add_parser("run", help="run a preset or a TOML config")
+    run.add_argument("config", help="preset name or path to a .toml file")
+    run.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a key (section.key for tables)",
+    )
+    run.add_argument("--seed", type=int, default=None)
+    run.add_argument("--out", default=None, help="run directory (default runs/NAME-seedS)")
+    _backend_args(run)
+    run.add_argument("--quiet", action="store_true", help="no progress output")
+    run.add_argument("--no-report", action="store_true", help="skip report.html")
+
+    res = sub.add_parser("resume", help="continue a stopped or killed run")
+    res.add_argument("dir")
+    res.add_argument("--backend", choices=("local", "ray"), default=None)
+    res.add_argument("--address", default=None)
+    res.add_argument("--workers", type=int, default=None)
+    res.add_argument("--quiet", action="store_true")
+
+    rep = sub.add_parser("report", help="(re)build figures and DIR/report.html")
+    rep.add_argument("dir")
+
+    rp = sub.add_parser("reproduce", help="reproduce a paper's experiments and claims")
+    rp.add_argument("paper", help="capi-doya-2005, zhang-arm or zhang-transport")
+    rp.add_argument("--seeds", type=int, default=None)
+    rp.add_argument("--seed-base", type=int, default=0)
+    rp.add_argument("--out", default=None)
+    rp.add_argument("--quick", action="store_true", help="a small budget for smoke tests")
+    _backend_args(rp)
+    rp.add_argument("--quiet", action="store_true")
+
+    b = sub.add_parser("bench", help="throughput of the compiled kernels")
+    b.add_argument("--json", action="store_true", help="print one JSON object")
+    b.add_argument("--quick", action="store_true", help="smaller problem sizes")
+    b.add_argument("--only", choices=tuple(BENCHES), default=None)
+    return p
+
+
+def _backend_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--backend", choices=("local", "ray"), default=None)
+    p.add_argument("--address", default=None, help="ray: 'auto' or HOST:PORT")
+    p.add_argument("--workers", type=int, default=None, help="ray: number of workers")
+
+
+def _evaluation_overrides(args: argparse.Namespace) -> list[str]:
+    out = []
+    if args.backend:
+        out.append(f"evaluation.backend={json.dumps(args.backend)}")
+    if args.address:
+        out.append(f"evaluation.address={json.dumps(args.address)}")
+    if args.workers is not None:
+        out.append(f"evaluation.workers={args.workers}")
+    return out
+
+
+def _default_out(name: str, seed: int) -> Path:
+    base = Path("runs") / f"{Path(name).stem}-seed{seed}"
+    path, k = base, 2
+    while path.exists():
+        path = base.with_name(f"{base.name}-{k}")
+        k += 1
+    return path
+
+
+def cmd_presets(args: argparse.Namespace) -> int:
+    import tomllib
+
+    from .config import preset_names, preset_path
+
+    names = preset_names()
+    width = max(len(n) for n in names)
+    for name in names:
+        data = tomllib.loads(preset_path(name).read_text(encoding="utf-8"))
+        print(f"{name:<{width}}  {data.get('description', '')}")
+    return 0
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from .config import load_config
+    from .runs import run_experiment
+
+    config = load_config(
+        args.config, [*args.overrides, *_evaluation_overrides(args)], seed=args.seed
+    )
+    out = Path(args.out) if args.out else _default_out(args.config, config.run.seed)
+    result = run_experiment(
+        config, out, progress="quiet" if args.quiet else "auto", report=not args.no_report
+    )
+    if not args.quiet:
+        print(
+            f"best fitness {result.best_fitness:.6g} after {result.generations} generations, "
+            f"{result.evaluations} evaluations, {result.wall_s:.1f} s -> {result.run_dir}"
+        )
+    return 0
+
+
+def cmd_resume(args: argparse.Namespace) -> int:
+    from .runs import resume_run
+
+    overrides = {}
+    if args.address:
+        overrides["address"] = args.address
+    if args.workers is not None:
+        overrides["workers"] = args.workers
+    result = resume_run(
+        args.dir,
+        progress="quiet" if args.quiet else "auto",
+        backend=args.backend,
+        overrides=overrides,
+    )
+    if not args.quiet:
+        print(
+            f"best fitness {result.best_fitness:.6g} after {result.generations} generations "
+            f"-> {result.run_dir}"
+        )
+    return 0
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    path = Path(args.dir)
+    marker = path / "reproduce.json"
+    if marker.is_file():
+        from .experiments.reproduce import driver
+
+        paper = json.loads(marker.read_text(encoding="utf-8"))["paper"]
+        out = driver(paper).build_report(path)
+    else:
+        from .report.run_report import build_run_report
+
+        out = build_run_report(path)
+    print(out)
+    return 0
+
+
+def cmd_reproduce(args: argparse.Namespace) -> int:
+    from .experiments.reproduce import reproduce
+
+    if args.address or args.workers is not None:
+        if args.address:
+            os.environ["EVOBRAINS_RAY_ADDRESS"] = args.address
+        if args.workers is not None:
+            os.environ["EVOBRAINS_RAY_WORKERS"] = str(args.workers)
+    out = Path(args.out) if args.out else Path("runs") / f"{args.paper}"
+    if not args.out and out.exists():
+        k = 2
+        while out.with_name(f"{out.name}-{k}").exists():
+            k += 1
+        out = out.with_name(f"{out.name}-{k}")
+    claims = reproduce(
+        args.paper,
+        out,
+        seeds=args.seeds,
+        seed_base=args.seed_base,
+        quick=args.quick,
+        backend=args.backend or "local",
+        progress=not args.quiet,
+    )
+    held = sum(c.passed for c in claims)
+    print(f"{held}/{len(claims)} claims hold -> {out / 'report.html'}")
+    for c in claims:
+        print(f"  [{'holds' if c.passed else 'fails'}] {c.id}: {c.claim}")
+    return 0
+
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    from .report.html import environment
+
+    names = [args.only] if args.only else list(BENCHES)
+    result: dict = {}
+    for name in names:
+        try:
+            mod = importlib.import_module(BENCHES[name])
+        except ModuleNotFoundError as e:
+            if e.name == BENCHES[name]:
+                continue
+            raise
+        result.update(mod.run(json=args.json, quick=args.quick))
+    env = environment()
+    result["machine"] = {
+        "platform": env["platform"],
+        "processor": env["processor"],
+        "cpus": os.cpu_count(),
+        "numba": env["numba"],
+    }
+    if args.json:
+        print(json.dumps(result))
+    else:
+        for k, v in result.items():
+            print(f"{k}: {v}")
+    return 0
+
+
+COMMANDS = {
+    "presets": cmd_presets,
+    "run": cmd_run,
+    "resume": cmd_resume,
+    "report": cmd_report,
+    "reproduce": cmd_reproduce,
+    "bench": cmd_bench,
+}
+
+
+def main(argv: list[str] | None = None) -> int:
+    from .runs.checkpoint import CheckpointError
+    from .runs.runner import RunStopped
+
+    args = _parser().parse_args(argv)
+    try:
+        return COMMANDS[args.command](args)
+    except (ConfigError, CheckpointError) as e:
+        print(f"evobrains: error: {e}", file=sys.stderr)
+        return 2
+    except RunStopped as e:
+        print(f"evobrains: {e}", file=sys.stderr)
+        return 130
+    except KeyboardInterrupt:
+        print("evobrains: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())

@@ -1,0 +1,62 @@
+"""The ``reproduce`` registry: a paper name -> the driver module that reproduces it.
+
+A driver module has ``reproduce(out_dir, *, seeds, seed_base, quick, backend, progress)
+-> list[Claim]`` and writes its run directories, figures, ``claims.json`` and
+``report.html`` under ``out_dir``. Seeds default per driver (``DEFAULT_SEEDS``).
+"""
+
+from __future__ import annotations
+
+import importlib
+from pathlib import Path
+from typing import Any
+
+from ..params import ConfigError, suggest
+
+__all__ = ["REPRODUCERS", "reproduce"]
+
+REPRODUCERS = {
+    "capi-doya-2005": "evobrains.experiments.capi_doya",
+    "zhang-arm": "evobrains.experiments.zhang_arm",
+    "zhang-transport": "evobrains.experiments.zhang_transport",
+}
+
+
+def driver(paper: str) -> Any:
+    if paper not in REPRODUCERS:
+        raise ConfigError(
+            f"PAPER: got {paper!r}{suggest(paper, list(REPRODUCERS))}; "
+            f"allowed: {', '.join(REPRODUCERS)}"
+        )
+    try:
+        return importlib.import_module(REPRODUCERS[paper])
+    except ModuleNotFoundError as e:
+        if e.name == REPRODUCERS[paper]:
+            raise ConfigError(f"PAPER: {paper!r} is not available in this version") from None
+        raise
+
+
+def reproduce(
+    paper: str,
+    out_dir: str | Path,
+    *,
+    seeds: int | None = None,
+    seed_base: int = 0,
+    quick: bool = False,
+    backend: str = "local",
+    progress: bool = True,
+) -> list:
+    mod = driver(paper)
+    if seeds is None:
+        seeds = getattr(mod, "QUICK_SEEDS", 2) if quick else getattr(mod, "DEFAULT_SEEDS", 3)
+    if seeds < 1:
+        raise ConfigError(f"--seeds: got {seeds}; allowed: an integer >= 1")
+    if seed_base < 0:
+        raise ConfigError(f"--seed-base: got {seed_base}; allowed: an integer >= 0")
+    out = Path(out_dir)
+    if out.exists() and (not out.is_dir() or any(out.iterdir())):
+        raise ConfigError(f"--out: got {str(out)!r}; allowed: a new or empty directory")
+    out.mkdir(parents=True, exist_ok=True)
+    return mod.reproduce(
+        out, seeds=seeds, seed_base=seed_base, quick=quick, backend=backend, progress=progress
+    )

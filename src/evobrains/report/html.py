@@ -1,0 +1,171 @@
+"""A self-contained HTML report: images inlined as data URIs, opens offline anywhere.
+
+Blocks are plain tuples, so any driver can compose a report:
+
+- ``("heading", text)`` and ``("text", text)`` (blank lines separate paragraphs);
+- ``("figure", path, caption)``: a PNG, SVG or GIF file, inlined;
+- ``("table", rows)``: a list of dicts with the same keys;
+- ``("claims", claims)``: :class:`~evobrains.experiments.claims.Claim` objects;
+- ``("config", mapping_or_text)``: shown as TOML.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import json
+import platform
+import subprocess
+import time
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+from typing import Any
+
+__all__ = ["write_html_report", "environment"]
+
+_MIME = {".png": "image/png", ".svg": "image/svg+xml", ".gif": "image/gif", ".jpg": "image/jpeg"}
+
+_CSS = """
+body{font-family:system-ui,-apple-system,Segoe UI,Roboto,sans-serif;max-width:1100px;
+margin:2em auto;padding:0 1em;color:#222;line-height:1.45}
+h1{border-bottom:2px solid #444}h2{margin-top:1.8em;border-bottom:1px solid #ccc}
+figure{margin:1.2em 0}figure img{max-width:100%;border:1px solid #ddd}
+figcaption{font-size:.9em;color:#555}table{border-collapse:collapse;margin:1em 0;
+font-size:.9em}td,th{border:1px solid #ccc;padding:.3em .6em;vertical-align:top}
+th{background:#f3f3f3}.pass{color:#17701c;font-weight:bold}.fail{color:#b00;font-weight:bold}
+pre{background:#f7f7f7;padding:.8em;overflow-x:auto;font-size:.85em}
+.meta{font-size:.85em;color:#555}
+"""
+
+
+def _git_commit() -> str:
+    here = Path(__file__).resolve().parent
+    try:
+        out = subprocess.run(
+            ["git", "rev-parse", "HEAD"], cwd=here, capture_output=True, text=True, timeout=5
+        )
+        if out.returncode == 0:
+            dirty = subprocess.run(
+                ["git", "status", "--porcelain"],
+                cwd=here,
+                capture_output=True,
+                text=True,
+                timeout=5,
+            ).stdout.strip()
+            return out.stdout.strip() + (" (with uncommitted changes)" if dirty else "")
+    except (OSError, subprocess.SubprocessError):
+        pass
+    return "unknown (not a git checkout)"
+
+
+def environment() -> dict[str, str]:
+    """Package versions, machine and git commit: what a reader needs to trust a figure."""
+    from importlib import metadata
+
+    env = {
+        "python": platform.python_version(),
+        "platform": platform.platform(),
+        "processor": platform.processor() or platform.machine(),
+    }
+    for pkg in ("evobrains", "numpy", "numba", "scipy", "matplotlib"):
+        try:
+            env[pkg] = metadata.version(pkg)
+        except metadata.PackageNotFoundError:
+            env[pkg] = "not installed"
+    env["git commit"] = _git_commit()
+    return env
+
+
+def _img(path: Path) -> str:
+    mime = _MIME.get(path.suffix.lower(), "application/octet-stream")
+    data = base64.b64encode(path.read_bytes()).decode("ascii")
+    return f'<img alt="{html.escape(path.stem)}" src="data:{mime};base64,{data}">'
+
+
+def _table(rows: list[Mapping[str, Any]]) -> str:
+    if not rows:
+        return "<p><em>(empty)</em></p>"
+    keys = list(rows[0].keys())
+    head = "".join(f"<th>{html.escape(str(k))}</th>" for k in keys)
+    body = "".join(
+        "<tr>" + "".join(f"<td>{html.escape(_cell(r.get(k)))}</td>" for k in keys) + "</tr>"
+        for r in rows
+    )
+    return f"<table><tr>{head}</tr>{body}</table>"
+
+
+def _cell(v: Any) -> str:
+    if isinstance(v, float):
+        return f"{v:.4g}"
+    if isinstance(v, (dict, list)):
+        return json.dumps(v, default=str)
+    return "" if v is None else str(v)
+
+
+def _claims(claims: Iterable[Any]) -> str:
+    rows = []
+    for c in claims:
+        cls = "pass" if c.passed else "fail"
+        measured = html.escape(json.dumps(c.measured, default=str, indent=1))
+        note = f"<br><small>{html.escape(c.note)}</small>" if getattr(c, "note", "") else ""
+        rows.append(
+            f"<tr><td>{html.escape(c.id)}</td><td>{html.escape(c.claim)}{note}</td>"
+            f"<td><pre>{measured}</pre></td>"
+            f"<td class={cls}>{'holds' if c.passed else 'does not hold'}</td></tr>"
+        )
+    return (
+        "<table><tr><th>id</th><th>claim</th><th>measured</th><th>verdict</th></tr>"
+        + "".join(rows)
+        + "</table>"
+    )
+
+
+def _text(t: str) -> str:
+    return "".join(f"<p>{html.escape(p.strip())}</p>" for p in t.split("\n\n") if p.strip())
+
+
+def write_html_report(
+    path: str | Path,
+    title: str,
+    blocks: Iterable[tuple],
+    *,
+    meta: Mapping[str, Any] | None = None,
+) -> Path:
+    """Write the report atomically; returns its path."""
+    from ..runs.atomic import atomic_write_text
+
+    parts = [f"<h1>{html.escape(title)}</h1>"]
+    for block in blocks:
+        kind = block[0]
+        if kind == "heading":
+            parts.append(f"<h2>{html.escape(block[1])}</h2>")
+        elif kind == "text":
+            parts.append(_text(block[1]))
+        elif kind == "figure":
+            p = Path(block[1])
+            cap = html.escape(block[2]) if len(block) > 2 else ""
+            img = _img(p) if p.is_file() else f"<p class=fail>missing figure {p.name}</p>"
+            parts.append(f"<figure>{img}<figcaption>{cap}</figcaption></figure>")
+        elif kind == "table":
+            parts.append(_table(list(block[1])))
+        elif kind == "claims":
+            parts.append(_claims(block[1]))
+        elif kind == "config":
+            cfg = block[1]
+            if not isinstance(cfg, str):
+                import tomli_w
+
+                cfg = tomli_w.dumps(dict(cfg))
+            parts.append(f"<pre>{html.escape(cfg)}</pre>")
+        else:
+            raise ValueError(f"unknown report block {kind!r}")
+    env = {**environment(), **{k: str(v) for k, v in (meta or {}).items()}}
+    env["report written"] = time.strftime("%Y-%m-%d %H:%M:%S %Z")
+    parts.append("<h2>Environment</h2>" + _table([{"item": k, "value": v} for k, v in env.items()]))
+    doc = (
+        f"<!DOCTYPE html><html lang=en><head><meta charset=utf-8>"
+        f"<title>{html.escape(title)}</title><style>{_CSS}</style></head><body>"
+        + "\n".join(parts)
+        + "</body></html>\n"
+    )
+    return atomic_write_text(path, doc)

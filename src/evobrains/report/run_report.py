@@ -1,0 +1,78 @@
+"""The report of one run directory: fitness curves, the task's own figures, the config.
+
+``evobrains report DIR`` calls :func:`build_run_report`; it reads only the run directory,
+so it rebuilds a report without re-running anything.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .figures import plt, save_figure
+from .html import write_html_report
+
+__all__ = ["build_run_report"]
+
+
+def build_run_report(run_dir: str | Path, *, quiet: bool = True) -> Path:
+    from ..experiments.tasks import TASKS, build_problem
+    from ..runs.rundir import RunDir
+    from ..runs.runner import load_run_config
+
+    rd = RunDir(run_dir).require()
+    config = load_run_config(rd)
+    m = rd.metrics()
+    blocks: list[tuple] = [("text", config.run.description or config.run.task)]
+    if m["generation"].size:
+        fig, ax = plt.subplots(figsize=(6.4, 3.6))
+        ax.plot(m["generation"], m["best"], label="best")
+        ax.plot(m["generation"], m["mean"], label="population mean")
+        ax.fill_between(
+            m["generation"],
+            m["mean"] - m["std"],
+            m["mean"] + m["std"],
+            alpha=0.2,
+            linewidth=0,
+            label="mean ± sd",
+        )
+        ax.set_xlabel("generation")
+        ax.set_ylabel("fitness")
+        ax.legend()
+        ax.grid(alpha=0.3)
+        paths = save_figure(fig, rd.figures_dir, "fitness")
+        blocks += [
+            ("heading", "Fitness"),
+            ("figure", paths["png"], "Best and mean fitness per generation."),
+        ]
+    best = rd.best() if rd.best_path.is_file() else None
+    if best is not None:
+        blocks += [
+            ("heading", "Best individual"),
+            (
+                "table",
+                [
+                    {
+                        "fitness": best["fitness"],
+                        "generation": best["generation"],
+                        "evaluations": best["evaluations"],
+                    }
+                ],
+            ),
+        ]
+        task = TASKS[config.run.task]
+        if task.figures is not None:
+            problem = build_problem(config.problem_spec())
+            genome = np.array(best["genome"], dtype=np.float64)
+            for name, fig, caption in task.figures(
+                problem=problem, config=config, genome=genome, run_dir=rd.path
+            ):
+                paths = save_figure(fig, rd.figures_dir, name)
+                blocks.append(("figure", paths["png"], caption))
+    blocks += [("heading", "Configuration"), ("config", rd.config_path.read_text())]
+    info = rd.info()
+    meta = {k: info[k] for k in ("status", "seed", "wall_s") if k in info}
+    return write_html_report(
+        rd.path / "report.html", f"evobrains run: {rd.path.name}", blocks, meta=meta
+    )

@@ -1,0 +1,11 @@
+"""Robot-steps/s of the transport team kernel vs a plain dense numba baseline.
+
+.venv/bin/python benchmarks/transport_throughput.py [--json] [--quick]
+"""
+
+import sys
+
+from evobrains.worlds.transport_bench import run
+
+if __name__ == "__main__":
+    run(json="--json" in sys.argv, quick="--quick" in sys.argv)

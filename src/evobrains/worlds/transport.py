@@ -1,0 +1,271 @@
+"""Collective table transport (Zhang et al., sec. 3-4): a team of multinet robots.
+
+Spec
+----
+
+**Description.** A team of ``n_robots`` robots on a ``width x height`` grid starts in a
+``start_width x start_rows`` box at the bottom; a ``table_width x table_height`` table stands
+``table_gap`` rows above it; ``n_obstacles`` square obstacles of side ``obstacle_size`` are
+placed at random in the rows strictly between, in the columns spanned by the start box and
+the table (Fig. 8). The team is homogeneous: one genome's multinet brain is cloned into every
+robot and each clone learns on its own during the episode (sec. 4). With ``carry = true``
+(off in the paper's preset) a carrying phase is added: the table moves one cell when at least
+``carry_robots`` robots push it the same way, toward a goal ``goal_distance`` rows beyond it.
+
+**Observations** (per robot, 24 values in [0, 1]; sector s = 0..7 is E, NE, N, NW, W, SW,
+S, SE, 45 degrees each; d = Chebyshev distance in cells, 1 = adjacent):
+
+| index | name | min | max |
+| --- | --- | --- | --- |
+| 0-7 | table detector, sector s: (sight_range + 1 - d) / sight_range | 0 | 1 |
+| 8-15 | colleague detector, sector s: (sensor_range + 1 - d) / sensor_range | 0 | 1 |
+| 16-23 | obstacle detector, sector s: (sensor_range + 1 - d) / sensor_range | 0 | 1 |
+
+**Actions.** 9: move to one of the 8 neighbouring cells (E, NE, N, NW, W, SW, S, SE) or
+stay (sec. 4). All robots sense the same snapshot; then they move one after another in index
+order. A move into a wall, an obstacle or a colleague is a collision: the robot stays. A move
+into the table is blocked without a penalty (in carry mode it is a push).
+
+**Rewards.** Each robot starts with ``bucket`` points. After each move it loses
+``k_coll`` per collision, ``k_away`` when its nearest colleague is farther than ``away_range``
+and ``k_sight`` when the table is farther than ``sight_range`` (out of sight): A, eq. 7.
+S = ``k_s`` x steps moved (eq. 8); D = ``k_d`` x final distance to the table (eq. 9);
+F = (bucket - A) x S - D (eq. 10); in carry mode also - ``k_goal`` x the table's distance to
+its goal. An individual's fitness is the mean F of its team's robots. The output layer's
+reinforcement s = (previous penalty - present penalty) / (k_coll + k_away + k_sight).
+
+**Start.** Start box column, robot cells (distinct), table column and obstacles are drawn from
+the episode's uint64 seed (splitmix64, :mod:`._transport_rng`).
+
+**End.** After ``steps`` moves; nothing ends an episode early.
+
+**Arguments.** :class:`TransportParams` (table ``[world]``) and
+:class:`~evobrains.brains.multinet.MultinetParams` (table ``[brain]``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..brains.multinet import (
+    SCALARS,
+    MultinetParams,
+    build_topology,
+    decode_genomes,
+    multinet_layout,
+)
+from ..genome import check_genomes
+from ..params import Boolean, Interval, Params, param
+from . import _transport_kernels as K
+
+__all__ = ["TransportParams", "TransportProblem", "STAT_NAMES"]
+
+STAT_NAMES = K.STAT_NAMES
+_POS = Interval(float, 0, None)
+
+
+@dataclass(frozen=True)
+class TransportParams(Params):
+    width: int = param(24, Interval(int, 3, 4096), "grid width, cells")
+    height: int = param(24, Interval(int, 3, 4096), "grid height, cells")
+    n_robots: int = param(4, Interval(int, 1, 64), "robots in the team")
+    steps: int = param(50, Interval(int, 1, 100_000), "moves per episode")
+    start_rows: int = param(2, Interval(int, 1, 4096), "rows of the start box, cells")
+    start_width: int = param(8, Interval(int, 1, 4096), "width of the start box, cells")
+    table_width: int = param(4, Interval(int, 1, 4096), "table width, cells")
+    table_height: int = param(2, Interval(int, 1, 4096), "table height, cells")
+    table_gap: int = param(12, Interval(int, 1, 4096), "rows between start box and table")
+    n_obstacles: int = param(3, Interval(int, 0, 64), "obstacles between robots and table")
+    obstacle_size: int = param(2, Interval(int, 1, 4096), "side of a square obstacle, cells")
+    sensor_range: int = param(6, Interval(int, 1, 4096), "colleague/obstacle detector range, cells")
+    sight_range: int = param(16, Interval(int, 1, 4096), "table detector range = sight, cells")
+    away_range: int = param(
+        4, Interval(int, 0, 4096), "'too far' from the nearest colleague, cells"
+    )
+    bucket: float = param(100.0, _POS, "points each robot starts with (eq. 10)")
+    k_coll: float = param(1.0, _POS, "penalty per collision, points (eq. 7)")
+    k_away: float = param(0.5, _POS, "penalty per move too far from colleagues, points (eq. 7)")
+    k_sight: float = param(0.5, _POS, "penalty per move with the table out of sight (eq. 7)")
+    k_s: float = param(0.02, _POS, "S = k_s x steps moved, per step (eq. 8)")
+    k_d: float = param(1.0, _POS, "D = k_d x final distance to the table, per cell (eq. 9)")
+    carry: bool = param(False, Boolean(), "carrying phase: robots push the table to a goal")
+    carry_robots: int = param(2, Interval(int, 1, 64), "carry: pushers needed to move the table")
+    goal_distance: int = param(5, Interval(int, 1, 4096), "carry: goal rows beyond the table")
+    k_goal: float = param(5.0, _POS, "carry: penalty per cell of table-to-goal distance")
+
+    def _check_fields(self) -> None:
+        if self.start_width > self.width:
+            self._fail("start_width", self.start_width, f"an integer <= width ({self.width})")
+        if self.table_width > self.width:
+            self._fail("table_width", self.table_width, f"an integer <= width ({self.width})")
+        if self.n_robots > self.start_width * self.start_rows:
+            self._fail(
+                "n_robots",
+                self.n_robots,
+                f"at most start_width x start_rows = {self.start_width * self.start_rows} "
+                "(one robot per start cell)",
+            )
+        if self.n_obstacles and self.table_gap < self.obstacle_size + 2:
+            self._fail(
+                "table_gap",
+                self.table_gap,
+                f"an integer >= obstacle_size + 2 = {self.obstacle_size + 2} "
+                "(obstacles stand strictly between robots and table)",
+            )
+        if self.obstacle_size > max(self.start_width, self.table_width):
+            self._fail(
+                "obstacle_size",
+                self.obstacle_size,
+                "an integer <= max(start_width, table_width) (obstacles span their columns)",
+            )
+        need = self.start_rows + self.table_gap + self.table_height
+        need += self.goal_distance if self.carry else 0
+        if self.height < need:
+            self._fail(
+                "height",
+                self.height,
+                f"an integer >= start_rows + table_gap + table_height"
+                f"{' + goal_distance' if self.carry else ''} = {need}",
+            )
+        if self.carry and self.carry_robots > self.n_robots:
+            self._fail(
+                "carry_robots", self.carry_robots, f"an integer <= n_robots ({self.n_robots})"
+            )
+
+    def packed(self, brain: MultinetParams) -> tuple[np.ndarray, np.ndarray]:
+        """The int64 and float64 arrays the kernels read (indices in _transport_kernels)."""
+        wi = np.zeros(K.N_WI, dtype=np.int64)
+        wi[K.I_W], wi[K.I_H], wi[K.I_R], wi[K.I_T] = (
+            self.width,
+            self.height,
+            self.n_robots,
+            self.steps,
+        )
+        wi[K.I_START_ROWS], wi[K.I_START_W] = self.start_rows, self.start_width
+        wi[K.I_TAB_W], wi[K.I_TAB_H], wi[K.I_GAP] = (
+            self.table_width,
+            self.table_height,
+            self.table_gap,
+        )
+        wi[K.I_NOBS], wi[K.I_OBS] = self.n_obstacles, self.obstacle_size
+        wi[K.I_SENSE], wi[K.I_SIGHT], wi[K.I_AWAY] = (
+            self.sensor_range,
+            self.sight_range,
+            self.away_range,
+        )
+        wi[K.I_CARRY], wi[K.I_CARRY_N], wi[K.I_GOAL] = (
+            int(self.carry),
+            self.carry_robots,
+            self.goal_distance,
+        )
+        wi[K.I_MAXIT], wi[K.I_SETTLE] = brain.max_iterations, brain.settle_iterations
+        wf = np.zeros(K.N_WF)
+        wf[K.F_BUCKET], wf[K.F_KCOLL], wf[K.F_KAWAY], wf[K.F_KSIGHT] = (
+            self.bucket,
+            self.k_coll,
+            self.k_away,
+            self.k_sight,
+        )
+        wf[K.F_KS], wf[K.F_KD], wf[K.F_KGOAL] = self.k_s, self.k_d, self.k_goal
+        return wi, wf
+
+
+class TransportProblem:
+    """The transport world with a multinet team, as a :class:`~evobrains.evaluate.Problem`.
+
+    ``evaluate(genomes (N, G), seeds (N, K) uint64) -> (N, K)`` mean team F per episode;
+    ``episode_stats`` gives all of :data:`STAT_NAMES`; ``trace(genome, seed)`` records one
+    episode.
+    """
+
+    def __init__(self, world: TransportParams, brain: MultinetParams) -> None:
+        self.world, self.brain = world, brain
+        self.layout = multinet_layout(brain)
+        self.topology = build_topology(brain, K.N_SENSORS)
+        self._wi, self._wf = world.packed(brain)
+
+    def _topo_args(self) -> tuple:
+        t = self.topology
+        return (t.rowptr, t.col, t.sign, t.mag, t.v, t.som0, t.hmat)
+
+    def episode_stats(self, genomes: np.ndarray, seeds: np.ndarray) -> np.ndarray:
+        """(N, K, len(STAT_NAMES)) statistics, means over each team's robots."""
+        g = check_genomes(genomes, self.layout)
+        s = np.ascontiguousarray(np.asarray(seeds, dtype=np.uint64).reshape(g.shape[0], -1))
+        scal, u0 = decode_genomes(g, self.brain, self.layout)
+        return K.evaluate_kernel(scal, u0, s, self._wi, self._wf, *self._topo_args())
+
+    def evaluate(self, genomes: np.ndarray, seeds: np.ndarray) -> np.ndarray:
+        return self.episode_stats(genomes, seeds)[:, :, K.ST_FITNESS]
+
+    def trace(self, genome: np.ndarray, seed: int, *, reference: bool = False) -> dict[str, Any]:
+        """One episode, recorded: positions (T+1, R, 2), table (T+1, 2), obstacles (n, 2),
+        penalties (T, R, 3) as (collision, away, out of sight), moves, SOM winners and RNN
+        iterations (T, R), RNN state of robot 0 (T, n), its SOM winner per RNN iteration
+        (T, max_iterations; -1 after settling), per-robot F (R,), and the stats.
+
+        ``reference=True`` runs the uncompiled Python of the same kernel (slow; for tests).
+        """
+        g = check_genomes(genome, self.layout)
+        scal, u0 = decode_genomes(g, self.brain, self.layout)
+        w, T, R, n = self.world, self.world.steps, self.world.n_robots, self.brain.n_neurons
+        rec = {
+            "positions": np.zeros((T + 1, R, 2), dtype=np.int64),
+            "table": np.zeros((T + 1, 2), dtype=np.int64),
+            "penalties": np.zeros((T, R, 3), dtype=np.int64),
+            "moves": np.zeros((T, R), dtype=np.int64),
+            "som_winner": np.zeros((T, R), dtype=np.int64),
+            "iterations": np.zeros((T, R), dtype=np.int64),
+            "rnn_state": np.zeros((T, n)),
+            "som_winner_per_iteration": np.zeros((T, self.brain.max_iterations), dtype=np.int64),
+            "robot_fitness": np.zeros(R),
+            "obstacles": np.zeros((w.n_obstacles, 2), dtype=np.int64),
+        }
+        stats = np.zeros(K.N_STATS)
+        fn = K.rollout.py_func if reference else K.rollout
+        fn(
+            scal[0],
+            u0[0],
+            np.uint64(seed),
+            self._wi,
+            self._wf,
+            *self._topo_args(),
+            stats,
+            *rec.values(),
+        )
+        rec["stats"] = dict(zip(STAT_NAMES, stats.tolist()))
+        rec["table_size"] = (w.table_width, w.table_height)
+        rec["obstacle_size"] = w.obstacle_size
+        rec["grid"] = (w.width, w.height)
+        return rec
+
+    def lyapunov(
+        self, genome: np.ndarray, inputs: np.ndarray, *, steps: int = 400, skip: int = 200
+    ) -> np.ndarray:
+        """Largest Lyapunov exponent of the recurrent layer (initial, frozen weights) for each
+        constant input row of ``inputs`` (M, 24); per RNN iteration."""
+        from ..brains.multinet import network_lyapunov
+
+        g = check_genomes(genome, self.layout)
+        scal, _ = decode_genomes(g, self.brain, self.layout)
+        t = self.topology
+        scale = np.where(t.sign > 0, scal[0, 4], scal[0, 5])
+        w = t.sign * t.mag * scale
+        inputs = np.atleast_2d(np.asarray(inputs, dtype=np.float64))
+        return np.array(
+            [
+                network_lyapunov(row, t.v, t.rowptr, t.col, w, scal[0], steps, skip, 1e-8)
+                for row in inputs
+            ]
+        )
+
+    def describe(self, genome: np.ndarray) -> dict[str, Any]:
+        g = np.asarray(genome, dtype=np.float64).reshape(-1)
+        out: dict[str, Any] = {name: float(self.layout.get(g, name)[0]) for name, *_ in SCALARS}
+        out["neurons"] = self.brain.n_neurons
+        out["connections"] = int(self.topology.col.size)
+        out["som_units"] = self.brain.n_som
+        return out

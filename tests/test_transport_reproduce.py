@@ -1,0 +1,27 @@
+"""Smoke test of ``reproduce zhang-transport --quick`` (about 20 s once compiled)."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+
+@pytest.mark.slow
+def test_reproduce_quick(tmp_path):
+    from evobrains.experiments.reproduce import reproduce
+
+    claims = reproduce("zhang-transport", tmp_path / "zt", seeds=1, quick=True, progress=False)
+    out = tmp_path / "zt"
+    data = json.loads((out / "claims.json").read_text())
+    assert (
+        {c["id"] for c in data}
+        == {c.id for c in claims}
+        == {"fitness_rises", "evolved_team_better", "som_settles", "rnn_chaotic"}
+    )
+    assert all({"id", "claim", "measured", "passed"} <= set(c) for c in data)
+    for name in ("fig8_paths", "fig9_fitness", "fig10_som_winner", "lyapunov"):
+        assert (out / "figures" / f"{name}.png").is_file()
+        assert (out / "figures" / f"{name}.svg").is_file()
+    assert (out / "figures" / "evolved_team.gif").is_file()
+    assert (out / "report.html").is_file()

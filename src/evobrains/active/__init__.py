@@ -1,0 +1,25 @@
+"""Active example generation and selection (Zhang et al., sec. 2) and passive baselines.
+
+The pieces work alone: :func:`generate_candidates` breeds new inputs from labelled ones with a
+GA, :func:`select_critical` keeps those any ``predict``-able model gets most wrong, and
+:func:`run_method` runs the whole loop of Fig. 4 (or a baseline) for the robot arm.
+"""
+
+from .generate import generate_candidates, one_point_crossover, step_mutation, uniform_crossover
+from .loop import METHODS, ActiveParams, ActiveResult, generalisation, run_method
+from .select import example_errors, select_critical, select_random
+
+__all__ = [
+    "generate_candidates",
+    "one_point_crossover",
+    "uniform_crossover",
+    "step_mutation",
+    "example_errors",
+    "select_critical",
+    "select_random",
+    "METHODS",
+    "ActiveParams",
+    "ActiveResult",
+    "generalisation",
+    "run_method",
+]

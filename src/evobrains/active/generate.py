@@ -1,0 +1,174 @@
+"""Example creation: a GA whose chromosomes are the inputs already in the training set.
+
+Zhang et al., sec. 2: "A genetic algorithm was used to create new input vectors from existing
+ones by considering them as chromosomes." An input here is a point of a discrete grid, written
+as integer coordinates ``(D,)`` (for the arm: the cell ``(ix, iy, iz)`` whose one-hot code is
+the 30-bit input). Operators respect the code's structure: crossover cuts only at coordinate
+boundaries, so a child is always a valid one-hot input, and mutation moves one coordinate by one
+cell, so a child stays near its parent unless crossover joined distant parents.
+
+Everything is a pure function of its arguments and an explicit ``numpy.random.Generator``; none
+needs a model, so the generator serves any learner (see :mod:`evobrains.active.select`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+__all__ = [
+    "Points",
+    "ravel",
+    "one_point_crossover",
+    "uniform_crossover",
+    "step_mutation",
+    "generate_candidates",
+    "CROSSOVERS",
+]
+
+Points = np.ndarray  # (N, D) int64 grid coordinates
+
+
+def ravel(points: Points, shape: Sequence[int]) -> np.ndarray:
+    """(N,) int64 ids of grid points (row-major), for set operations."""
+    points = np.asarray(points, dtype=np.int64).reshape(-1, len(shape))
+    return np.ravel_multi_index(tuple(points.T), tuple(shape)).astype(np.int64)
+
+
+def one_point_crossover(a: Points, b: Points, rng: np.random.Generator) -> Points:
+    """Children ``a[:c] + b[c:]`` with a cut ``c`` in 1..D-1, drawn per row (a coordinate
+    boundary of the chromosome)."""
+    n, d = a.shape
+    if d < 2:
+        return a.copy()
+    cut = rng.integers(1, d, size=n)
+    take_b = np.arange(d)[None, :] >= cut[:, None]
+    return np.where(take_b, b, a)
+
+
+def uniform_crossover(a: Points, b: Points, rng: np.random.Generator) -> Points:
+    """Each coordinate from ``a`` or ``b`` with probability 1/2."""
+    return np.where(rng.random(a.shape) < 0.5, b, a)
+
+
+CROSSOVERS = {"one_point": one_point_crossover, "uniform": uniform_crossover}
+
+
+def step_mutation(
+    points: Points,
+    shape: Sequence[int],
+    rng: np.random.Generator,
+    *,
+    rows: np.ndarray | None = None,
+) -> Points:
+    """Move one random coordinate of each selected row by one cell (+1 or -1).
+
+    At the grid's edge the step is reflected inward, so the point always moves. ``rows`` is a
+    boolean mask (default: all rows).
+    """
+    out = np.array(points, dtype=np.int64, copy=True)
+    n, d = out.shape
+    if rows is None:
+        rows = np.ones(n, dtype=bool)
+    hi = np.asarray(shape, dtype=np.int64) - 1
+    coord = rng.integers(0, d, size=n)
+    step = np.where(rng.random(n) < 0.5, -1, 1)
+    r = np.arange(n)
+    moved = out[r, coord] + step
+    moved = np.where(moved < 0, 1, moved)
+    moved = np.where(moved > hi[coord], hi[coord] - 1, moved)
+    # A grid axis of size 1 cannot move; keep the point there.
+    moved = np.where(hi[coord] == 0, 0, moved)
+    out[r[rows], coord[rows]] = moved[rows]
+    return out
+
+
+def generate_candidates(
+    parents: Points,
+    *,
+    shape: Sequence[int],
+    n: int,
+    rng: np.random.Generator,
+    exclude: Points | None = None,
+    crossover: str = "one_point",
+    crossover_rate: float = 0.7,
+    mutation_rate: float = 0.5,
+    parent_weights: np.ndarray | None = None,
+    max_walk: int = 64,
+) -> Points:
+    """One GA generation of up to ``n`` new, distinct grid points bred from ``parents``.
+
+    Pairs of parents are drawn (uniformly, or in proportion to ``parent_weights``, e.g. their
+    current errors); a pair is crossed with ``crossover_rate`` (else the child copies the first
+    parent), and a child is mutated by :func:`step_mutation` with ``mutation_rate``. A child that
+    is a parent, in ``exclude`` or a repeat of another child is rejected; rejected children are
+    mutated again (a random walk from where they stand, at most ``max_walk`` steps), so
+    that the search cannot stall in a region it has filled. Fewer than ``n`` come back only
+    when the walk runs out, which in practice means the grid is nearly full.
+
+    Returns ``(m, D)`` int64 points, ``m <= n``, in the order they were bred.
+
+    Example: around any model with ``predict`` (here a stand-in for a scikit-learn estimator),
+    breed queries from what is labelled, let the teacher label them and keep the critical one::
+
+        >>> import numpy as np
+        >>> from evobrains.active import generate_candidates, select_critical
+        >>> class Mean:                      # e.g. sklearn.neighbors.KNeighborsRegressor()
+        ...     def predict(self, X):
+        ...         return np.full((len(X), 1), 0.5)
+        >>> teacher = lambda P: (P.sum(axis=1, keepdims=True) / 18.0)  # the oracle
+        >>> labelled = np.array([[0, 0], [1, 0]])
+        >>> rng = np.random.default_rng(0)
+        >>> cand = generate_candidates(labelled, shape=(10, 10), n=6, rng=rng)
+        >>> cand.shape
+        (6, 2)
+        >>> X, Y = cand / 9.0, teacher(cand)  # the model's input code and the teacher's labels
+        >>> pick = select_critical(Mean(), X, Y, k=2)  # rows of the two largest errors
+        >>> new_X, new_Y = X[pick], Y[pick]  # ...to add to the estimator's training set
+        >>> len(pick)
+        2
+    """
+    parents = np.asarray(parents, dtype=np.int64)
+    shape = tuple(int(s) for s in shape)
+    d = len(shape)
+    if parents.ndim != 2 or parents.shape[1] != d or parents.shape[0] == 0:
+        raise ValueError(f"parents: got shape {parents.shape}; allowed: (P >= 1, {d})")
+    if crossover not in CROSSOVERS:
+        raise ValueError(f"crossover: got {crossover!r}; allowed: one of {', '.join(CROSSOVERS)}")
+    if n <= 0:
+        return np.empty((0, d), dtype=np.int64)
+    taken = set(ravel(parents, shape).tolist())
+    if exclude is not None and len(exclude):
+        taken.update(ravel(exclude, shape).tolist())
+    p = None
+    if parent_weights is not None:
+        w = np.asarray(parent_weights, dtype=np.float64).reshape(-1)
+        if w.shape[0] != parents.shape[0] or not np.all(np.isfinite(w)) or np.any(w < 0):
+            raise ValueError("parent_weights: got invalid values; allowed: (P,) finite and >= 0")
+        p = w / w.sum() if w.sum() > 0 else None
+
+    # Breed all n at once (batch first), then walk the rejected ones until they are new.
+    i = rng.choice(parents.shape[0], size=n, p=p)
+    j = rng.choice(parents.shape[0], size=n, p=p)
+    children = CROSSOVERS[crossover](parents[i], parents[j], rng)
+    children = np.where((rng.random(n) < crossover_rate)[:, None], children, parents[i])
+    children = step_mutation(children, shape, rng, rows=rng.random(n) < mutation_rate)
+
+    out: list[np.ndarray] = []
+    pending = children
+    for _ in range(max_walk + 1):
+        ids = ravel(pending, shape)
+        keep = np.zeros(len(ids), dtype=bool)
+        for r, t in enumerate(ids.tolist()):
+            if t not in taken:
+                taken.add(t)
+                keep[r] = True
+        out.extend(pending[keep])
+        pending = pending[~keep]
+        if len(pending) == 0:
+            break
+        pending = step_mutation(pending, shape, rng)
+    if not out:
+        return np.empty((0, d), dtype=np.int64)
+    return np.stack(out).astype(np.int64)

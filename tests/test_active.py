@@ -1,0 +1,241 @@
+import doctest
+
+import numpy as np
+import pytest
+
+import evobrains.active.generate as generate_mod
+from evobrains.active import (
+    METHODS,
+    ActiveParams,
+    example_errors,
+    generate_candidates,
+    one_point_crossover,
+    run_method,
+    select_critical,
+    select_random,
+    step_mutation,
+    uniform_crossover,
+)
+from evobrains.active.analysis import (
+    distinct_levels,
+    examples_to_reach,
+    first_arrival_map,
+    jump_summary,
+    nearest_previous,
+    xy_coverage,
+)
+from evobrains.active.generate import ravel
+from evobrains.params import ConfigError
+from evobrains.worlds.arm import Arm
+
+SHAPE = (10, 10, 10)
+
+
+# -- example creation --------------------------------------------------------------------------
+def test_crossover_cuts_only_at_coordinate_boundaries():
+    rng = np.random.default_rng(0)
+    a = np.zeros((200, 3), dtype=np.int64)
+    b = np.full((200, 3), 9, dtype=np.int64)
+    kids = one_point_crossover(a, b, rng)
+    patterns = {tuple(k) for k in (kids == 9).astype(int)}
+    assert patterns == {(0, 1, 1), (0, 0, 1)}  # a's prefix, b's suffix, cut at 1 or 2
+    uni = uniform_crossover(a, b, rng)
+    assert np.all((uni == 0) | (uni == 9)) and len({tuple(k) for k in uni}) == 8
+
+
+def test_step_mutation_moves_one_coordinate_by_one_cell_inside_the_grid():
+    rng = np.random.default_rng(1)
+    pts = rng.integers(0, 10, size=(500, 3))
+    pts[:50] = 0
+    pts[50:100] = 9
+    moved = step_mutation(pts, SHAPE, rng)
+    diff = np.abs(moved - pts)
+    assert np.all(diff.sum(axis=1) == 1)
+    assert moved.min() >= 0 and moved.max() <= 9
+    rows = np.zeros(500, dtype=bool)
+    rows[:10] = True
+    part = step_mutation(pts, SHAPE, rng, rows=rows)
+    assert np.array_equal(part[10:], pts[10:]) and np.all(np.abs(part[:10] - pts[:10]).sum(1) == 1)
+
+
+def test_candidates_are_new_distinct_and_on_the_grid():
+    rng = np.random.default_rng(2)
+    parents = rng.integers(0, 10, size=(30, 3))
+    exclude = rng.integers(0, 10, size=(40, 3))
+    cand = generate_candidates(parents, shape=SHAPE, n=50, rng=rng, exclude=exclude)
+    ids = ravel(cand, SHAPE)
+    assert cand.shape == (50, 3) and cand.dtype == np.int64
+    assert len(np.unique(ids)) == 50
+    assert not np.isin(ids, ravel(parents, SHAPE)).any()
+    assert not np.isin(ids, ravel(exclude, SHAPE)).any()
+    assert cand.min() >= 0 and cand.max() <= 9
+
+
+def test_candidates_from_one_parent_start_next_to_it():
+    cand = generate_candidates(
+        np.array([[0, 0, 0]]), shape=SHAPE, n=3, rng=np.random.default_rng(0), mutation_rate=1.0
+    )
+    # Only the 3 face neighbours of a corner are one mutation away.
+    assert sorted(map(tuple, cand)) == [(0, 0, 1), (0, 1, 0), (1, 0, 0)]
+
+
+def test_candidates_are_deterministic_given_the_generator_and_fill_up():
+    p = np.array([[3, 3, 3], [4, 4, 4]])
+    a = generate_candidates(p, shape=SHAPE, n=20, rng=np.random.default_rng(7))
+    b = generate_candidates(p, shape=SHAPE, n=20, rng=np.random.default_rng(7))
+    c = generate_candidates(p, shape=SHAPE, n=20, rng=np.random.default_rng(8))
+    assert np.array_equal(a, b) and not np.array_equal(a, c)
+    assert len(a) == 20  # the walk finds new points even from two parents
+    # A nearly full grid: only one point is left, and it is found.
+    full = np.array([[i, j] for i in range(3) for j in range(3) if (i, j) != (2, 2)])
+    last = generate_candidates(full, shape=(3, 3), n=5, rng=np.random.default_rng(0))
+    assert last.tolist() == [[2, 2]]
+
+
+def test_parent_weights_steer_the_search():
+    parents = np.array([[0, 0, 0], [9, 9, 9]])
+    cand = generate_candidates(
+        parents,
+        shape=SHAPE,
+        n=10,
+        rng=np.random.default_rng(3),
+        crossover_rate=0.0,
+        mutation_rate=1.0,
+        parent_weights=np.array([0.0, 1.0]),
+    )
+    assert np.all(cand.min(axis=1) >= 7)  # all bred from (9, 9, 9)
+    with pytest.raises(ValueError, match="parent_weights"):
+        generate_candidates(
+            parents,
+            shape=SHAPE,
+            n=2,
+            rng=np.random.default_rng(0),
+            parent_weights=np.array([-1.0, 1.0]),
+        )
+    with pytest.raises(ValueError, match="parents: got shape"):
+        generate_candidates(np.zeros((0, 3), int), shape=SHAPE, n=2, rng=np.random.default_rng(0))
+
+
+# -- selection, around any model with predict --------------------------------------------------
+class FakeEstimator:
+    """Duck-typed like a fitted scikit-learn regressor: only ``predict``, 1-D output."""
+
+    def __init__(self, coef):
+        self.coef = np.asarray(coef, dtype=float)
+
+    def predict(self, X):
+        return np.asarray(X) @ self.coef
+
+
+def test_select_critical_works_around_a_fake_estimator():
+    rng = np.random.default_rng(4)
+    labelled = rng.integers(0, 10, size=(5, 2))
+    cand = generate_candidates(labelled, shape=(10, 10), n=12, rng=rng)
+    X = cand / 9.0
+    y = X[:, 0] ** 2 + X[:, 1]  # the teacher
+    est = FakeEstimator([1.0, 1.0])
+    pick = select_critical(est, X, y, k=3)
+    err = (est.predict(X) - y) ** 2
+    assert np.array_equal(np.sort(err[pick]), np.sort(err)[-3:])
+    assert err[pick[0]] == err.max()
+    assert np.allclose(example_errors(est, X, y), err)
+    assert len(select_critical(est, X, y, k=100)) == 12
+
+
+def test_selection_kinds_and_random():
+    class Const:
+        def predict(self, X):
+            return np.full((len(X), 3), 0.6)
+
+    Y = np.array([[1, 1, 1], [0, 0, 0], [1, 0, 1]], dtype=float)
+    assert example_errors(Const(), np.zeros((3, 1)), Y, kind="bits").tolist() == [0, 3, 1]
+    assert select_critical(Const(), np.zeros((3, 1)), Y, 1, kind="bits").tolist() == [1]
+    r = select_random(10, 4, np.random.default_rng(0))
+    assert len(set(r.tolist())) == 4 and r.max() < 10
+    with pytest.raises(ValueError, match="kind"):
+        example_errors(Const(), np.zeros((3, 1)), Y, kind="abs")
+
+
+def test_generate_docstring_example_runs():
+    res = doctest.testmod(generate_mod, verbose=False)
+    assert res.attempted > 0 and res.failed == 0
+
+
+# -- the loop's bookkeeping --------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def small_runs():
+    p = ActiveParams(budget=23, batch=4, max_epochs=20, candidates=10, given=3)
+    arm = Arm()
+    return p, {m: run_method(m, 11, arm=arm, params=p) for m in METHODS}
+
+
+def test_loop_counts_examples_and_queries(small_runs):
+    p, runs = small_runs
+    for m, r in runs.items():
+        ids = r.example_ids()
+        assert len(ids) == p.budget, m
+        assert len(np.unique(ids)) == len(ids), m  # no duplicates
+        asked = set(r.query_order)
+        assert set(ids.tolist()) <= asked and r.queries == len(asked), m
+        n = [x["examples"] for x in r.rounds]
+        assert n[0] == 1 and n[-1] == p.budget and np.all(np.diff(n) > 0), m
+        q = [x["queries"] for x in r.rounds]
+        assert np.all(np.diff(q) >= 0) and np.all(np.array(q) >= np.array(n)), m
+    assert runs["passive"].queries == runs["generate"].queries == p.budget
+    assert runs["active"].queries > p.budget  # every GA candidate was labelled
+    assert runs["pool"].queries == 1000
+
+
+def test_loop_takes_given_examples_first_and_shares_them(small_runs):
+    p, runs = small_runs
+    first = {m: r.example_ids()[: p.given].tolist() for m, r in runs.items()}
+    assert len({tuple(v) for v in first.values()}) == 1
+    for m, r in runs.items():
+        src = [e["source"] for e in r.examples]
+        assert src[: p.given] == ["given"] * p.given and "given" not in src[p.given :], m
+        assert (r.examples[0]["ix"], r.examples[0]["iy"], r.examples[0]["iz"]) == (0, 0, 0)
+    # Same initial network for every method: identical first round.
+    r0 = {m: r.rounds[0]["hand_error_mm"] for m, r in runs.items()}
+    assert len(set(r0.values())) == 1
+
+
+def test_loop_acceptance_and_epoch_cap(small_runs):
+    p, runs = small_runs
+    for r in runs.values():
+        for x in r.rounds:
+            assert bool(x["accepted"]) == (x["train_max_error"] < p.tolerance)
+            assert x["round_epochs"] <= p.max_epochs
+            assert x["accepted"] or x["round_epochs"] == p.max_epochs
+    assert runs["active"].rounds[0]["accepted"] == 1  # one example is learnt at once
+
+
+def test_loop_is_deterministic_and_checks_its_input():
+    p = ActiveParams(budget=12, batch=3, max_epochs=10)
+    a = run_method("active", 3, params=p)
+    b = run_method("active", 3, params=p)
+    assert a.example_ids().tolist() == b.example_ids().tolist()
+    assert a.rounds == b.rounds
+    with pytest.raises(ValueError, match="method: got 'smart'"):
+        run_method("smart", 0, params=p)
+    with pytest.raises(ConfigError, match="given: got 5; allowed: at most budget"):
+        ActiveParams(budget=4, given=5)
+    with pytest.raises(ValueError, match=r"grid indices: got \(0, 0, 12\)"):
+        run_method("passive", 0, params=ActiveParams(budget=3, start=(0, 0, 12)))
+
+
+# -- measures ----------------------------------------------------------------------------------
+def test_analysis_measures_by_hand():
+    cells = np.array([[0, 0, 0], [0, 1, 0], [0, 1, 5], [5, 5, 5], [0, 0, 1]])
+    amap = first_arrival_map(cells, 10)
+    assert amap[0, 0] == 0 and amap[0, 1] == 1 and amap[5, 5] == 3 and (amap >= 0).sum() == 3
+    assert xy_coverage(cells, 10) == 0.03 and xy_coverage(cells, 10, n=2) == 0.02
+    eu, ch = nearest_previous(cells)
+    assert ch.tolist() == [0, 1, 5, 5, 1]
+    assert np.allclose(eu, [0, 1, 5, np.sqrt(25 + 16), 1])
+    js = jump_summary(cells, first=2, jump_cells=2)
+    assert js["jumps"] == 2 and js["first_jump_at"] == 2 and js["jumps_after_first"] == 1
+    assert np.isclose(js["start_distance_first"], (1 + np.sqrt(26)) / 2)
+    n = np.arange(1, 6)
+    assert examples_to_reach(n, np.array([5, 4, 3, 2, 1.0]), 3.0, never=99) == 3
+    assert examples_to_reach(n, np.array([5, 4, 3, 2, 1.0]), 0.5, never=99) == 99
+    assert distinct_levels(np.array([[1, 2], [1, 3], [1, 3]])) == 1.5

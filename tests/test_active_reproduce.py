@@ -1,0 +1,60 @@
+import json
+
+import pytest
+
+from evobrains.experiments import zhang_arm
+from evobrains.experiments.claims import read_claims
+from evobrains.experiments.reproduce import reproduce
+
+
+@pytest.fixture
+def tiny(monkeypatch):
+    real = zhang_arm.settings
+
+    def small(quick):
+        cfg = real(quick)
+        cfg["active"].update(budget=16, batch=4, max_epochs=15, candidates=8)
+        return cfg
+
+    monkeypatch.setattr(zhang_arm, "settings", small)
+
+
+def test_reproduce_writes_figures_claims_and_report(tmp_path, tiny):
+    out = tmp_path / "arm"
+    claims = reproduce("zhang-arm", out, seeds=2, quick=True, progress=False)
+    ids = [c.id for c in claims]
+    assert ids == ["fewer-examples", "xy-coverage", "local-then-jumps", "early-angle-variety"]
+    data = json.loads((out / "claims.json").read_text())
+    assert [d["id"] for d in data] == ids
+    assert all({"id", "claim", "measured", "passed"} <= set(d) for d in data)
+    for name in ("generalisation", "exploration", "config_space", "locality"):
+        for ext in ("png", "svg"):
+            assert (out / "figures" / f"{name}.{ext}").stat().st_size > 1000
+    html = (out / "report.html").read_text()
+    assert html.count("data:image/png;base64") == 4 and "Claims" in html
+    meta = json.loads((out / "reproduce.json").read_text())
+    assert meta["paper"] == "zhang-arm" and meta["seeds"] == [0, 1]
+    for m in zhang_arm.RUN_METHODS:
+        for s in (0, 1):
+            run = out / "runs" / f"{m}-seed{s}"
+            assert (run / "rounds.csv").read_text().startswith("round,examples,queries,")
+            assert len((run / "examples.csv").read_text().splitlines()) == 17
+    rows = json.loads((out / "results.json").read_text())
+    assert {(r["method"], r["seed"]) for r in rows} == {
+        (m, s) for m in zhang_arm.RUN_METHODS for s in (0, 1)
+    }
+    cov = data[1]["measured"]
+    assert cov["examples"] == 16 and len(cov["active_training_coverage"]) == 2
+
+    # The report rebuilds from the saved runs alone, with the same claims.
+    (out / "report.html").unlink()
+    assert zhang_arm.build_report(out) == out / "report.html"
+    again = read_claims(out / "claims.json")
+    assert [(c.id, c.passed) for c in again] == [(c.id, c.passed) for c in claims]
+
+
+def test_reproduce_refuses_other_backends(tmp_path):
+    from evobrains.params import ConfigError
+
+    with pytest.raises(ConfigError, match="--backend: got 'ray'"):
+        zhang_arm.reproduce(tmp_path, seeds=1, seed_base=0, quick=True, backend="ray")

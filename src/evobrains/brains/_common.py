@@ -1,0 +1,163 @@
+"""What the three Capi & Doya brains share: params, the packed form and the compiled step.
+
+FFNN, GRNN (Elman) and LRNN are one network with parts switched off (Capi & Doya 2005,
+sec. 2.1, eq. 1-3; all units sigmoid, no biases)::
+
+    m_t = [sigmoid(W_im' x_t + W_mm' m_{t-1}) >= thresh]     (LRNN: binary memory units)
+    h_t = sigmoid(W_ih' x_t + W_ch' h_{t-1} + W_mh' m_t)      (Elman: context = h_{t-1})
+    y_t = sigmoid(W_ho' h_t)
+
+Matrices are stored (from, to), so ``x_i = sum_j w_ji y_j`` reads ``w[j, i]`` (eq. 2).
+Each brain decodes its genome into this common *packed* row: every matrix padded to the
+maxima of hidden and memory units, with zeros for the connections its phenotype lacks. So
+one compiled kernel serves every brain, and a padded zero adds an exact 0.0 to a sum, which
+keeps the padded kernel bit-identical to a reference that loops over the used units only.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from ..params import Interval, Options, Params, param
+from ..worlds import _fastmath as fm
+
+__all__ = ["BrainParams", "Packing", "block_step", "unit_mask", "WEIGHT_RANGE"]
+
+WEIGHT_RANGE = 10.0  # sec. 2.2: input weights in [-10, 10], self [0, 10], lateral [-10, 0]
+BRAIN_NAMES = ("ffnn", "elman", "lrnn")
+
+
+@dataclass(frozen=True)
+class BrainParams(Params):
+    """The ``[brain]`` table."""
+
+    name: str = param("lrnn", Options(BRAIN_NAMES), "ffnn, elman (GRNN) or lrnn")
+    max_hidden: int = param(5, Interval(int, 1, 16), "most hidden units (paper: 5), units")
+    max_memory: int = param(5, Interval(int, 1, 16), "lrnn: most memory units (paper: 5)")
+
+
+# The packed row: (name, shape) in order; sizes use n_in, n_out, H (max hidden), M (max memory)
+_PACKED = ("w_ih", "w_ch", "w_mh", "w_ho", "w_im", "w_mm", "thresh", "h0", "m0")
+
+
+@dataclass(frozen=True)
+class Packing:
+    """Offsets of the padded matrices in a packed row of ``size`` float64."""
+
+    n_in: int
+    n_out: int
+    H: int
+    M: int
+
+    def shapes(self) -> dict[str, tuple[int, ...]]:
+        i, o, H, M = self.n_in, self.n_out, self.H, self.M
+        return {
+            "w_ih": (i, H), "w_ch": (H, H), "w_mh": (M, H), "w_ho": (H, o),
+            "w_im": (i, M), "w_mm": (M, M), "thresh": (M,), "h0": (H,), "m0": (M,),
+        }  # fmt: skip
+
+    @property
+    def offsets(self) -> np.ndarray:
+        """int64 start of each block, in the order of ``_PACKED``, then the total size."""
+        sizes = [int(np.prod(s)) for s in self.shapes().values()]
+        return np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
+
+    @property
+    def size(self) -> int:
+        return int(self.offsets[-1])
+
+    def pack(self, parts: dict[str, np.ndarray], n: int) -> np.ndarray:
+        """(n, size) rows from (n, *shape) blocks; missing blocks are zeros, except
+        ``thresh``, whose default 2.0 keeps an absent memory unit always off."""
+        out = np.zeros((n, self.size))
+        off = self.offsets
+        for k, name in enumerate(self.shapes()):
+            if name in parts:
+                out[:, off[k] : off[k + 1]] = np.asarray(parts[name]).reshape(n, -1)
+            elif name == "thresh":
+                out[:, off[k] : off[k + 1]] = 2.0
+        return out
+
+    def unpack(self, row: np.ndarray) -> dict[str, np.ndarray]:
+        off = self.offsets
+        return {
+            name: row[off[k] : off[k + 1]].reshape(shape)
+            for k, (name, shape) in enumerate(self.shapes().items())
+        }
+
+
+def unit_mask(count: np.ndarray, maximum: int) -> np.ndarray:
+    """(N, maximum) bool: unit k is used when k < count."""
+    return np.arange(maximum)[None, :] < np.asarray(count).reshape(-1, 1)
+
+
+# -- the compiled step, vectorised across a block of agents ------------------------------
+# W is (P, B): packed rows transposed, so each weight is a contiguous vector over agents.
+
+
+@njit(cache=True, error_model="numpy")
+def _matvec_add(W: np.ndarray, start: int, n_from: int, n_to: int, k: int,
+                src: np.ndarray, acc: np.ndarray) -> None:  # fmt: skip
+    """acc += sum_j W[start + j * n_to + k] * src[j] (j in order, for every agent)."""
+    B = acc.shape[0]
+    for j in range(n_from):
+        w = W[start + j * n_to + k]
+        s = src[j]
+        for a in range(B):
+            acc[a] += w[a] * s[a]
+
+
+@njit(cache=True, error_model="numpy")
+def block_step(
+    W: np.ndarray,
+    off: np.ndarray,
+    dims: tuple[int, int, int, int],
+    use_ctx: bool,
+    use_mem: bool,
+    x: np.ndarray,
+    h: np.ndarray,
+    m: np.ndarray,
+    y: np.ndarray,
+    work: np.ndarray,
+) -> None:
+    """One network step for B agents: reads inputs ``x`` (n_in, B), updates the hidden
+    state ``h`` (H, B) (it is also the Elman context) and memory ``m`` (M, B) in place, and
+    writes outputs ``y`` (n_out, B). ``work`` is (H + M + 1, B) scratch."""
+    n_in, n_out, H, M = dims
+    B = x.shape[1]
+    acc = work[H + M]
+    if use_mem:  # memory first: the hidden layer reads this step's memory (fidelity.md)
+        for i in range(M):
+            for a in range(B):
+                acc[a] = 0.0
+            _matvec_add(W, off[4], n_in, M, i, x, acc)
+            _matvec_add(W, off[5], M, M, i, m, acc)
+            thr = W[off[6] + i]
+            new = work[H + i]
+            for a in range(B):
+                new[a] = 1.0 if fm.sigmoid(acc[a]) >= thr[a] else 0.0
+        for i in range(M):
+            m[i, :] = work[H + i]
+    for k in range(H):
+        for a in range(B):
+            acc[a] = 0.0
+        _matvec_add(W, off[0], n_in, H, k, x, acc)
+        if use_ctx:
+            _matvec_add(W, off[1], H, H, k, h, acc)
+        if use_mem:
+            _matvec_add(W, off[2], M, H, k, m, acc)
+        new = work[k]
+        for a in range(B):
+            new[a] = fm.sigmoid(acc[a])
+    for k in range(H):
+        h[k, :] = work[k]
+    for o in range(n_out):
+        for a in range(B):
+            acc[a] = 0.0
+        _matvec_add(W, off[3], H, n_out, o, h, acc)
+        out = y[o]
+        for a in range(B):
+            out[a] = fm.sigmoid(acc[a])

@@ -1,0 +1,76 @@
+"""FFNN: one sigmoid hidden layer (Capi & Doya 2005, sec. 2.1, Fig. 1a; genome Fig. 2a).
+
+Genome (46 genes for 7 inputs, 2 outputs, at most 5 hidden units)::
+
+    w_ih      n_in x H   input -> hidden weights, [-10, 10]        (genes 0-34)
+    w_ho      H x n_out  hidden -> output weights, [-10, 10]       (genes 35-44)
+    n_hidden  1          structural: ceil -> 1..H hidden units     (gene 45)
+
+Genes of hidden units beyond ``n_hidden`` are ignored by the phenotype and inactive for
+functional mutation (sec. 2.2).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ..genome import GenomeLayout, Segment, concat_masks
+from ._common import WEIGHT_RANGE, Packing, block_step, unit_mask
+
+__all__ = ["layout", "decode", "pack", "step", "USES_CONTEXT", "USES_MEMORY"]
+
+USES_CONTEXT = False
+USES_MEMORY = False
+step = block_step  # the compiled step the kernels run, with use_ctx/use_mem off
+
+
+def layout(n_inputs: int = 7, n_outputs: int = 2, *, max_hidden: int = 5,
+           max_memory: int = 5) -> GenomeLayout:  # fmt: skip
+    H, W = max_hidden, WEIGHT_RANGE
+    segs = (
+        Segment("w_ih", (n_inputs, H), -W, W, help="input -> hidden weights"),
+        Segment("w_ho", (H, n_outputs), -W, W, help="hidden -> output weights"),
+        Segment("n_hidden", (1,), 0.0, float(H), int_range=(1, H), help="hidden units"),
+    )
+    return GenomeLayout(segs, active=_active, name="ffnn")
+
+
+def _active(lay: GenomeLayout, g: np.ndarray) -> np.ndarray:
+    n = g.shape[0]
+    H = lay.segment("n_hidden").int_range[1]
+    hid = unit_mask(lay.decode_int(g, "n_hidden")[:, 0], H)  # (N, H)
+    n_in = lay.segment("w_ih").shape[0]
+    n_out = lay.segment("w_ho").shape[1]
+    return concat_masks([
+        np.repeat(hid[:, None, :], n_in, axis=1).reshape(n, -1),
+        np.repeat(hid[:, :, None], n_out, axis=2).reshape(n, -1),
+        np.ones((n, 1), dtype=bool),
+    ])  # fmt: skip
+
+
+def decode(genome: np.ndarray, lay: GenomeLayout) -> dict[str, Any]:
+    """The phenotype: unit counts and weight matrices of the used units, (from, to)."""
+    g = np.asarray(genome, dtype=np.float64).reshape(1, -1)
+    nh = int(lay.decode_int(g, "n_hidden")[0, 0])
+    return {
+        "brain": "ffnn",
+        "n_hidden": nh,
+        "n_memory": 0,
+        "w_ih": lay.get(g, "w_ih")[0][:, :nh].copy(),
+        "w_ho": lay.get(g, "w_ho")[0][:nh, :].copy(),
+    }
+
+
+def pack(genomes: np.ndarray, lay: GenomeLayout, packing: Packing) -> np.ndarray:
+    """(N, packing.size) padded rows for the compiled kernel; unused units are zeros."""
+    g = np.atleast_2d(genomes)
+    hid = unit_mask(lay.decode_int(g, "n_hidden")[:, 0], packing.H).astype(np.float64)
+    return packing.pack(
+        {
+            "w_ih": lay.get(g, "w_ih") * hid[:, None, :],
+            "w_ho": lay.get(g, "w_ho") * hid[:, :, None],
+        },
+        g.shape[0],
+    )

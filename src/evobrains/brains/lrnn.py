@@ -1,0 +1,140 @@
+"""LRNN: a hidden layer plus binary memory units with self-excitation and lateral
+inhibition (Capi & Doya 2005, sec. 2.1, Fig. 1c, eq. 3; genome Fig. 2c).
+
+Genome (147 genes for 7 inputs, 2 outputs, at most 5 hidden and 5 memory units)::
+
+    w_ih         n_in x H   input -> hidden, [-10, 10]                   (genes 0-34)
+    w_ho         H x n_out  hidden -> output, [-10, 10]                  (35-44)
+    w_im         n_in x M   input -> memory, [-10, 10]                   (45-79)
+    mem_self     M          memory i -> i (self-excitation), [0, 10]     (80-84)
+    mem_lateral  M(M-1)     memory j -> i, j != i (lateral inhibition),  (85-104)
+                            [-10, 0], row-major over (j, i) skipping j == i
+    w_mh         M x H      memory -> hidden, [-10, 10]                  (105-129)
+    thresh       M          memory thresholds, [0, 1] (eq. 3)            (130-134)
+    m0           M          initial memory states, [0, 1], >= 0.5 -> 1   (135-139)
+    connect      M          >= 0.5: unit i has self and lateral links    (140-144)
+    n_hidden     1          structural: ceil -> 1..H                     (145)
+    n_memory     1          structural: ceil -> 1..M                     (146)
+
+The paper's "25 memory-to-output" weights cannot be 25 with 2 outputs; 25 = 5 x 5 fits
+memory -> hidden, so memory feeds the hidden layer (shared/notes/fidelity.md). A lateral
+link j -> i exists when both units are connected ("one unit was not interconnected",
+sec. 4.2). Memory updates before the hidden layer, which reads the new memory.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ..genome import GenomeLayout, Segment, concat_masks
+from ._common import WEIGHT_RANGE, Packing, block_step, unit_mask
+
+__all__ = ["layout", "decode", "pack", "step", "USES_CONTEXT", "USES_MEMORY", "lateral_pairs"]
+
+USES_CONTEXT = False
+USES_MEMORY = True
+step = block_step
+
+
+def lateral_pairs(M: int) -> np.ndarray:
+    """(M(M-1), 2) (from j, to i) of the ``mem_lateral`` genes, in gene order."""
+    return np.array([(j, i) for j in range(M) for i in range(M) if i != j], dtype=np.int64)
+
+
+def layout(n_inputs: int = 7, n_outputs: int = 2, *, max_hidden: int = 5,
+           max_memory: int = 5) -> GenomeLayout:  # fmt: skip
+    H, M, W = max_hidden, max_memory, WEIGHT_RANGE
+    segs = (
+        Segment("w_ih", (n_inputs, H), -W, W, help="input -> hidden weights"),
+        Segment("w_ho", (H, n_outputs), -W, W, help="hidden -> output weights"),
+        Segment("w_im", (n_inputs, M), -W, W, help="input -> memory weights"),
+        Segment("mem_self", (M,), 0.0, W, help="memory self-excitation weights"),
+        Segment("mem_lateral", (M * (M - 1),), -W, 0.0, help="lateral inhibition j -> i"),
+        Segment("w_mh", (M, H), -W, W, help="memory -> hidden weights"),
+        Segment("thresh", (M,), 0.0, 1.0, help="memory thresholds (eq. 3)"),
+        Segment("m0", (M,), 0.0, 1.0, help="initial memory states (>= 0.5 -> 1)"),
+        Segment("connect", (M,), 0.0, 1.0, help=">= 0.5: self and lateral connections"),
+        Segment("n_hidden", (1,), 0.0, float(H), int_range=(1, H), help="hidden units"),
+        Segment("n_memory", (1,), 0.0, float(M), int_range=(1, M), help="memory units"),
+    )
+    return GenomeLayout(segs, active=_active, name="lrnn")
+
+
+def _units(lay: GenomeLayout, g: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(N, H) used hidden, (N, M) used memory, (N, M) used and connected memory."""
+    H = lay.segment("n_hidden").int_range[1]
+    M = lay.segment("n_memory").int_range[1]
+    hid = unit_mask(lay.decode_int(g, "n_hidden")[:, 0], H)
+    mem = unit_mask(lay.decode_int(g, "n_memory")[:, 0], M)
+    con = mem & (lay.get(g, "connect") >= 0.5)
+    return hid, mem, con
+
+
+def _active(lay: GenomeLayout, g: np.ndarray) -> np.ndarray:
+    n = g.shape[0]
+    hid, mem, con = _units(lay, g)
+    M = mem.shape[1]
+    n_in = lay.segment("w_ih").shape[0]
+    n_out = lay.segment("w_ho").shape[1]
+    pairs = lateral_pairs(M)
+    return concat_masks([
+        np.repeat(hid[:, None, :], n_in, axis=1).reshape(n, -1),
+        np.repeat(hid[:, :, None], n_out, axis=2).reshape(n, -1),
+        np.repeat(mem[:, None, :], n_in, axis=1).reshape(n, -1),
+        con,
+        con[:, pairs[:, 0]] & con[:, pairs[:, 1]],
+        (mem[:, :, None] & hid[:, None, :]).reshape(n, -1),
+        mem, mem, mem,
+        np.ones((n, 2), dtype=bool),
+    ])  # fmt: skip
+
+
+def _w_mm(lay: GenomeLayout, g: np.ndarray, con: np.ndarray) -> np.ndarray:
+    """(N, M, M) memory -> memory weights (from, to), zero where a link is absent."""
+    n, M = con.shape
+    w = np.zeros((n, M, M))
+    idx = np.arange(M)
+    w[:, idx, idx] = lay.get(g, "mem_self") * con
+    pairs = lateral_pairs(M)
+    link = con[:, pairs[:, 0]] & con[:, pairs[:, 1]]
+    w[:, pairs[:, 0], pairs[:, 1]] = lay.get(g, "mem_lateral") * link
+    return w
+
+
+def decode(genome: np.ndarray, lay: GenomeLayout) -> dict[str, Any]:
+    g = np.asarray(genome, dtype=np.float64).reshape(1, -1)
+    hid, mem, con = _units(lay, g)
+    nh, nm = int(hid[0].sum()), int(mem[0].sum())
+    return {
+        "brain": "lrnn",
+        "n_hidden": nh,
+        "n_memory": nm,
+        "connected": con[0, :nm].copy(),
+        "w_ih": lay.get(g, "w_ih")[0][:, :nh].copy(),
+        "w_ho": lay.get(g, "w_ho")[0][:nh, :].copy(),
+        "w_im": lay.get(g, "w_im")[0][:, :nm].copy(),
+        "w_mm": _w_mm(lay, g, con)[0][:nm, :nm].copy(),
+        "w_mh": lay.get(g, "w_mh")[0][:nm, :nh].copy(),
+        "thresh": lay.get(g, "thresh")[0][:nm].copy(),
+        "m0": (lay.get(g, "m0")[0][:nm] >= 0.5).astype(np.float64),
+    }
+
+
+def pack(genomes: np.ndarray, lay: GenomeLayout, packing: Packing) -> np.ndarray:
+    g = np.atleast_2d(genomes)
+    hid, mem, con = _units(lay, g)
+    h, m = hid.astype(np.float64), mem.astype(np.float64)
+    return packing.pack(
+        {
+            "w_ih": lay.get(g, "w_ih") * h[:, None, :],
+            "w_ho": lay.get(g, "w_ho") * h[:, :, None],
+            "w_im": lay.get(g, "w_im") * m[:, None, :],
+            "w_mm": _w_mm(lay, g, con),
+            "w_mh": lay.get(g, "w_mh") * m[:, :, None] * h[:, None, :],
+            "thresh": np.where(mem, lay.get(g, "thresh"), 2.0),
+            "m0": ((lay.get(g, "m0") >= 0.5) & mem).astype(np.float64),
+        },
+        g.shape[0],
+    )

@@ -1,0 +1,298 @@
+"""The Cyber Rodent food-nest-water-nest foraging world (Capi & Doya 2005, sec. 2-3, 5).
+
+Every reading of the paper made here is listed in docs/fidelity_foraging.md.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..brains import BRAINS, BrainParams, Packing
+from ..genome import check_genomes
+from ..params import Boolean, ConfigError, Interval, Options, Params, param
+from ..seeding import world_seed
+from . import foraging_ref
+from .foraging_kernel import FOOD, NEST, POLICIES, WATER, WorldConsts, rollout
+
+__all__ = ["ForagingParams", "ForagingProblem", "place_landmarks", "LANDMARKS", "COLOURS"]
+
+LANDMARKS = ("food", "water", "nest")  # ids 0, 1, 2
+COLOURS = {"food": (1.0, 0.0, 0.0), "water": (0.0, 0.0, 1.0), "nest": (0.0, 1.0, 0.0)}
+
+_pos = Interval(float, 0, None, closed="neither")
+_nonneg = Interval(float, 0, None)
+
+
+@dataclass(frozen=True)
+class ForagingParams(Params):
+    """The ``[world]`` table; defaults are the paper's reading (shared/notes/fidelity.md)."""
+
+    arena_size: float = param(5.0, _pos, "side of the square arena, m")
+    landmark_size: float = param(0.05, _pos, "side of each square landmark, m (drawn only)")
+    reach_radius: float = param(0.15, _pos, "a visit: robot centre within this of a landmark, m")
+    min_distance: float = param(1.8, _nonneg, "least distance between two landmarks, m")
+    max_distance: float = param(2.3, _pos, "greatest distance between two landmarks, m")
+    view_angle: float = param(
+        90.0, Interval(float, 0, 180, closed="right"), "field of view, deg (centred ahead)"
+    )
+    angle_noise: float = param(0.05, _nonneg, "sd of Gaussian noise on the angle input, [0,1]")
+    tactile_units: int = param(3, Options((3, 2)), "3: food, water, nest; 2: food, water")
+    nest_reward: bool = param(True, Boolean(), "nest visits rewarded +1/-1 (false: 0)")
+    sequence_start: str = param(
+        "food", Options(("food", "nest")), "first goal of the F-N-W-N cycle"
+    )
+    environment: str = param(
+        "fixed", Options(("fixed", "changing")), "changing: food/water move at T/3, back at 2T/3"
+    )
+    change: str = param(
+        "swap", Options(("swap", "relocate")), "changing: swap food and water, or new positions"
+    )
+    lifetime: float = param(100.0, _pos, "episode length, s (2000 steps of 50 ms)")
+    control_period: float = param(0.05, _pos, "controller period, s (hardware: 0.09)")
+    physics_dt: float = param(0.01, _pos, "physics step, s; divides control_period")
+    max_speed: float = param(0.5, _pos, "forward speed with both outputs at 1, m/s")
+    track_width: float = param(0.1, _pos, "distance between the wheels, m")
+    layout_index: int = param(0, Interval(int, 0, None), "which of the run's fixed layouts")
+
+    @property
+    def steps(self) -> int:
+        return int(round(self.lifetime / self.control_period))
+
+    @property
+    def substeps(self) -> int:
+        return int(round(self.control_period / self.physics_dt))
+
+    def _check_fields(self) -> None:
+        if self.max_distance < self.min_distance:
+            self._fail("max_distance", self.max_distance, f">= min_distance ({self.min_distance})")
+        room = self.arena_size - self.landmark_size
+        if self.min_distance > room:
+            self._fail(
+                "min_distance",
+                self.min_distance,
+                f"<= arena_size - landmark_size ({room:g} m): room for the placement rule",
+            )
+        if 2 * self.reach_radius >= self.min_distance:
+            self._fail("reach_radius", self.reach_radius, "< min_distance / 2 (disjoint landmarks)")
+        ratio = self.control_period / self.physics_dt
+        if ratio < 1 - 1e-9 or abs(ratio - round(ratio)) > 1e-6 * ratio:
+            self._fail(
+                "physics_dt",
+                self.physics_dt,
+                f"control_period ({self.control_period} s) / a whole number >= 1",
+            )
+        if self.steps < 1 or self.steps > 10_000_000:
+            self._fail("lifetime", self.lifetime, "1 to 1e7 control periods")
+
+
+def place_landmarks(p: ForagingParams, rng: np.random.Generator) -> np.ndarray:
+    """(3, 2) food, water, nest centres: uniform in the arena (each square inside it) with
+    every pairwise distance in [min_distance, max_distance] (sec. 3.1), by rejection."""
+    lo, hi = p.landmark_size / 2, p.arena_size - p.landmark_size / 2
+    for _ in range(100):
+        pts = rng.uniform(lo, hi, size=(10_000, 3, 2))
+        d = np.linalg.norm(pts[:, [0, 0, 1]] - pts[:, [1, 2, 2]], axis=2)
+        ok = np.all((d >= p.min_distance) & (d <= p.max_distance), axis=1)
+        if ok.any():
+            return pts[int(np.argmax(ok))]
+    raise ConfigError(
+        f"world.min_distance: got {p.min_distance}; allowed: a placement rule that random "
+        f"placement can meet in a {p.arena_size} m arena (none found in 1e6 tries)"
+    )
+
+
+def _relocate(p: ForagingParams, base: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """New food and water positions that keep the nest and the distance rule."""
+    for _ in range(100):
+        new = place_landmarks(p, rng)
+        new = new - new[NEST] + base[NEST]  # translate so the nest stays put
+        inside = np.all((new >= p.landmark_size / 2) & (new <= p.arena_size - p.landmark_size / 2))
+        if inside:
+            return new
+    raise ConfigError("world.change: got 'relocate'; allowed: an arena with room to relocate")
+
+
+class ForagingProblem:
+    """Cyber Rodent foraging: visit food, nest, water, nest, ... in order.
+
+    ## Description
+    A two-wheeled robot in a 5 m x 5 m arena with three 0.05 m square landmarks, food (red),
+    water (blue) and nest (green), placed at random with pairwise distances 1.8-2.3 m. It
+    must visit them in the cyclic order F, N, W, N (Capi & Doya 2005, sec. 3.1). The layout
+    is fixed for a whole run (drawn from ``seeding.world_seed(run_seed, layout_index)``).
+
+    ## Observations (7 inputs; 6 with ``tactile_units = 2``)
+    | index | name    | min | max | meaning                                                    |
+    |-------|---------|-----|-----|------------------------------------------------------------|
+    | 0     | angle   | 0   | 1   | nearest landmark in view: 0 = 45 deg right, 1 = 45 deg left;|
+    |       |         |     |     | + N(0, angle_noise), clipped; 0 when none is in view      |
+    | 1-3   | R, G, B | 0   | 1   | its colour (food R, nest G, water B); 0 when none in view  |
+    | 4     | T_food  | 0   | 1   | 1 while on the food reached in order                       |
+    | 5     | T_water | 0   | 1   | 1 while on the water reached in order                      |
+    | 6     | T_nest  | 0   | 1   | 1 while on the nest reached in order (3 tactile units only)|
+
+    ## Actions
+    Two sigmoid outputs (left, right) in [0, 1]: wheel speeds ``max_speed * y`` (eq. 4);
+    differential drive with ``track_width``; walls stop the robot (position clipped).
+
+    ## Rewards
+    Entering a landmark's ``reach_radius``: +1 if it is the next in the sequence (which
+    then advances), -1 otherwise (the sequence stays). With ``nest_reward = false`` nest
+    visits give 0 but still advance the sequence. Fitness = the sum over the episode.
+
+    ## Start
+    Uniform random position in the arena and heading in [0, 2 pi) from the episode seed;
+    the first goal is ``sequence_start``; starting inside a landmark is not a visit.
+
+    ## End
+    After ``lifetime`` s (2000 control steps of 50 ms); nothing ends an episode early.
+    With ``environment = "changing"`` food and water swap (or relocate) at step T/3 and
+    change back at 2T/3.
+
+    ## Arguments
+    ``ForagingProblem(world: ForagingParams, brain: BrainParams, seed=0, block_size=128)``.
+    """
+
+    def __init__(self, world: ForagingParams, brain: BrainParams, seed: int = 0, *,
+                 block_size: int = 128) -> None:  # fmt: skip
+        self.world, self.brain_params, self.seed = world, brain, seed
+        self.brain = BRAINS[brain.name]
+        self.n_inputs, self.n_outputs = 4 + world.tactile_units, 2
+        self.layout = self.brain.layout(
+            self.n_inputs, 2, max_hidden=brain.max_hidden, max_memory=brain.max_memory
+        )
+        M = brain.max_memory if self.brain.USES_MEMORY else 1
+        self.packing = Packing(self.n_inputs, 2, brain.max_hidden, M)
+        self.block_size = int(block_size)
+        rng = np.random.default_rng(world_seed(seed, world.layout_index))
+        base = place_landmarks(world, rng)
+        second = (
+            base[[WATER, FOOD, NEST]] if world.change == "swap" else _relocate(world, base, rng)
+        )
+        if world.environment == "fixed":
+            second = base
+        self.landmarks = np.ascontiguousarray(np.stack([base, second, base]))  # (3, 3, 2)
+        T = world.steps
+        changing = world.environment == "changing"
+        half = math.radians(world.view_angle) / 2
+        self.consts = WorldConsts(
+            arena=world.arena_size, reach2=world.reach_radius**2, cos2_half=math.cos(half) ** 2,
+            inv_view=1.0 / math.radians(world.view_angle), noise_sd=world.angle_noise,
+            max_speed=world.max_speed, track=world.track_width, dt=world.physics_dt,
+            substeps=world.substeps, steps=T,
+            t_change1=T // 3 if changing else T + 1, t_change2=(2 * T) // 3 if changing else T + 1,
+            n_tactile=world.tactile_units, nest_reward=1.0 if world.nest_reward else 0.0,
+            start=0 if world.sequence_start == "food" else 3, policy=0,
+        )  # fmt: skip
+
+    # -- evaluation --------------------------------------------------------------------
+    def _run(self, packed: np.ndarray, seeds: np.ndarray, policy: str, rec: bool) -> tuple:
+        c = self.consts._replace(policy=POLICIES[policy])
+        R, T, pk = packed.shape[0], c.steps, self.packing
+        width = 3 + pk.n_in + pk.H + pk.M + pk.n_out + 1
+        tr_f = np.zeros((R, T, width) if rec else (0, 0, 0))
+        tr_i = np.zeros((R, T, 2) if rec else (0, 0, 0), dtype=np.int64)
+        dims = (pk.n_in, pk.n_out, pk.H, pk.M)
+        fit = rollout(
+            np.ascontiguousarray(packed), np.ascontiguousarray(seeds, dtype=np.uint64),
+            self.landmarks, c, pk.offsets, dims, self.brain.USES_CONTEXT,
+            self.brain.USES_MEMORY, self.block_size, rec, tr_f, tr_i,
+        )  # fmt: skip
+        return fit, tr_f, tr_i
+
+    def _seeds(self, seeds: object, n: int) -> np.ndarray:
+        s = np.asarray(seeds)
+        if s.ndim == 1:
+            s = s[:, None]
+        if s.ndim != 2 or s.shape[0] != n or s.shape[1] < 1:
+            raise ValueError(f"seeds: got shape {np.shape(seeds)}; allowed: ({n}, K) uint64")
+        return s.astype(np.uint64)
+
+    def evaluate(self, genomes: np.ndarray, seeds: np.ndarray) -> np.ndarray:
+        """(N, K) fitness of N genomes, each over K episodes seeded by ``seeds`` (N, K)."""
+        g = check_genomes(genomes, self.layout)
+        s = self._seeds(seeds, g.shape[0])
+        N, K = s.shape
+        packed = np.repeat(self.brain.pack(g, self.layout, self.packing), K, axis=0)
+        fit, _, _ = self._run(packed, s.reshape(-1), "brain", False)
+        return fit.reshape(N, K)
+
+    def evaluate_policy(self, policy: str, seeds: np.ndarray) -> np.ndarray:
+        """Fitness (R,) of the ``"scripted"`` (knows the sequence and the landmark
+        positions: an upper bound) or ``"idle"`` (never moves) policy."""
+        s = np.asarray(seeds, dtype=np.uint64).reshape(-1)
+        return self._run(np.zeros((s.size, self.packing.size)), s, policy, False)[0]
+
+    # -- traces --------------------------------------------------------------------------
+    def trace_batch(self, genomes: np.ndarray | None, seeds: np.ndarray, *,
+                    policy: str = "brain") -> dict[str, Any]:  # fmt: skip
+        """Traces of R rows (genome r with seed r), arrays with a leading R axis."""
+        s = np.asarray(seeds, dtype=np.uint64).reshape(-1)
+        if policy == "brain":
+            g = check_genomes(genomes, self.layout)
+            if g.shape[0] != s.size:
+                raise ValueError(f"seeds: got {s.size}; allowed: one per genome ({g.shape[0]})")
+            packed = self.brain.pack(g, self.layout, self.packing)
+        else:
+            packed = np.zeros((s.size, self.packing.size))
+        fit, tf, ti = self._run(packed, s, policy, True)
+        pk, T = self.packing, self.consts.steps
+        cut = np.cumsum([3, pk.n_in, pk.H, pk.M, pk.n_out])
+        c = self.consts
+        phase = (np.arange(T) >= c.t_change1).astype(int) + (np.arange(T) >= c.t_change2)
+        return {
+            "fitness": fit,
+            "t": np.arange(T) * self.world.control_period,
+            "pose": tf[:, :, : cut[0]],
+            "inputs": tf[:, :, cut[0] : cut[1]],
+            "hidden": tf[:, :, cut[1] : cut[2]],
+            "memory": tf[:, :, cut[2] : cut[3]],
+            "outputs": tf[:, :, cut[3] : cut[4]],
+            "reward": tf[:, :, -1],
+            "goal": ti[:, :, 0],
+            "visit": ti[:, :, 1],
+            "landmarks": self.landmarks[phase],
+        }
+
+    def trace(self, genome: np.ndarray | None, seed: int, *,
+              policy: str = "brain") -> dict[str, Any]:  # fmt: skip
+        """One episode's trace; see docs: pose (T, 3) x, y, heading; inputs (T, n_in);
+        hidden (T, n_hidden); memory (T, n_memory); outputs (T, 2); reward, goal, visit
+        (T,); landmarks (T, 3, 2); t (T,); fitness (float)."""
+        tb = self.trace_batch(None if genome is None else np.atleast_2d(genome), [seed],
+                              policy=policy)  # fmt: skip
+        out = {k: (v[0] if k not in ("t", "landmarks") else v) for k, v in tb.items()}
+        out["fitness"] = float(out["fitness"])
+        if policy == "brain":
+            d = self.brain.decode(genome, self.layout)
+            out["hidden"] = out["hidden"][:, : d["n_hidden"]]
+            out["memory"] = out["memory"][:, : d["n_memory"]]
+        out["landmark_names"] = list(LANDMARKS)
+        return out
+
+    def reference_trace(self, genome: np.ndarray | None, seed: int, *,
+                        policy: str = "brain") -> dict[str, Any]:  # fmt: skip
+        """The same episode by the pure-Python reference (slow; for tests)."""
+        net = None
+        if policy == "brain":
+            g = check_genomes(genome, self.layout)[0]
+            net = self.brain.decode(g, self.layout)
+        c = self.consts._replace(policy=POLICIES[policy])
+        return foraging_ref.episode(net, int(seed), self.landmarks, c)
+
+    def describe(self, genome: np.ndarray) -> dict[str, Any]:
+        """JSON-able phenotype: brain name, unit counts, weight matrices as lists."""
+        g = check_genomes(genome, self.layout)[0]
+        d = self.brain.decode(g, self.layout)
+        out = {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in d.items()}
+        out["inputs"] = ["angle", "R", "G", "B", "T_food", "T_water", "T_nest"][: self.n_inputs]
+        out["outputs"] = ["left", "right"]
+        out["landmarks"] = {n: self.landmarks[0, i].tolist() for i, n in enumerate(LANDMARKS)}
+        return out
+
+
+__all__ += ["FOOD", "WATER", "NEST"]

@@ -1,0 +1,146 @@
+"""Reproduce Capi & Doya (2005): every arm, every figure, every claim, measured.
+
+Method, as the paper's sections 3-5 lay it out:
+
+1. Evolve FFNN, GRNN (Elman) and LRNN controllers with GAOT's GA (population 500, 100
+   generations, Table 1) in the fixed environment (sec. 4.1) and in the changing one, where
+   food and water swap at T/3 and back at 2T/3 (sec. 4.2); N seeds each.
+2. Evolve the LRNN, with FFNN and GRNN as its comparison, with 2 tactile units and no reward
+   for the nest (sec. 4.2, end).
+3. Re-measure every evolved best controller on fresh episodes, and run the ones evolved at
+   50 ms at the hardware's 90 ms control period (sec. 5).
+4. Draw Figs. 4-10 and an animation; check the six claims of ``shared/notes/fidelity.md``
+   with statistics over seeds; write ``claims.json`` and ``report.html``.
+
+``build_report(out_dir)`` redoes steps 3-4 from the run directories alone.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from ..config import load_config
+from ..runs.atomic import atomic_write_json
+from .claims import Claim, write_claims
+
+__all__ = ["ARMS", "DEFAULT_SEEDS", "QUICK_SEEDS", "reproduce", "build_report"]
+
+DEFAULT_SEEDS = 10
+QUICK_SEEDS = 2
+# --quick: a small budget that still exercises every arm, figure and claim
+QUICK_OVERRIDES = ("population=60", "generations=12")
+EVAL_EPISODES = 20
+QUICK_EVAL_EPISODES = 4
+
+
+@dataclass(frozen=True)
+class Arm:
+    id: str
+    preset: str
+    brain: str  # ffnn, grnn, lrnn (the paper's names)
+    environment: str  # fixed, changing, 2tactile
+    overrides: tuple[str, ...] = ()
+
+
+ARMS = (
+    Arm("fixed-ffnn", "foraging-ffnn-fixed", "ffnn", "fixed"),
+    Arm("fixed-grnn", "foraging-grnn-fixed", "grnn", "fixed"),
+    Arm("fixed-lrnn", "foraging-lrnn-fixed", "lrnn", "fixed"),
+    Arm("changing-ffnn", "foraging-ffnn-changing", "ffnn", "changing"),
+    Arm("changing-grnn", "foraging-grnn-changing", "grnn", "changing"),
+    Arm("changing-lrnn", "foraging-lrnn-changing", "lrnn", "changing"),
+    Arm(
+        "2tactile-ffnn",
+        "foraging-lrnn-changing-2tactile",
+        "ffnn",
+        "2tactile",
+        ('brain.name="ffnn"',),
+    ),
+    Arm(
+        "2tactile-grnn",
+        "foraging-lrnn-changing-2tactile",
+        "grnn",
+        "2tactile",
+        ('brain.name="elman"',),
+    ),
+    Arm("2tactile-lrnn", "foraging-lrnn-changing-2tactile", "lrnn", "2tactile"),
+)
+BRAIN_COLORS = {"ffnn": "tab:orange", "grnn": "tab:blue", "lrnn": "tab:green"}
+
+
+def run_dir_of(out_dir: Path, arm: Arm, seed: int) -> Path:
+    return out_dir / "runs" / f"{arm.id}-seed{seed}"
+
+
+def arm_seeds(out_dir: Path) -> dict[str, Any]:
+    import json
+
+    return json.loads((out_dir / "reproduce.json").read_text(encoding="utf-8"))
+
+
+def reproduce(
+    out_dir: Path,
+    *,
+    seeds: int,
+    seed_base: int,
+    quick: bool,
+    backend: str = "local",
+    progress: bool = True,
+) -> list[Claim]:
+    from .jobs import run_jobs
+
+    t0 = time.perf_counter()
+    overrides = QUICK_OVERRIDES if quick else ()
+    seed_list = [seed_base + k for k in range(seeds)]
+    jobs = []
+    for arm in ARMS:
+        for s in seed_list:
+            config = load_config(arm.preset, [*arm.overrides, *overrides], seed=s)
+            jobs.append((config, run_dir_of(out_dir, arm, s)))
+    atomic_write_json(
+        out_dir / "reproduce.json",
+        {
+            "paper": "capi-doya-2005",
+            "seeds": seed_list,
+            "quick": quick,
+            "backend": backend,
+            "arms": [a.id for a in ARMS],
+            "overrides": list(overrides),
+        },
+    )
+    run_jobs(jobs, backend=backend, progress=progress, report=False)
+    evolve_s = time.perf_counter() - t0
+    return build_report(out_dir, evolve_s=evolve_s, progress=progress)
+
+
+def build_report(
+    out_dir: Path, *, evolve_s: float | None = None, progress: bool = False
+) -> list[Claim]:
+    """Re-measure, draw, check the claims and write report.html from the run directories."""
+    from . import capi_doya_analysis as analysis
+    from . import capi_doya_figures as figures
+
+    out_dir = Path(out_dir)
+    info = arm_seeds(out_dir)
+    t0 = time.perf_counter()
+    data = analysis.collect(
+        out_dir,
+        ARMS,
+        info["seeds"],
+        episodes=QUICK_EVAL_EPISODES if info["quick"] else EVAL_EPISODES,
+    )
+    claims = analysis.check_claims(data)
+    write_claims(out_dir / "claims.json", claims)
+    figs = figures.draw_all(out_dir, data)
+    timing = {
+        "evolution_s": evolve_s if evolve_s is not None else info.get("evolution_s"),
+        "analysis_s": time.perf_counter() - t0,
+    }
+    if evolve_s is not None:
+        info = {**info, "evolution_s": evolve_s}
+        atomic_write_json(out_dir / "reproduce.json", info)
+    figures.write_report(out_dir, data, claims, figs, info, timing)
+    return claims

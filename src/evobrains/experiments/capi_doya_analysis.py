@@ -1,0 +1,350 @@
+"""Measurements behind the Capi & Doya claims: re-measured controllers, visits, memory codes.
+
+Everything here is computed from the run directories and fresh, deterministic episodes
+(episode seeds at generation ``TEST_GENERATION``, never seen by evolution), so a report can
+be rebuilt without re-running evolution and always gives the same numbers.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .. import seeding
+from ..config import Config, config_from_dict
+from ..runs.rundir import RunDir
+from ..runs.runner import load_run_config
+from .claims import Claim, mann_whitney_greater
+from .tasks import build_problem
+
+__all__ = ["collect", "check_claims", "episode_stats", "memory_code_accuracy", "t_rise"]
+
+TEST_GENERATION = 10**6
+HARDWARE_PERIOD = 0.09  # s, the Cyber Rodent's sensing-to-motor period (sec. 5)
+ALPHA = 0.05
+FOOD, WATER, NEST = 0, 1, 2
+
+
+def test_seeds(run_seed: int, episodes: int) -> np.ndarray:
+    return seeding.episode_seeds(run_seed, TEST_GENERATION, np.array([0]), episodes)[0]
+
+
+def episode_stats(trace: dict[str, Any]) -> dict[str, float]:
+    """Visits of one episode: in order, out of order, completed F-N-W-N cycles."""
+    visit, goal = trace["visit"], trace["goal"]
+    at = np.flatnonzero(visit >= 0)
+    correct = visit[at] == goal[at]
+    n_ok, n_bad = int(correct.sum()), int((~correct).sum())
+    return {
+        "fitness": float(trace["fitness"]),
+        "correct_visits": n_ok,
+        "wrong_visits": n_bad,
+        "in_order_fraction": n_ok / max(n_ok + n_bad, 1),
+        "cycles": n_ok // 4,
+    }
+
+
+def _mean_stats(rows: list[dict[str, float]]) -> dict[str, float]:
+    return {k: float(np.mean([r[k] for r in rows])) for k in rows[0]}
+
+
+def _variant(config: Config, **world: Any) -> Config:
+    data = config.to_dict()
+    data["world"] = {**data["world"], **world}
+    return config_from_dict(data, name=config.name)
+
+
+def t_rise(curve: np.ndarray, generations: np.ndarray, share: float = 0.9) -> int:
+    """First generation at which ``curve`` has covered ``share`` of its rise to its end."""
+    lo, hi = curve[0], curve[-1]
+    if hi <= lo:
+        return int(generations[0])
+    hit = np.flatnonzero(curve >= lo + share * (hi - lo))
+    return int(generations[hit[0]])
+
+
+def memory_code_accuracy(traces: list[dict[str, Any]], *, key: str = "goal") -> dict[str, float]:
+    """How well the binary memory state predicts the next target.
+
+    A lookup table memory pattern -> most frequent ``key`` is fitted on the first half of the
+    episodes and scored on the second half (cross-fitted both ways); the baseline always
+    predicts the most frequent target. ``key="phase"`` scores the position in the F-N-W-N
+    cycle (4 classes: the nest after food differs from the nest after water).
+    """
+
+    def labels(tr: dict[str, Any]) -> np.ndarray:
+        if key == "goal":
+            return tr["goal"]
+        return tr["seq_pos"]
+
+    def patterns(tr: dict[str, Any]) -> list[tuple]:
+        m = (tr["memory"] >= 0.5).astype(int)
+        return [tuple(r) for r in m]
+
+    half = max(1, len(traces) // 2)
+    folds = [(traces[:half], traces[half:]), (traces[half:], traces[:half])]
+    acc, base = [], []
+    for fit_on, test_on in folds:
+        if not fit_on or not test_on:
+            continue
+        table: dict[tuple, Counter] = {}
+        for tr in fit_on:
+            for p, y in zip(patterns(tr), labels(tr)):
+                table.setdefault(p, Counter())[int(y)] += 1
+        prior = Counter(int(y) for tr in fit_on for y in labels(tr)).most_common(1)[0][0]
+        hits = total = base_hits = 0
+        for tr in test_on:
+            for p, y in zip(patterns(tr), labels(tr)):
+                guess = table[p].most_common(1)[0][0] if p in table else prior
+                hits += guess == y
+                base_hits += prior == y
+                total += 1
+        acc.append(hits / total)
+        base.append(base_hits / total)
+    return {"accuracy": float(np.mean(acc)), "baseline": float(np.mean(base))}
+
+
+def _seq_pos(trace: dict[str, Any]) -> np.ndarray:
+    """Position 0..3 in F, N, W, N from the goal track (N after F = 1, N after W = 3)."""
+    goal = trace["goal"]
+    pos = np.empty(goal.size, dtype=np.int64)
+    last_fw = FOOD
+    for t, g in enumerate(goal):
+        if g == FOOD:
+            pos[t], last_fw = 0, FOOD
+        elif g == WATER:
+            pos[t], last_fw = 2, WATER
+        else:
+            pos[t] = 1 if last_fw == FOOD else 3
+    return pos
+
+
+def collect(out_dir: Path, arms: tuple, seeds: list[int], *, episodes: int) -> dict[str, Any]:
+    """Per arm and seed: curves, best genome, re-measured stats (50 and 90 ms), traces."""
+    runs: dict[str, list[dict[str, Any]]] = {}
+    for arm in arms:
+        runs[arm.id] = []
+        for s in seeds:
+            rd = RunDir(out_dir / "runs" / f"{arm.id}-seed{s}")
+            if not rd.best_path.is_file():
+                continue
+            config = load_run_config(rd)
+            problem = build_problem(config.problem_spec())
+            best = rd.best()
+            genome = np.array(best["genome"], dtype=np.float64)
+            ts = test_seeds(s, episodes)
+            traces = [problem.trace(genome, int(k)) for k in ts]
+            for tr in traces:
+                tr["seq_pos"] = _seq_pos(tr)
+            stats = _mean_stats([episode_stats(tr) for tr in traces])
+            slow = build_problem(_variant(config, control_period=HARDWARE_PERIOD).problem_spec())
+            slow_stats = _mean_stats([episode_stats(slow.trace(genome, int(k))) for k in ts])
+            runs[arm.id].append(
+                {
+                    "seed": s,
+                    "metrics": rd.metrics(),
+                    "genome": genome,
+                    "best": best,
+                    "config": config,
+                    "problem": problem,
+                    "traces": traces,
+                    "stats": stats,
+                    "stats_90ms": slow_stats,
+                }
+            )
+    return {"arms": {a.id: a for a in arms}, "runs": runs, "episodes": episodes}
+
+
+def _final(runs: list[dict[str, Any]], column: str = "mean") -> np.ndarray:
+    return np.array([r["metrics"][column][-1] for r in runs])
+
+
+def _stat(runs: list[dict[str, Any]], key: str, which: str = "stats") -> np.ndarray:
+    return np.array([r[which][key] for r in runs])
+
+
+def check_claims(data: dict[str, Any]) -> list[Claim]:
+    R = data["runs"]
+    out: list[Claim] = []
+
+    # 1. changing environment: final average fitness LRNN > GRNN > FFNN (Fig. 6)
+    f, g, lr = (_final(R[f"changing-{b}"]) for b in ("ffnn", "grnn", "lrnn"))
+    lg, gf = mann_whitney_greater(lr, g), mann_whitney_greater(g, f)
+    re_f, re_g, re_l = (_stat(R[f"changing-{b}"], "fitness") for b in ("ffnn", "grnn", "lrnn"))
+    out.append(
+        Claim(
+            "changing-order",
+            "Changing environment: final average fitness LRNN > GRNN > FFNN (Fig. 6, sec. 4.2).",
+            {
+                "final_mean_fitness": {"ffnn": f.tolist(), "grnn": g.tolist(), "lrnn": lr.tolist()},
+                "lrnn_gt_grnn": lg,
+                "grnn_gt_ffnn": gf,
+                "best_remeasured_mean": {
+                    "ffnn": float(re_f.mean()),
+                    "grnn": float(re_g.mean()),
+                    "lrnn": float(re_l.mean()),
+                },
+            },
+            bool(lg["p_greater"] < ALPHA and gf["p_greater"] < ALPHA),
+            "population-mean fitness at the last generation, one value per seed; one-sided "
+            f"Mann-Whitney U, both p < {ALPHA}",
+        )
+    )
+
+    # 2. FFNN rises fastest (converges within ~20 generations); LRNN slowest but ends best;
+    #    the GA converges after about 80 generations
+    t90 = {
+        b: [t_rise(r["metrics"]["mean"], r["metrics"]["generation"]) for r in R[f"changing-{b}"]]
+        for b in ("ffnn", "grnn", "lrnn")
+    }
+    med = {b: float(np.median(v)) for b, v in t90.items()}
+    late = []
+    for b in ("ffnn", "grnn", "lrnn"):
+        for r in R[f"changing-{b}"]:
+            m, gen = r["metrics"]["mean"], r["metrics"]["generation"]
+            rise = max(m[-1] - m[0], 1e-9)
+            late.append(float((m[-1] - m[gen >= 0.8 * gen[-1]][0]) / rise))
+    ends_best = bool(lr.mean() > max(f.mean(), g.mean()))
+    passed = (
+        med["ffnn"] <= 0.2 * _last_gen(R) + 1e-9
+        and med["lrnn"] > med["ffnn"]
+        and ends_best
+        and float(np.median(late)) < 0.15
+    )
+    out.append(
+        Claim(
+            "convergence",
+            "FFNN's average fitness rises fastest and converges within about 20 generations; "
+            "LRNN rises slowest but ends best; the GA converges after about 80 generations "
+            "(sec. 4.2).",
+            {
+                "t90_generation": t90,
+                "t90_median": med,
+                "lrnn_ends_best": ends_best,
+                "share_of_rise_after_80pct_of_run": float(np.median(late)),
+            },
+            bool(passed),
+            "t90: first generation where the population mean has covered 90 % of its rise; "
+            "passes when median t90 of FFNN <= 20 % of the run, LRNN's is later, LRNN ends "
+            "highest and less than 15 % of the rise comes in the last 20 % of generations",
+        )
+    )
+
+    # 3. fixed environment: FFNN fairly well; GRNN and LRNN follow the sequence
+    fx = {b: R[f"fixed-{b}"] for b in ("ffnn", "grnn", "lrnn")}
+    meas = {
+        b: {
+            "fitness": float(_stat(v, "fitness").mean()),
+            "correct_visits": float(_stat(v, "correct_visits").mean()),
+            "in_order_fraction": float(_stat(v, "in_order_fraction").mean()),
+        }
+        for b, v in fx.items()
+    }
+    passed = (
+        meas["ffnn"]["fitness"] > 0
+        and meas["ffnn"]["correct_visits"] >= 4
+        and all(
+            meas[b]["in_order_fraction"] >= 0.8 and meas[b]["correct_visits"] >= 4
+            for b in ("grnn", "lrnn")
+        )
+    )
+    out.append(
+        Claim(
+            "fixed-environment",
+            "Fixed environment: FFNN performs fairly well; GRNN and LRNN follow the sequence "
+            "(sec. 4.1).",
+            meas,
+            bool(passed),
+            "best controller of each seed on fresh episodes; passes when FFNN's fitness > 0 with "
+            ">= 4 in-order visits per episode and GRNN and LRNN make >= 4 in-order visits with "
+            ">= 80 % of their visits in order",
+        )
+    )
+
+    # 4. LRNN memory encodes the next goal (Fig. 8)
+    per_seed = [memory_code_accuracy(r["traces"]) for r in R["changing-lrnn"]]
+    phase = [memory_code_accuracy(r["traces"], key="phase") for r in R["changing-lrnn"]]
+    acc = np.array([p["accuracy"] for p in per_seed])
+    base = np.array([p["baseline"] for p in per_seed])
+    out.append(
+        Claim(
+            "memory-encodes-goal",
+            "The LRNN's memory units encode the next goal: the memory state predicts the next "
+            "target (Fig. 8).",
+            {
+                "accuracy": acc.tolist(),
+                "baseline": base.tolist(),
+                "median_accuracy": float(np.median(acc)),
+                "median_baseline": float(np.median(base)),
+                "cycle_position_accuracy": [p["accuracy"] for p in phase],
+            },
+            bool(np.median(acc) >= 0.8 and np.median(acc - base) >= 0.2),
+            "memory pattern -> next target lookup table, cross-fitted over halves of the test "
+            "episodes; passes when the median accuracy >= 0.8 and beats always-the-commonest "
+            "target by >= 0.2",
+        )
+    )
+
+    # 5. 2 tactile units, no nest reward: LRNN still completes the sequence; FFNN, GRNN don't
+    t = {b: R[f"2tactile-{b}"] for b in ("ffnn", "grnn", "lrnn")}
+    cycles = {b: float(np.median(_stat(v, "cycles"))) for b, v in t.items()}
+    fin = {b: _stat(v, "fitness") for b, v in t.items()}
+    lf, lg2 = (
+        mann_whitney_greater(fin["lrnn"], fin["ffnn"]),
+        mann_whitney_greater(fin["lrnn"], fin["grnn"]),
+    )
+    out.append(
+        Claim(
+            "two-tactile",
+            "With 2 tactile units and no nest reward the LRNN still completes the sequence; "
+            "FFNN and GRNN do not improve (sec. 4.2, end).",
+            {
+                "median_cycles_per_episode": cycles,
+                "remeasured_fitness": {b: v.tolist() for b, v in fin.items()},
+                "lrnn_gt_ffnn": lf,
+                "lrnn_gt_grnn": lg2,
+            },
+            bool(cycles["lrnn"] >= 1 and lf["p_greater"] < ALPHA and lg2["p_greater"] < ALPHA),
+            "passes when the LRNN's median completed F-N-W-N cycles per episode >= 1 and its "
+            f"re-measured fitness beats FFNN's and GRNN's (one-sided Mann-Whitney, p < {ALPHA})",
+        )
+    )
+
+    # 6. controllers evolved at 50 ms still perform at the hardware's 90 ms
+    rows = {}
+    for b in ("ffnn", "grnn", "lrnn"):
+        v = R[f"changing-{b}"]
+        rows[b] = {
+            "correct_visits_50ms": float(_stat(v, "correct_visits").mean()),
+            "correct_visits_90ms": float(_stat(v, "correct_visits", "stats_90ms").mean()),
+            "in_order_50ms": float(_stat(v, "in_order_fraction").mean()),
+            "in_order_90ms": float(_stat(v, "in_order_fraction", "stats_90ms").mean()),
+        }
+    lr90 = rows["lrnn"]
+    out.append(
+        Claim(
+            "hardware-90ms",
+            "Controllers evolved at a 50 ms control period still perform the sequence at the "
+            "hardware's 90 ms (sec. 5).",
+            rows,
+            bool(
+                lr90["correct_visits_90ms"] >= 0.5 * lr90["correct_visits_50ms"]
+                and lr90["correct_visits_90ms"] >= 4
+                and lr90["in_order_90ms"] >= 0.7
+            ),
+            "changing-environment controllers, same test episodes, control period 90 ms with the "
+            "physics still at 10 ms; passes when the LRNN keeps >= half its in-order visits, "
+            ">= 4 per episode, with >= 70 % of visits in order",
+        )
+    )
+    return out
+
+
+def _last_gen(R: dict[str, list[dict[str, Any]]]) -> float:
+    for runs in R.values():
+        if runs:
+            return float(runs[0]["metrics"]["generation"][-1])
+    return 100.0

@@ -1,0 +1,380 @@
+"""The figures of Capi & Doya (2005), Figs. 4-10, an animation, and the report page."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..report import save_figure, write_html_report
+from ..report.figures import plot_fitness_curves, plt
+
+__all__ = ["draw_all", "write_report", "plot_trajectory", "hinton"]
+
+COLOURS = ("tab:red", "tab:blue", "tab:green")  # food, water, nest (sec. 3.1)
+NAMES = ("food", "water", "nest")
+BRAINS = ("ffnn", "grnn", "lrnn")
+BRAIN_COLOURS = {"ffnn": "tab:orange", "grnn": "tab:purple", "lrnn": "tab:green"}
+LABEL = {"ffnn": "FFNN", "grnn": "GRNN (Elman)", "lrnn": "LRNN"}
+
+
+def best_run(runs: list[dict[str, Any]]) -> dict[str, Any]:
+    """The seed whose best controller scores highest on the fresh test episodes."""
+    return max(runs, key=lambda r: (r["stats"]["fitness"], -r["seed"]))
+
+
+def _arena(ax: Any, size: float, landmarks: np.ndarray, title: str) -> None:
+    ax.set_xlim(0, size)
+    ax.set_ylim(0, size)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_title(title, fontsize=9)
+    for j in range(3):
+        x, y = landmarks[j]
+        ax.scatter(
+            [x], [y], s=140, marker="s", color=COLOURS[j], edgecolor="k", zorder=3, label=NAMES[j]
+        )
+        ax.add_patch(plt.Circle((x, y), 0.15, fill=False, color=COLOURS[j], lw=0.6, ls=":"))
+
+
+def plot_trajectory(
+    ax: Any,
+    trace: dict[str, Any],
+    *,
+    size: float = 5.0,
+    t0: int = 0,
+    t1: int | None = None,
+    title: str = "",
+    number: bool = True,
+) -> None:
+    """Path from step t0 to t1, landmarks of step t0, visits numbered (green in order, red not)."""
+    t1 = trace["pose"].shape[0] if t1 is None else t1
+    pose = trace["pose"][t0:t1]
+    _arena(ax, size, trace["landmarks"][t0], title)
+    ax.plot(pose[:, 0], pose[:, 1], color="0.35", lw=0.8, zorder=2)
+    ax.scatter([pose[0, 0]], [pose[0, 1]], marker="^", s=50, color="k", zorder=4, label="start")
+    if not number:
+        return
+    visit, goal = trace["visit"][t0:t1], trace["goal"][t0:t1]
+    k = 0
+    for t in np.flatnonzero(visit >= 0):
+        k += 1
+        ok = visit[t] == goal[t]
+        ax.annotate(
+            str(k),
+            pose[t, :2],
+            xytext=(4, 4),
+            textcoords="offset points",
+            fontsize=7,
+            color="darkgreen" if ok else "crimson",
+            weight="bold",
+            zorder=5,
+        )
+
+
+def hinton(ax: Any, matrix: np.ndarray, row_labels: list[str], col_labels: list[str]) -> None:
+    """Hinton diagram: square area ~ |w|, white positive, black negative."""
+    m = np.asarray(matrix, dtype=np.float64)
+    ax.set_facecolor("0.55")
+    scale = np.abs(m).max() or 1.0
+    for (i, j), w in np.ndenumerate(m):
+        side = np.sqrt(abs(w) / scale) * 0.9
+        ax.add_patch(
+            plt.Rectangle(
+                (j - side / 2, i - side / 2),
+                side,
+                side,
+                facecolor="white" if w > 0 else "black",
+                edgecolor="none",
+            )
+        )
+    ax.set_xlim(-0.5, m.shape[1] - 0.5)
+    ax.set_ylim(m.shape[0] - 0.5, -0.5)
+    ax.set_xticks(range(m.shape[1]), col_labels)
+    ax.set_yticks(range(m.shape[0]), row_labels)
+    ax.set_aspect("equal")
+
+
+def _phases(T: int) -> list[tuple[int, int]]:
+    return [(0, T // 3), (T // 3, 2 * T // 3), (2 * T // 3, T)]
+
+
+def _fig_fixed(data: dict[str, Any]) -> tuple[Any, str]:
+    fig, axes = plt.subplots(1, 2, figsize=(9, 4.4), layout="constrained")
+    for ax, b, fig_no in zip(axes, ("ffnn", "grnn"), (4, 5)):
+        r = best_run(data["runs"][f"fixed-{b}"])
+        tr = r["traces"][0]
+        plot_trajectory(
+            ax,
+            tr,
+            title=f"Fig. {fig_no}: {LABEL[b]}, fixed environment "
+            f"(seed {r['seed']}, fitness {tr['fitness']:.0f})",
+        )
+    axes[0].legend(loc="upper left", fontsize=7)
+    return fig, (
+        "Figs. 4-5: trajectories of the best FFNN and GRNN in the fixed environment; "
+        "visits numbered in order (green: in sequence, red: out of sequence)."
+    )
+
+
+def _fig_curves(data: dict[str, Any], env: str) -> tuple[Any, str]:
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8), sharex=True, layout="constrained")
+    for b in BRAINS:
+        runs = data["runs"][f"{env}-{b}"]
+        if not runs:
+            continue
+        gen = runs[0]["metrics"]["generation"]
+        for ax, col in zip(axes, ("mean", "best")):
+            curves = np.array([r["metrics"][col] for r in runs])
+            plot_fitness_curves(ax, gen, curves, label=LABEL[b], color=BRAIN_COLOURS[b])
+    for ax, what in zip(axes, ("average fitness of the population", "best fitness")):
+        ax.set_xlabel("generation")
+        ax.set_ylabel(f"{what} (visit reward)")
+        ax.grid(alpha=0.3)
+    axes[0].legend()
+    n = len(data["runs"][f"{env}-lrnn"])
+    return fig, (
+        f"Fig. 6 ({env} environment): average and best fitness per generation, "
+        f"mean over {n} seeds with a 95 % band."
+    )
+
+
+def _fig_changing(
+    data: dict[str, Any], arm_prefix: str, brains: tuple[str, ...], fig_no: str
+) -> tuple[Any, str]:
+    fig, axes = plt.subplots(
+        len(brains), 3, figsize=(10, 3.4 * len(brains)), squeeze=False, layout="constrained"
+    )
+    for row, b in enumerate(brains):
+        r = best_run(data["runs"][f"{arm_prefix}-{b}"])
+        tr = r["traces"][0]
+        for col, (t0, t1) in enumerate(_phases(tr["pose"].shape[0])):
+            plot_trajectory(
+                axes[row, col], tr, t0=t0, t1=t1, title=f"{LABEL[b]}: environment {col + 1}"
+            )
+    axes[0, 0].legend(loc="upper left", fontsize=7)
+    return fig, (
+        f"Fig. {fig_no}: trajectories of the best controllers across the three "
+        "phases of the changing environment (food and water swap at T/3 and back "
+        "at 2T/3); visits numbered per phase, green in sequence, red not."
+    )
+
+
+def _fig_activations(data: dict[str, Any]) -> tuple[Any, str]:
+    r = best_run(data["runs"]["changing-lrnn"])
+    tr = r["traces"][0]
+    t = tr["t"]
+    nm = tr["memory"].shape[1]
+    fig, axes = plt.subplots(
+        4 + nm, 1, figsize=(10, 1.0 * (4 + nm) + 1), sharex=True, layout="constrained"
+    )
+    axes[0].plot(t, tr["inputs"][:, 0], lw=0.6, color="k")
+    axes[0].set_ylabel("angle", rotation=0, ha="right")
+    for j, c in enumerate(("tab:red", "tab:green", "tab:blue")):
+        axes[1].plot(t, tr["inputs"][:, 1 + j], lw=0.8, color=c)
+    axes[1].set_ylabel("R G B", rotation=0, ha="right")
+    n_tact = tr["inputs"].shape[1] - 4
+    for j in range(n_tact):
+        axes[2].plot(t, tr["inputs"][:, 4 + j], lw=0.9, color=COLOURS[(0, 1, 2)[j]])
+    axes[2].set_ylabel("tactile", rotation=0, ha="right")
+    for j in range(nm):
+        axes[3 + j].step(t, tr["memory"][:, j], lw=0.9, color="tab:purple", where="post")
+        axes[3 + j].set_ylabel(f"M{j + 1}", rotation=0, ha="right")
+        axes[3 + j].set_ylim(-0.2, 1.2)
+    axes[-1].plot(t, tr["outputs"][:, 0], lw=0.6, label="left")
+    axes[-1].plot(t, tr["outputs"][:, 1], lw=0.6, label="right")
+    axes[-1].set_ylabel("wheels", rotation=0, ha="right")
+    axes[-1].legend(loc="upper right", fontsize=7, ncol=2)
+    axes[-1].set_xlabel("time (s)")
+    for ts in np.flatnonzero(tr["visit"] >= 0):
+        for ax in axes:
+            ax.axvline(t[ts], color=COLOURS[tr["visit"][ts]], lw=0.6, alpha=0.6)
+    return fig, (
+        "Fig. 8: LRNN activations over one episode of the changing environment "
+        "(inputs, binary memory units, wheel outputs); vertical lines mark visits in "
+        f"the landmark's colour (seed {r['seed']})."
+    )
+
+
+def _fig_hinton(data: dict[str, Any]) -> tuple[Any, str]:
+    r = best_run(data["runs"]["changing-lrnn"])
+    d = r["problem"].describe(r["genome"])
+    w_im, w_mm = np.array(d["w_im"]), np.array(d["w_mm"])
+    nm = w_im.shape[1]
+    names = ["angle", "R", "G", "B", "T_F", "T_W", "T_N"][: w_im.shape[0]]
+    rows = names + [f"M{j + 1}(t-1)" for j in range(nm)]
+    fig, ax = plt.subplots(figsize=(2.2 + 0.7 * nm, 5.5), layout="constrained")
+    hinton(ax, np.vstack([w_im, w_mm]) if nm else w_im, rows, [f"M{j + 1}" for j in range(nm)])
+    ax.set_title("inputs and previous memory -> memory", fontsize=9)
+    thr = ", ".join(f"{v:.3f}" for v in d["thresh"])
+    init = " ".join(str(int(v)) for v in d["m0"])
+    return fig, (
+        "Fig. 9: Hinton diagram of the best LRNN's memory weights (white positive, "
+        f"black negative, area ~ |w|). Thresholds {thr}; initial state {init}; "
+        f"self/lateral connected units {list(map(int, d['connected']))}."
+    )
+
+
+def _fig_hardware(data: dict[str, Any]) -> tuple[Any, str]:
+    fig, ax = plt.subplots(figsize=(6, 3.4), layout="constrained")
+    x = np.arange(3)
+    for k, (key, lab) in enumerate((("stats", "50 ms (evolved)"), ("stats_90ms", "90 ms"))):
+        vals = [
+            np.mean([r[key]["correct_visits"] for r in data["runs"][f"changing-{b}"]])
+            for b in BRAINS
+        ]
+        ax.bar(x + (k - 0.5) * 0.38, vals, width=0.38, label=lab)
+    ax.set_xticks(x, [LABEL[b] for b in BRAINS])
+    ax.set_ylabel("in-order visits per episode")
+    ax.legend()
+    ax.grid(axis="y", alpha=0.3)
+    return fig, (
+        "Sec. 5: controllers evolved at a 50 ms control period run at the hardware's "
+        "90 ms (changing environment, same test episodes, mean over seeds)."
+    )
+
+
+def animate(trace: dict[str, Any], path: Path, *, every: int = 20, size: float = 5.0) -> Path:
+    """A GIF of one episode: the robot, its trail, and the landmarks as they move."""
+    from matplotlib.animation import FuncAnimation, PillowWriter
+
+    fig, ax = plt.subplots(figsize=(4, 4), layout="constrained")
+    pose, T = trace["pose"], trace["pose"].shape[0]
+    frames = list(range(0, T, every))
+
+    def draw(t: int) -> None:
+        ax.clear()
+        _arena(ax, size, trace["landmarks"][t], f"LRNN, t = {trace['t'][t]:.1f} s")
+        ax.plot(
+            pose[max(0, t - 200) : t + 1, 0], pose[max(0, t - 200) : t + 1, 1], color="0.5", lw=0.8
+        )
+        h = pose[t, 2]
+        ax.scatter([pose[t, 0]], [pose[t, 1]], s=60, color="k", zorder=5)
+        ax.plot(
+            [pose[t, 0], pose[t, 0] + 0.25 * np.cos(h)],
+            [pose[t, 1], pose[t, 1] + 0.25 * np.sin(h)],
+            color="k",
+            lw=1.5,
+        )
+
+    anim = FuncAnimation(fig, draw, frames=frames)
+    tmp = path.with_name(f".tmp-{path.name}")
+    anim.save(tmp, writer=PillowWriter(fps=12), dpi=60)
+    tmp.replace(path)
+    plt.close(fig)
+    return path
+
+
+def draw_all(out_dir: Path, data: dict[str, Any]) -> list[tuple[str, Path, str]]:
+    """Every figure as PNG + SVG under out_dir/figures; returns (name, png, caption)."""
+    fdir = Path(out_dir) / "figures"
+    made = []
+    specs = [
+        ("fig4_5_fixed_trajectories", lambda: _fig_fixed(data)),
+        ("fig6_fitness_changing", lambda: _fig_curves(data, "changing")),
+        ("fig6_fitness_fixed", lambda: _fig_curves(data, "fixed")),
+        ("fig7_changing_trajectories", lambda: _fig_changing(data, "changing", BRAINS, "7")),
+        ("fig8_lrnn_activations", lambda: _fig_activations(data)),
+        ("fig9_lrnn_memory_hinton", lambda: _fig_hinton(data)),
+        ("fig10_two_tactile", lambda: _fig_changing(data, "2tactile", ("lrnn",), "10")),
+        ("fig6_fitness_two_tactile", lambda: _fig_curves(data, "2tactile")),
+        ("hardware_90ms", lambda: _fig_hardware(data)),
+    ]
+    for name, make in specs:
+        fig, caption = make()
+        paths = save_figure(fig, fdir, name)
+        made.append((name, paths["png"], caption))
+    gif = animate(best_run(data["runs"]["changing-lrnn"])["traces"][0], fdir / "lrnn_changing.gif")
+    made.append(
+        (
+            "lrnn_changing_animation",
+            gif,
+            "Animation: the best LRNN over one episode of the changing environment.",
+        )
+    )
+    return made
+
+
+def _arm_table(data: dict[str, Any]) -> list[dict[str, Any]]:
+    rows = []
+    for arm_id, runs in data["runs"].items():
+        if not runs:
+            continue
+        d0 = runs[0]["problem"]
+        rows.append(
+            {
+                "arm": arm_id,
+                "seeds": len(runs),
+                "final mean fitness": float(np.mean([r["metrics"]["mean"][-1] for r in runs])),
+                "final best fitness": float(np.mean([r["metrics"]["best"][-1] for r in runs])),
+                "best re-measured": float(np.mean([r["stats"]["fitness"] for r in runs])),
+                "in-order visits": float(np.mean([r["stats"]["correct_visits"] for r in runs])),
+                "wrong visits": float(np.mean([r["stats"]["wrong_visits"] for r in runs])),
+                "cycles": float(np.mean([r["stats"]["cycles"] for r in runs])),
+                "hidden units": float(
+                    np.mean([d0.describe(r["genome"])["n_hidden"] for r in runs])
+                ),
+            }
+        )
+    return rows
+
+
+def write_report(
+    out_dir: Path,
+    data: dict[str, Any],
+    claims: list,
+    figs: list,
+    info: dict[str, Any],
+    timing: dict[str, Any],
+) -> Path:
+    held = sum(c.passed for c in claims)
+    intro = (
+        "This page reproduces Capi, G. & Doya, K. (2005), Evolution of neural architecture "
+        "fitting environmental dynamics, Adaptive Behavior 13(1). Every arm was evolved with "
+        f"GAOT's GA for seeds {info['seeds']}; every best controller was then re-measured on "
+        f"{data['episodes']} fresh episodes that evolution never saw. {held} of {len(claims)} "
+        "claims hold. A claim that does not hold is reported with its numbers; see "
+        "docs/capi-doya-2005.md for what may explain it."
+    )
+    if info.get("quick"):
+        intro += (
+            "\n\nThis is a --quick run: a budget far below the paper's (population "
+            "and generations in the configuration below). Its claims are a smoke test, "
+            "not evidence."
+        )
+    blocks: list[tuple] = [
+        ("text", intro),
+        ("heading", "Claims"),
+        ("claims", claims),
+        ("heading", "Arms"),
+        ("table", _arm_table(data)),
+        ("heading", "Figures"),
+    ]
+    blocks += [("figure", png, cap) for _, png, cap in figs]
+    first = next(iter(r for runs in data["runs"].values() for r in runs))
+    blocks += [
+        (
+            "heading",
+            "Configuration (LRNN, changing environment; other arms differ only in brain and world)",
+        ),
+        ("config", next(iter(data["runs"]["changing-lrnn"] or [first]))["config"].to_dict()),
+        (
+            "table",
+            [
+                {
+                    "overrides": " ".join(info.get("overrides", [])) or "(none)",
+                    "seeds": str(info["seeds"]),
+                    "backend": info.get("backend", ""),
+                }
+            ],
+        ),
+    ]
+    meta = {f"time {k}": f"{v:.1f} s" for k, v in timing.items() if v is not None}
+    return write_html_report(
+        Path(out_dir) / "report.html",
+        "Capi & Doya 2005, reproduced by evobrains",
+        blocks,
+        meta=meta,
+    )

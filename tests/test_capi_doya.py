@@ -1,0 +1,91 @@
+import json
+
+import numpy as np
+import pytest
+
+from evobrains.experiments import capi_doya_analysis as an
+from evobrains.experiments.reproduce import reproduce
+
+
+def synthetic_trace(goal, visit, memory, fitness=0.0):
+    return {
+        "goal": np.array(goal),
+        "visit": np.array(visit),
+        "memory": np.array(memory, dtype=float),
+        "fitness": fitness,
+    }
+
+
+def test_episode_stats_counts_visits_against_the_goal():
+    tr = synthetic_trace(
+        goal=[0, 0, 2, 2, 1, 1, 2, 0],
+        visit=[-1, 0, -1, 1, 1, -1, 2, 0],
+        memory=np.zeros((8, 1)),
+        fitness=3.0,
+    )
+    s = an.episode_stats(tr)
+    assert s["correct_visits"] == 4 and s["wrong_visits"] == 1
+    assert s["in_order_fraction"] == pytest.approx(0.8)
+    assert s["cycles"] == 1
+
+
+def test_t_rise():
+    gen = np.arange(1, 11)
+    curve = np.array([0, 5, 9, 9.5, 10, 10, 10, 10, 10, 10], dtype=float)
+    assert an.t_rise(curve, gen) == 3  # 9 >= 0 + 0.9 * 10
+    assert an.t_rise(np.ones(10), gen) == 1
+
+
+def test_memory_code_accuracy_perfect_and_uninformative():
+    rng = np.random.default_rng(0)
+    goals = [rng.integers(0, 3, 200) for _ in range(4)]
+    coded = [synthetic_trace(g, -np.ones(200, int), np.eye(3)[g]) for g in goals]
+    r = an.memory_code_accuracy(coded)
+    assert r["accuracy"] == 1.0 and r["baseline"] < 0.5
+    blank = [synthetic_trace(g, -np.ones(200, int), np.zeros((200, 2))) for g in goals]
+    r = an.memory_code_accuracy(blank)
+    assert r["accuracy"] == pytest.approx(r["baseline"])
+
+
+def test_sequence_position_tells_the_two_nests_apart():
+    tr = {"goal": np.array([0, 2, 2, 1, 2, 0])}
+    assert an._seq_pos(tr).tolist() == [0, 1, 1, 2, 3, 0]
+
+
+@pytest.mark.slow
+@pytest.mark.ci
+def test_quick_reproduction_writes_everything(tmp_path):
+    out = tmp_path / "cd"
+    claims = reproduce("capi-doya-2005", out, seeds=2, quick=True, progress=False)
+    ids = {c.id for c in claims}
+    assert ids == {
+        "changing-order",
+        "convergence",
+        "fixed-environment",
+        "memory-encodes-goal",
+        "two-tactile",
+        "hardware-90ms",
+    }
+    data = json.loads((out / "claims.json").read_text())
+    assert all(set(d) >= {"id", "claim", "measured", "passed"} for d in data)
+    for name in (
+        "fig4_5_fixed_trajectories",
+        "fig6_fitness_changing",
+        "fig7_changing_trajectories",
+        "fig8_lrnn_activations",
+        "fig9_lrnn_memory_hinton",
+        "fig10_two_tactile",
+    ):
+        assert (out / "figures" / f"{name}.png").stat().st_size > 1000
+        assert (out / "figures" / f"{name}.svg").is_file()
+    assert (out / "figures" / "lrnn_changing.gif").stat().st_size > 1000
+    html = (out / "report.html").read_text()
+    assert html.count("data:image/png;base64,") >= 9 and "data:image/gif;base64," in html
+    assert len(list((out / "runs").iterdir())) == 18
+    # the report rebuilds from the run directories alone, with the same claims
+    (out / "report.html").unlink()
+    from evobrains.cli import main
+
+    assert main(["report", str(out)]) == 0
+    assert (out / "report.html").is_file()
+    assert json.loads((out / "claims.json").read_text()) == data

@@ -1,7 +1,8 @@
 """The ``evobrains`` command: a thin layer over the library.
 
 Every command is a call a user could make from Python. Bad input is one line on stderr and
-exit status 2, without a traceback, and nothing half-written is left behind.
+exit status 2, without a traceback, and nothing half-written is left behind. A stopped run
+(Ctrl-C) exits 130 and a lost Ray cluster 75, both after a checkpoint: `evobrains resume DIR`.
 """
 
 from __future__ import annotations
@@ -68,6 +69,11 @@ def _parser() -> argparse.ArgumentParser:
     rp.add_argument("--seed-base", type=int, default=0)
     rp.add_argument("--out", default=None)
     rp.add_argument("--quick", action="store_true", help="a small budget for smoke tests")
+    rp.add_argument(
+        "--variant",
+        default=None,
+        help="a named variant of the driver (capi-doya-2005: paper (default) or robust)",
+    )
     _backend_args(rp)
     rp.add_argument("--quiet", action="store_true")
 
@@ -165,7 +171,8 @@ def cmd_report(args: argparse.Namespace) -> int:
         from .experiments.reproduce import driver
 
         paper = json.loads(marker.read_text(encoding="utf-8"))["paper"]
-        out = driver(paper).build_report(path)
+        driver(paper).build_report(path)
+        out = path / "report.html"
     else:
         from .report.run_report import build_run_report
 
@@ -196,6 +203,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         quick=args.quick,
         backend=args.backend or "local",
         progress=not args.quiet,
+        variant=args.variant,
     )
     held = sum(c.passed for c in claims)
     print(f"{held}/{len(claims)} claims hold -> {out / 'report.html'}")
@@ -243,6 +251,7 @@ COMMANDS = {
 
 
 def main(argv: list[str] | None = None) -> int:
+    from .evaluate.ray_backend import EXIT_CLUSTER_LOST, ClusterLost
     from .runs.checkpoint import CheckpointError
     from .runs.runner import RunStopped
 
@@ -252,6 +261,9 @@ def main(argv: list[str] | None = None) -> int:
     except (ConfigError, CheckpointError) as e:
         print(f"evobrains: error: {e}", file=sys.stderr)
         return 2
+    except ClusterLost as e:  # the run is checkpointed; `evobrains resume` continues it
+        print(f"evobrains: error: {e}", file=sys.stderr)
+        return EXIT_CLUSTER_LOST
     except RunStopped as e:
         print(f"evobrains: {e}", file=sys.stderr)
         return 130

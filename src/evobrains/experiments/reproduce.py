@@ -3,17 +3,22 @@
 A driver module has ``reproduce(out_dir, *, seeds, seed_base, quick, backend, progress)
 -> list[Claim]`` and writes its run directories, figures, ``claims.json`` and
 ``report.html`` under ``out_dir``. Seeds default per driver (``DEFAULT_SEEDS``).
+
+A driver may also offer named variants: a ``VARIANTS`` mapping (name -> overrides) and a
+``variant`` keyword on its ``reproduce``. ``variant`` is passed on only to such drivers; for
+any other it is an error, as is a name the driver does not know.
 """
 
 from __future__ import annotations
 
 import importlib
+import inspect
 from pathlib import Path
 from typing import Any
 
 from ..params import ConfigError, suggest
 
-__all__ = ["REPRODUCERS", "reproduce"]
+__all__ = ["REPRODUCERS", "reproduce", "variants"]
 
 REPRODUCERS = {
     "capi-doya-2005": "evobrains.experiments.capi_doya",
@@ -45,8 +50,10 @@ def reproduce(
     quick: bool = False,
     backend: str = "local",
     progress: bool = True,
+    variant: str | None = None,
 ) -> list:
     mod = driver(paper)
+    extra = {} if variant is None else {"variant": check_variant(mod, paper, variant)}
     if seeds is None:
         seeds = getattr(mod, "QUICK_SEEDS", 2) if quick else getattr(mod, "DEFAULT_SEEDS", 3)
     if seeds < 1:
@@ -58,5 +65,30 @@ def reproduce(
         raise ConfigError(f"--out: got {str(out)!r}; allowed: a new or empty directory")
     out.mkdir(parents=True, exist_ok=True)
     return mod.reproduce(
-        out, seeds=seeds, seed_base=seed_base, quick=quick, backend=backend, progress=progress
+        out,
+        seeds=seeds,
+        seed_base=seed_base,
+        quick=quick,
+        backend=backend,
+        progress=progress,
+        **extra,
     )
+
+
+def variants(mod: Any) -> tuple[str, ...]:
+    """The variant names a driver module offers (empty: it takes no ``variant``)."""
+    if "variant" not in inspect.signature(mod.reproduce).parameters:
+        return ()
+    return tuple(getattr(mod, "VARIANTS", {}))
+
+
+def check_variant(mod: Any, paper: str, variant: str) -> str:
+    names = variants(mod)
+    if not names:
+        raise ConfigError(f"--variant: got {variant!r}; allowed: none ({paper} has no variants)")
+    if variant not in names:
+        raise ConfigError(
+            f"--variant: got {variant!r}{suggest(variant, list(names))}; "
+            f"allowed: {', '.join(names)}"
+        )
+    return variant

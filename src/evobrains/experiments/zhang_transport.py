@@ -14,6 +14,7 @@ drew it. Comparisons use fresh test episodes that no run saw (generation number 
 from __future__ import annotations
 
 import pathlib
+from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
@@ -22,14 +23,21 @@ from .. import seeding
 from ..config import load_config
 from ..report import save_figure, write_html_report
 from ..report.figures import plot_fitness_curves, plt
-from ..runs import RunDir, load_checkpoint, run_experiment
+from ..runs import RunDir, load_checkpoint
+from ..runs.runner import load_run_config
 from ..worlds import _transport_kernels as K
 from ..worlds.transport import STAT_NAMES, TransportProblem
 from .claims import Claim, bootstrap_ci, mann_whitney_greater, write_claims
 from .tasks import build_problem
-from .transport_task import plot_paths, plot_settling
+from .transport_task import (
+    plot_paths,
+    plot_settling,
+    rnn_period,
+    start_out_of_sight,
+    winner_period,
+)
 
-__all__ = ["reproduce", "DEFAULT_SEEDS", "QUICK_SEEDS"]
+__all__ = ["reproduce", "build_report", "DEFAULT_SEEDS", "QUICK_SEEDS"]
 
 DEFAULT_SEEDS = 5
 QUICK_SEEDS = 2
@@ -60,13 +68,86 @@ def _animate(problem: TransportProblem, tr: dict[str, Any], path: pathlib.Path) 
     def frame(t: int) -> None:
         ax.clear()
         sub = dict(tr, positions=pos[: t + 1], table=tr["table"][: t + 1])
-        plot_paths(ax, sub, title=f"step {t}")
+        plot_paths(ax, sub, title=f"step {t}", legend=False)
 
     anim = FuncAnimation(fig, frame, frames=pos.shape[0], interval=120)
     tmp = path.with_suffix(".tmp.gif")
     anim.save(tmp, writer=PillowWriter(fps=8), dpi=60)
     tmp.replace(path)
     plt.close(fig)
+
+
+def _pct(v: float | None) -> str:
+    return "n/a" if v is None else f"{100 * v:.1f} %"
+
+
+def _explain(claim: Claim, problem: TransportProblem) -> str:
+    """What was measured for a failing claim, and what may explain it (report text)."""
+    m, w = claim.measured, problem.world
+    if claim.id == "fitness_rises":
+        return (
+            f"Best fitness first/last per seed {m['best_first']} / {m['best_last']}, average "
+            f"{m['mean_first']} / {m['mean_last']}; re-tested mean F "
+            f"{m['retest_final_population_mean_F']:.2f} vs "
+            f"{m['retest_generation0_mean_F']:.2f} for generation 0 (p = {m['p_greater']:.3g})."
+        )
+    if claim.id == "evolved_team_better":
+        parts = [
+            f"{k}: generation 0 {v['generation0']:.2f}, evolved {v['evolved']:.2f} "
+            f"(p = {v['p_generation0_greater']:.3g})"
+            for k, v in m.items()
+            if k != "out_of_sight_possible"
+        ]
+        o = m["out_of_sight_possible"]
+        inside = o["out_of_sight_in_those_episodes"]
+        return (
+            "Measured per robot and episode: " + "; ".join(parts) + ". "
+            f"The table is out of sight only farther than sight_range = {w.sight_range} cells; "
+            f"it stands {w.table_gap + 1}-{w.table_gap + w.start_rows} rows above the robots, so "
+            f"only {_pct(o['robots_starting_out_of_sight'])} of the robots start out of sight "
+            f"(the table more than {w.sight_range} columns to the side; "
+            f"{_pct(o['episodes_with_a_robot_starting_out_of_sight'])} of the episodes). "
+            "Out-of-sight steps come almost only from those layouts (mean per robot there: "
+            f"generation 0 {inside['generation0']}, evolved {inside['evolved']}; elsewhere "
+            f"{o['out_of_sight_in_other_episodes']}), so with this geometry the Ksight term is "
+            "rarely active and the comparison has little to measure. The paper gives no sight "
+            "range or arena size; the failure says more about the geometry than about evolution."
+        )
+    if claim.id == "som_settles":
+        per = m["capped_winner_cycle_periods"]
+        return (
+            f"{_pct(m['settled_fraction'])} of the evolved teams' inputs settle (the same winner "
+            f"{m['settle_iterations']} iterations in a row) before the cap of {m['cap']}; "
+            f"{_pct(m['oscillated_before_settling'])} of those changed winner first, and "
+            f"{_pct(m['settled_in_first_5_steps'])} of them fall in an episode's first 5 steps, "
+            "while the SOM is still at its initial weights. Of robot 0's capped inputs, "
+            f"{_pct(m['capped_winner_cycle_fraction'])} end in a cycle of winners (counts by "
+            f"period 0 = aperiodic, 1..6: {per}): the RNN oscillates between patterns, and the "
+            "SOM, which learns at every RNN update as the paper says, learns to tell the "
+            "patterns apart, so "
+            "the winner keeps alternating. With the evolved parameters (frozen weights, constant "
+            "input) the RNN's pattern reaches a fixed point for "
+            f"{_pct(m['rnn_pattern_fixed_fraction'])} of the inputs, a cycle for "
+            f"{_pct(m['rnn_pattern_periodic_fraction'])} and is "
+            f"aperiodic for {_pct(m['rnn_pattern_aperiodic_fraction'])}. A single final winner "
+            "(Fig. 10) needs the pattern itself to settle, which these dynamics do not do; the "
+            "paper's other ending, 'oscillate between two or more patterns', is what we see."
+        )
+    if claim.id == "rnn_chaotic":
+        return (
+            f"Largest Lyapunov exponent per RNN iteration, mean over the inputs of one test "
+            f"episode per seed: {[round(v, 3) for v in m['lyapunov_evolved']]} with the initial "
+            f"(genome) weights, {[round(v, 3) for v in m['lyapunov_evolved_learned_weights']]} "
+            f"with robot 0's weights after the episode's Hebbian learning; positive for "
+            f"{_pct(m['evolved_fraction_inputs_positive'])} of the inputs (generation 0: mean "
+            f"{m['lyapunov_generation0_mean']:.3f}, {_pct(m['generation0_fraction_positive'])} "
+            "positive). When the neurons saturate (x = 0 or 1) the traces only decay and the "
+            f"exponent is log k (evolved: {[round(v, 2) for v in m['log_k_evolved']]}), so values "
+            "between log k and 0 mean mostly saturated, weakly sensitive dynamics. Evolution "
+            "selects for behaviour, not for chaos: nothing in eq. 10 rewards a positive exponent, "
+            "and the evolved networks sit near the edge of chaos, chaotic for some inputs only."
+        )
+    return ""
 
 
 def reproduce(
@@ -78,26 +159,49 @@ def reproduce(
     backend: str = "local",
     progress: bool = True,
 ) -> list[Claim]:
+    from ..runs.atomic import atomic_write_json
+    from .jobs import run_jobs
+
     out_dir = pathlib.Path(out_dir)
-    overrides = (QUICK if quick else []) + [f"evaluation.backend={backend}"]
+    overrides = QUICK if quick else []
+    seed_list = [seed_base + s for s in range(seeds)]
+    jobs = [(load_config(PRESET, overrides, seed=s), out_dir / f"paper-seed{s}") for s in seed_list]
+    atomic_write_json(
+        out_dir / "reproduce.json",
+        {
+            "paper": "zhang-transport",
+            "seeds": seed_list,
+            "quick": quick,
+            "backend": backend,
+            "overrides": list(overrides),
+        },
+    )
+    run_jobs(jobs, backend=backend, progress=progress, report=False)
+    return build_report(out_dir)
+
+
+def build_report(out_dir: pathlib.Path) -> list[Claim]:
+    """Claims, figures and report.html from the run directories alone (no evolution)."""
+    import json
+
+    out_dir = pathlib.Path(out_dir)
+    info = json.loads((out_dir / "reproduce.json").read_text(encoding="utf-8"))
+    seed_list, quick = info["seeds"], info["quick"]
+    seeds, seed_base = len(seed_list), seed_list[0]
     n_test = 6 if quick else 20
     rng = seeding.generator(seed_base, seeding.ACTIVE, 0x545250)  # bootstrap draws only
 
-    # -- evolve one team per seed -----------------------------------------------------------
+    # -- one evolved team per seed -----------------------------------------------------------
     curves_best, curves_mean, runs = [], [], []
-    for s in range(seeds):
-        config = load_config(PRESET, overrides, seed=seed_base + s)
-        res = run_experiment(
-            config,
-            out_dir / f"paper-seed{seed_base + s}",
-            progress="auto" if progress else "quiet",
-            report=False,
-        )
-        m = np.genfromtxt(res.run_dir / "metrics.csv", delimiter=",", names=True)
+    for s in seed_list:
+        rd = RunDir(out_dir / f"paper-seed{s}").require()
+        config = load_run_config(rd)
+        m = rd.metrics()
         curves_best.append(m["best"])
         curves_mean.append(m["mean"])
-        arrays, _ = load_checkpoint(RunDir(res.run_dir).checkpoint_path)
+        arrays, _ = load_checkpoint(rd.checkpoint_path)
         problem = build_problem(config.problem_spec())
+        res = SimpleNamespace(best_genome=np.array(rd.best()["genome"], dtype=np.float64))
         # the EA's generation 0, redrawn as SteadyStateEA draws it from the run seed
         gen0 = problem.layout.random(
             seeding.generator(config.run.seed, seeding.ALGORITHM), config.run.population
@@ -109,7 +213,8 @@ def reproduce(
     # -- held-out test episodes: generation 0 vs the evolved teams --------------------------
     col = {k: i for i, k in enumerate(STAT_NAMES)}
     g0_rows, fin_rows, best_eps, g0_eps = [], [], [], []
-    traces, lyap_before, lyap_after = [], [], []
+    traces, lyap_before, lyap_after, lyap_learned = [], [], [], []
+    oos0_eps, oos1_eps, lyap_inputs, rnn_periods, k_evolved = [], [], [], [], []
     for config, problem, res, final_pop, gen0 in runs:
         npop = gen0.shape[0]
         seeds_pop = seeding.episode_seeds(config.run.seed, TEST_GENERATION, np.arange(npop), n_test)
@@ -125,9 +230,20 @@ def reproduce(
         tr = problem.trace(res.best_genome, int(bseeds[0, 0]))
         traces.append(tr)
         inputs = _inputs_from_trace(problem, tr, every=max(1, problem.world.steps // 8))
-        lyap_after.append(problem.lyapunov(res.best_genome, inputs).mean())
+        lam = problem.lyapunov(res.best_genome, inputs)
+        lyap_after.append(lam.mean())
+        learned = problem.learned_weights(res.best_genome, tr)
+        lyap_learned.append(problem.lyapunov(res.best_genome, inputs, weights=learned).mean())
+        lyap_inputs.append(lam)
         lyap_before.extend(problem.lyapunov(g, inputs[:2]).mean() for g in gen0[:10])
+        rnn_periods.append(rnn_period(problem, res.best_genome, inputs))
+        k_evolved.append(problem.describe(res.best_genome)["k"])
+        oos0_eps.append(start_out_of_sight(problem, seeds_pop))
+        oos1_eps.append(start_out_of_sight(problem, bseeds))
     g0_rows, fin_rows = np.vstack(g0_rows), np.vstack(fin_rows)
+    oos0_eps, oos1_eps = np.concatenate(oos0_eps), np.concatenate(oos1_eps)
+    lyap_inputs, rnn_periods = np.concatenate(lyap_inputs), np.concatenate(rnn_periods)
+    lyap_learned = np.array(lyap_learned)
     g0_eps, best_eps = np.vstack(g0_eps), np.vstack(best_eps)
     lyap_before, lyap_after = np.array(lyap_before), np.array(lyap_after)
 
@@ -164,6 +280,23 @@ def reproduce(
             "p_generation0_greater": t["p_greater"],
         }
         ok &= bool(t["p_greater"] < ALPHA)
+    # can the table be out of sight at all? only when it stands > sight_range to the side
+    poss0, poss1 = oos0_eps > 0, oos1_eps > 0
+    measured["out_of_sight_possible"] = {
+        "sight_range": runs[0][1].world.sight_range,
+        "robots_starting_out_of_sight": float(np.concatenate([oos0_eps, oos1_eps]).mean()),
+        "episodes_with_a_robot_starting_out_of_sight": float(np.concatenate([poss0, poss1]).mean()),
+        "out_of_sight_in_those_episodes": {
+            "generation0": float(g0_eps[poss0, col["out_of_sight"]].mean())
+            if poss0.any()
+            else None,
+            "evolved": float(best_eps[poss1, col["out_of_sight"]].mean()) if poss1.any() else None,
+        },
+        "out_of_sight_in_other_episodes": {
+            "generation0": float(g0_eps[~poss0, col["out_of_sight"]].mean()),
+            "evolved": float(best_eps[~poss1, col["out_of_sight"]].mean()),
+        },
+    }
     claims.append(
         Claim(
             "evolved_team_better",
@@ -181,6 +314,18 @@ def reproduce(
     settled = its < cap
     frac = float(settled.mean())
     osc = float(np.mean(its[settled] > settle)) if settled.any() else 0.0
+    steps_idx = np.concatenate(
+        [np.repeat(np.arange(len(tr["iterations"])), tr["iterations"].shape[1]) for tr in traces]
+    )
+    # robot 0's capped inputs: did the winner end in a cycle (oscillation between patterns)?
+    per = np.array(
+        [
+            winner_period(tr["som_winner_per_iteration"][t])
+            for tr in traces
+            for t in np.flatnonzero(tr["iterations"][:, 0] >= cap)
+        ],
+        dtype=np.int64,
+    )
     claims.append(
         Claim(
             "som_settles",
@@ -194,6 +339,16 @@ def reproduce(
                 "cap": cap,
                 "settle_iterations": settle,
                 "episode_settled_fraction_mean": float(best_eps[:, col["settled_fraction"]].mean()),
+                "settled_in_first_5_steps": float(np.mean(steps_idx[settled] < 5))
+                if settled.any()
+                else None,
+                "capped_winner_cycle_fraction": float(np.mean(per >= 2)) if per.size else None,
+                "capped_winner_cycle_periods": np.bincount(per, minlength=7).tolist()
+                if per.size
+                else [],
+                "rnn_pattern_fixed_fraction": float(np.mean(rnn_periods == 1)),
+                "rnn_pattern_periodic_fraction": float(np.mean(rnn_periods >= 2)),
+                "rnn_pattern_aperiodic_fraction": float(np.mean(rnn_periods == 0)),
             },
             frac >= 0.5 and osc >= 0.5,
             "evolved best teams, all robots and steps of one test episode per seed; passes when at "
@@ -211,6 +366,9 @@ def reproduce(
             {
                 "lyapunov_evolved": lyap_after.tolist(),
                 "ci95": [ci["low"], ci["high"]],
+                "evolved_fraction_inputs_positive": float(np.mean(lyap_inputs > 0)),
+                "lyapunov_evolved_learned_weights": lyap_learned.tolist(),
+                "log_k_evolved": np.log(k_evolved).tolist(),
                 "lyapunov_generation0_mean": float(lyap_before.mean()),
                 "generation0_fraction_positive": float(np.mean(lyap_before > 0)),
             },
@@ -245,7 +403,7 @@ def reproduce(
     plot_fitness_curves(ax, gens, curves_best, label="best")
     plot_fitness_curves(ax, gens, curves_mean, label="average", linestyle="--")
     ax.set_xlabel("generation")
-    ax.set_ylabel("fitness F (team mean)")
+    ax.set_ylabel("fitness F (points, team mean)")
     ax.legend()
     ax.grid(alpha=0.3)
     figs.append(
@@ -263,13 +421,20 @@ def reproduce(
         )
     )
     fig, ax = plt.subplots(figsize=(5, 3.4))
-    ax.boxplot([lyap_before, lyap_after], tick_labels=["generation 0", "evolved best"])
-    ax.axhline(0, color="k", lw=0.8)
-    ax.set_ylabel("largest Lyapunov exponent / iteration")
+    ax.boxplot(
+        [lyap_before, lyap_after, lyap_learned],
+        tick_labels=["generation 0", "evolved best", "evolved best,\nlearned weights"],
+    )
+    ax.axhline(0, color="k", lw=0.8, label="0: chaos above")
+    ax.set_ylabel("largest Lyapunov exponent\n(per RNN iteration)")
+    ax.tick_params(axis="x", labelsize=8)
+    ax.legend(fontsize=7, loc="lower right")
     figs.append(
         (
             save_figure(fig, fdir, "lyapunov"),
-            "Largest Lyapunov exponent of the recurrent layer before and after evolution.",
+            "Largest Lyapunov exponent of the recurrent layer (mean over a test episode's "
+            "inputs; generation 0: 10 individuals per seed, evolved: the best of each seed) "
+            "with the initial weights, and with robot 0's weights after the episode.",
         )
     )
     gif = fdir / "evolved_team.gif"
@@ -281,6 +446,10 @@ def reproduce(
         ("heading", "Claims"),
         ("claims", claims),
     ]
+    failing = [c for c in claims if not c.passed]
+    if failing:
+        blocks.append(("heading", "Failing claims: what was measured, what may explain it"))
+        blocks += [("text", f"{c.id}. {_explain(c, p0)}") for c in failing]
     for paths, caption in figs:
         blocks.append(("figure", paths["png"], caption))
     blocks += [

@@ -1,0 +1,254 @@
+"""Whole runs as jobs: one after another here, or side by side as Ray tasks.
+
+``run_jobs([(config, run_dir), ...], backend=..., progress=...)`` is what the ``reproduce``
+drivers call for their arms and seeds. Each job is an ordinary run
+(:func:`evobrains.runs.run_experiment`) with the local backend, so a job's run directory holds
+the same numbers whichever backend ran it:
+
+- ``backend="local"``: the jobs run in turn in this process;
+- ``backend="ray"``: every job is one Ray task (one CPU). The task runs into a scratch folder
+  on its worker and sends the run directory's files back, and this process writes them into
+  ``run_dir``; so the cluster needs no shared file system. A task whose worker or node is lost
+  is run again from its start by Ray (``evaluation.max_retries``): the result is the same,
+  since a run depends only on its config. A cluster that disappears raises
+  :class:`~evobrains.evaluate.ray_backend.ClusterLost` after writing every finished run.
+
+A job whose directory already holds a finished run of the same config is not run again, and a
+stopped one is resumed, so a reproduce that lost its cluster can be continued.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import sys
+import tempfile
+import time
+import tomllib
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..config import Config, config_from_dict
+from ..params import ConfigError
+from ..runs import RunResult, resume_run, run_experiment
+from ..runs.atomic import atomic_write_bytes
+from ..runs.progress import Progress
+from ..runs.rundir import RunDir
+
+__all__ = ["run_jobs"]
+
+_LIVENESS_S = 10.0  # how often a waiting driver checks that the cluster is still there
+
+
+def _local_config(config: Config) -> Config:
+    """The job's config with the local backend: where a job runs is run_jobs' choice."""
+    if config.evaluation.backend == "local":
+        return config
+    ev = config.evaluation.replace(backend="local", address="", workers=0)
+    return Config(config.run, config.algorithm, ev, config.sections, config.name)
+
+
+def _without_evaluation(data: dict[str, Any]) -> dict[str, Any]:
+    return {k: v for k, v in data.items() if k != "evaluation"}
+
+
+def _existing(config: Config, path: Path) -> str:
+    """'new', 'finished' or 'partial' for a job's directory; another config's run is an error."""
+    if not path.exists() or (path.is_dir() and not any(path.iterdir())):
+        return "new"
+    rd = RunDir(path)
+    if not rd.is_run():
+        raise ConfigError(f"run directory: got {str(path)!r}; allowed: a new or empty directory")
+    from ..runs.runner import load_run_config
+
+    if _without_evaluation(load_run_config(rd).to_dict()) != _without_evaluation(config.to_dict()):
+        raise ConfigError(
+            f"run directory: got {str(path)!r}, which holds a run of another config; "
+            "allowed: a new or empty directory, or a run of the same config"
+        )
+    status = ""
+    if rd.best_path.is_file() and rd.info_path.is_file():
+        try:
+            status = json.loads(rd.info_path.read_text(encoding="utf-8")).get("status", "")
+        except (ValueError, AttributeError):
+            status = ""  # unreadable: resume_run decides from the checkpoint
+    return "finished" if status == "finished" else "partial"
+
+
+def _finished(path: Path) -> RunResult:
+    """The result of a finished run, read back from its files (nothing is written)."""
+    rd = RunDir(path)
+    b = rd.best()
+    info = json.loads(rd.info_path.read_text(encoding="utf-8"))
+    genome = np.array(b["genome"], dtype=np.float64)
+    wall = float(info.get("wall_s", 0.0))
+    return RunResult(path, genome, float(b["fitness"]), b["generation"], b["evaluations"], wall)
+
+
+def _run_here(config: Config, path: Path, *, progress: str, report: bool) -> RunResult:
+    state = _existing(config, path)
+    if state == "new":
+        return run_experiment(config, path, progress=progress, report=report)
+    if state == "finished":
+        return _finished(path)
+    return resume_run(path, progress=progress, report=report, backend="local")
+
+
+def _read_files(root: Path) -> dict[str, bytes]:
+    return {
+        p.relative_to(root).as_posix(): p.read_bytes()
+        for p in sorted(root.rglob("*"))
+        if p.is_file()
+    }
+
+
+def _job_task(
+    config_toml: str, name: str, run_name: str, files: dict[str, bytes], report: bool
+) -> dict[str, Any]:
+    """The body of one Ray task: a whole run in a scratch folder, returned as files."""
+    import numba
+
+    # one CPU per task (Ray's num_cpus=1): numba's threads must not take the node's others
+    numba.set_num_threads(1)
+    config = config_from_dict(tomllib.loads(config_toml), name=name)
+    scratch = Path(tempfile.mkdtemp(prefix="evobrains-job-"))
+    try:
+        # the folder keeps the job's own name: reports and progress use it
+        path = scratch / run_name
+        for rel, data in files.items():
+            atomic_write_bytes(path / rel, data)
+        result = _run_here(config, path, progress="quiet", report=report)
+        return {
+            "files": _read_files(path),
+            "best_genome": np.asarray(result.best_genome, dtype=np.float64),
+            "best_fitness": result.best_fitness,
+            "generations": result.generations,
+            "evaluations": result.evaluations,
+            "wall_s": result.wall_s,
+        }
+    finally:
+        shutil.rmtree(scratch, ignore_errors=True)
+
+
+def _write_back(path: Path, out: dict[str, Any]) -> RunResult:
+    path.mkdir(parents=True, exist_ok=True)
+    # checkpoint and metrics first, best.json and run.json (the "finished" marks) last, so an
+    # interrupted write-back reads as a partial run and is resumed, never as a finished one
+    names = sorted(out["files"], key=lambda n: n in ("best.json", "run.json"))
+    for rel in names:
+        atomic_write_bytes(path / rel, out["files"][rel])
+    return RunResult(
+        path,
+        out["best_genome"],
+        float(out["best_fitness"]),
+        int(out["generations"]),
+        int(out["evaluations"]),
+        float(out["wall_s"]),
+    )
+
+
+def _run_on_ray(
+    jobs: list[tuple[Config, Path]],
+    *,
+    bar: Progress,
+    report: bool,
+    address: str,
+    workers: int,
+) -> list[RunResult]:
+    from ..evaluate.ray_backend import ClusterLost, cluster_alive, connect, import_ray
+
+    ray = import_ray()
+    owns = connect(address, workers)
+    try:
+        results: list[RunResult | None] = [None] * len(jobs)
+        task = ray.remote(num_cpus=1)(_job_task)
+        refs: dict[Any, int] = {}
+        for i, (config, path) in enumerate(jobs):
+            state = _existing(config, path)
+            if state == "finished":
+                results[i] = _run_here(config, path, progress="quiet", report=report)
+                bar.update(1, done=path.name)
+                continue
+            files = _read_files(path) if state == "partial" else {}
+            ref = task.options(max_retries=config.evaluation.max_retries).remote(
+                config.to_toml(), config.name, path.name, files, report
+            )
+            refs[ref] = i
+        last_check = time.monotonic()
+        while refs:
+            done, _ = ray.wait(list(refs), num_returns=1, timeout=1.0)
+            for ref in done:
+                i = refs.pop(ref)
+                try:
+                    out = ray.get(ref)
+                except ray.exceptions.RayTaskError as e:  # the run itself failed
+                    raise e.as_instanceof_cause() from None
+                except ray.exceptions.RayError as e:  # lost more often than max_retries
+                    raise ClusterLost(
+                        f"ray: run {jobs[i][1]} was lost ({type(e).__name__}); "
+                        f"{sum(r is not None for r in results)} of {len(jobs)} runs are written"
+                    ) from None
+                results[i] = _write_back(jobs[i][1], out)
+                bar.update(1, done=jobs[i][1].name)
+            if not done and time.monotonic() - last_check > _LIVENESS_S:
+                last_check = time.monotonic()
+                if not cluster_alive(ray):
+                    raise ClusterLost(
+                        f"ray: the cluster is gone; {sum(r is not None for r in results)} of "
+                        f"{len(jobs)} runs are written (run the same jobs again to continue)"
+                    )
+        return [r for r in results if r is not None]
+    finally:
+        if owns:
+            try:
+                ray.shutdown()
+            except Exception:  # noqa: BLE001 - a dead cluster: nothing left to stop
+                pass
+
+
+def run_jobs(
+    jobs: list[tuple[Config, Path]],
+    *,
+    backend: str = "local",
+    progress: bool = True,
+    report: bool = True,
+    address: str | None = None,
+    workers: int | None = None,
+) -> list[RunResult]:
+    """Run whole runs, in the order given; one RunResult per job, in that order.
+
+    ``backend``: 'local' (one after another here) or 'ray' (concurrent Ray tasks, one CPU
+    each). ``address``/``workers`` default to ``EVOBRAINS_RAY_ADDRESS`` and
+    ``EVOBRAINS_RAY_WORKERS`` (set by ``evobrains reproduce --address/--workers``); with no
+    address a local Ray instance with ``workers`` CPUs (0 = all) is started and stopped.
+    ``progress`` shows which runs are done and an ETA over the runs.
+    """
+    if backend not in ("local", "ray"):
+        raise ConfigError(f"backend: got {backend!r}; allowed: local, ray")
+    jobs = [(_local_config(c), Path(p)) for c, p in jobs]
+    paths = [p.resolve() for _, p in jobs]
+    if len(set(paths)) != len(paths):
+        dup = next(str(p) for p in paths if paths.count(p) > 1)
+        raise ConfigError(f"run directory: got {dup!r} for two jobs; allowed: one per job")
+    if address is None:
+        address = os.environ.get("EVOBRAINS_RAY_ADDRESS", "")
+    if workers is None:
+        raw = os.environ.get("EVOBRAINS_RAY_WORKERS", "0")
+        try:
+            workers = int(raw)
+        except ValueError:
+            raise ConfigError(f"EVOBRAINS_RAY_WORKERS: got {raw!r}; allowed: an integer") from None
+    mode = ("lines" if not sys.stderr.isatty() else "bar") if progress else "quiet"
+    with Progress(len(jobs), "runs", mode=mode, every_s=0.0) as bar:
+        if backend == "ray":
+            return _run_on_ray(jobs, bar=bar, report=report, address=address, workers=workers)
+        results = []
+        for config, path in jobs:
+            # one run at a time: its own progress bar when there is a terminal to show it
+            inner = "bar" if mode == "bar" else "quiet"
+            results.append(_run_here(config, path, progress=inner, report=report))
+            bar.update(1, done=path.name)
+        return results

@@ -1,0 +1,142 @@
+"""The run directory: everything a run writes, and everything a reader needs.
+
+```
+DIR/config.toml       the fully resolved config (re-runnable with `evobrains run DIR/config.toml`)
+DIR/metrics.csv       generation,evaluations,best,mean,std,wall_s
+DIR/checkpoint/state.npz   the latest checkpoint (see checkpoint.py)
+DIR/best.json         best genome, fitness, decoded structure
+DIR/run.json          status, versions, seeds, times
+DIR/figures/          PNG + SVG of the run report
+DIR/report.html       the self-contained report
+```
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..params import ConfigError
+from .atomic import atomic_write_json, atomic_write_text
+
+__all__ = ["RunDir", "METRICS_HEADER"]
+
+METRICS_HEADER = ("generation", "evaluations", "best", "mean", "std", "wall_s")
+
+
+class RunDir:
+    def __init__(self, path: str | Path) -> None:
+        self.path = Path(path)
+
+    # -- paths ---------------------------------------------------------------------------
+    @property
+    def config_path(self) -> Path:
+        return self.path / "config.toml"
+
+    @property
+    def metrics_path(self) -> Path:
+        return self.path / "metrics.csv"
+
+    @property
+    def checkpoint_path(self) -> Path:
+        return self.path / "checkpoint" / "state.npz"
+
+    @property
+    def best_path(self) -> Path:
+        return self.path / "best.json"
+
+    @property
+    def info_path(self) -> Path:
+        return self.path / "run.json"
+
+    @property
+    def figures_dir(self) -> Path:
+        return self.path / "figures"
+
+    # -- creation ------------------------------------------------------------------------
+    @classmethod
+    def create(cls, path: str | Path, config_toml: str) -> RunDir:
+        """A new run directory; refuses a path that exists and is not an empty folder."""
+        path = Path(path)
+        if path.exists() and (not path.is_dir() or any(path.iterdir())):
+            raise ConfigError(
+                f"--out: got {str(path)!r}; allowed: a new or empty directory "
+                "(use `evobrains resume` to continue a run)"
+            )
+        path.mkdir(parents=True, exist_ok=True)
+        rd = cls(path)
+        atomic_write_text(rd.config_path, config_toml)
+        atomic_write_text(rd.metrics_path, ",".join(METRICS_HEADER) + "\n")
+        return rd
+
+    def is_run(self) -> bool:
+        return self.config_path.is_file() and self.metrics_path.is_file()
+
+    def require(self) -> RunDir:
+        if not self.path.is_dir():
+            raise ConfigError(f"run directory: got {str(self.path)!r}; it does not exist")
+        if not self.is_run():
+            raise ConfigError(
+                f"run directory: got {str(self.path)!r}; allowed: a folder made by "
+                "`evobrains run` (with config.toml and metrics.csv)"
+            )
+        return self
+
+    # -- metrics -------------------------------------------------------------------------
+    def append_metrics(self, row: dict[str, Any]) -> None:
+        line = ",".join(_fmt(row[k]) for k in METRICS_HEADER)
+        with open(self.metrics_path, "a", encoding="utf-8") as fh:
+            fh.write(line + "\n")
+            fh.flush()
+
+    def truncate_metrics(self, last_generation: int) -> None:
+        """Keep rows up to ``last_generation`` (a resume recomputes the rest)."""
+        text = self.metrics_path.read_text(encoding="utf-8")
+        lines = text.splitlines()
+        keep = [lines[0]]
+        for line in lines[1:]:
+            parts = line.split(",")
+            try:
+                g = int(parts[0])
+            except ValueError:
+                break  # a torn last line from a crash
+            if len(parts) != len(METRICS_HEADER) or g > last_generation:
+                break
+            keep.append(line)
+        atomic_write_text(self.metrics_path, "\n".join(keep) + "\n")
+
+    def metrics(self) -> dict[str, np.ndarray]:
+        """Columns of metrics.csv as float arrays (generation and evaluations as ints)."""
+        rows = list(csv.DictReader(io.StringIO(self.metrics_path.read_text(encoding="utf-8"))))
+        out: dict[str, np.ndarray] = {}
+        for k in METRICS_HEADER:
+            vals = [r[k] for r in rows if r.get(k) not in (None, "")]
+            dtype = np.int64 if k in ("generation", "evaluations") else np.float64
+            out[k] = np.array(vals, dtype=dtype)
+        return out
+
+    # -- best and info -------------------------------------------------------------------
+    def write_best(self, best: dict[str, Any]) -> None:
+        atomic_write_json(self.best_path, best)
+
+    def best(self) -> dict[str, Any]:
+        return json.loads(self.best_path.read_text(encoding="utf-8"))
+
+    def write_info(self, info: dict[str, Any]) -> None:
+        atomic_write_json(self.info_path, info)
+
+    def info(self) -> dict[str, Any]:
+        if not self.info_path.is_file():
+            return {}
+        return json.loads(self.info_path.read_text(encoding="utf-8"))
+
+
+def _fmt(v: Any) -> str:
+    if isinstance(v, (float, np.floating)):
+        return repr(float(v))
+    return str(v)

@@ -1,0 +1,285 @@
+"""Run an experiment into a run directory, and resume it exactly.
+
+The loop is the data flow of DESIGN.md: ``algorithm.ask()`` -> genomes -> episode seeds from
+(run seed, generation, phase, row, episode) -> ``evaluator`` -> mean over episodes ->
+``algorithm.tell`` -> a metrics row per generation and a checkpoint every
+``checkpoint_every`` generations. Everything that decides a result is in the checkpoint
+(population, stored fitness, generator state, counters) or derived from the config, so a
+resumed run is bit-identical to one never interrupted.
+"""
+
+from __future__ import annotations
+
+import platform
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .. import __version__, seeding
+from ..config import Config, config_from_dict
+from ..evaluate.local import Evaluator, make_evaluator
+from ..evaluate.problem import Problem
+from ..evaluate.ray_backend import ClusterLost
+from ..evolution import ALGORITHMS
+from ..experiments.tasks import build_problem
+from ..params import ConfigError
+from .checkpoint import CheckpointError, load_checkpoint, save_checkpoint
+from .progress import Progress
+from .rundir import RunDir
+
+__all__ = ["RunResult", "run_experiment", "resume_run", "load_run_config", "RunStopped"]
+
+
+class RunStopped(RuntimeError):
+    """Raised after a clean stop (Ctrl-C): the last completed generation is checkpointed."""
+
+
+@dataclass(frozen=True)
+class RunResult:
+    run_dir: Path
+    best_genome: np.ndarray
+    best_fitness: float
+    generations: int
+    evaluations: int
+    wall_s: float
+
+
+def _make_algorithm(config: Config, problem: Problem) -> Any:
+    cls = ALGORITHMS[config.run.algorithm][1]
+    rng = seeding.generator(config.run.seed, seeding.ALGORITHM)
+    return cls(
+        problem.layout,
+        config.algorithm,
+        population=config.run.population,
+        generations=config.run.generations,
+        rng=rng,
+    )
+
+
+def load_run_config(run_dir: RunDir) -> Config:
+    import tomllib
+
+    try:
+        data = tomllib.loads(run_dir.config_path.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as e:
+        raise ConfigError(f"{run_dir.config_path}: not valid TOML ({e})") from None
+    return config_from_dict(data, name=run_dir.path.name)
+
+
+def run_experiment(
+    config: Config,
+    out_dir: str | Path,
+    *,
+    progress: str = "auto",
+    report: bool = True,
+    stop_after: int | None = None,
+) -> RunResult:
+    """Run ``config`` into a new directory ``out_dir``.
+
+    ``stop_after`` stops cleanly after that generation (with a checkpoint), as a kill would
+    but without losing work: used by tests and by schedulers with time slots.
+    """
+    problem = build_problem(config.problem_spec())  # fails before anything is written
+    evaluator = make_evaluator(config.problem_spec(), config.evaluation, problem)
+    try:
+        rd = RunDir.create(out_dir, config.to_toml())
+        rd.write_info(_info(config, status="running"))
+        algo = _make_algorithm(config, problem)
+        return _loop(
+            config,
+            rd,
+            problem,
+            evaluator,
+            algo,
+            progress=progress,
+            report=report,
+            stop_after=stop_after,
+            wall_before=0.0,
+        )
+    finally:
+        evaluator.close()
+
+
+def resume_run(
+    out_dir: str | Path,
+    *,
+    progress: str = "auto",
+    report: bool = True,
+    stop_after: int | None = None,
+    backend: str | None = None,
+    overrides: dict[str, Any] | None = None,
+) -> RunResult:
+    """Continue a stopped or killed run from its last checkpoint to the same result.
+
+    ``backend`` (and evaluation ``overrides`` such as ``address``/``workers``) may differ
+    from the original run: they change where work runs, never what it computes.
+    """
+    rd = RunDir(out_dir).require()
+    config = load_run_config(rd)
+    if backend is not None or overrides:
+        ev = config.evaluation.replace(
+            **{**(overrides or {}), **({"backend": backend} if backend else {})}
+        )
+        config = Config(config.run, config.algorithm, ev, config.sections, config.name)
+    problem = build_problem(config.problem_spec())
+    evaluator = make_evaluator(config.problem_spec(), config.evaluation, problem)
+    try:
+        cls = ALGORITHMS[config.run.algorithm][1]
+        wall_before = 0.0
+        if rd.checkpoint_path.is_file():
+            arrays, meta = load_checkpoint(rd.checkpoint_path)
+            if meta.get("seed") != config.run.seed:
+                raise CheckpointError(
+                    f"checkpoint {rd.checkpoint_path}: made by seed {meta.get('seed')}, "
+                    f"config.toml says {config.run.seed} (a foreign checkpoint?)"
+                )
+            try:
+                algo = cls.from_state(
+                    problem.layout,
+                    config.algorithm,
+                    arrays,
+                    meta["algo"],
+                    population=config.run.population,
+                    generations=config.run.generations,
+                )
+            except (KeyError, ValueError) as e:
+                raise CheckpointError(f"checkpoint {rd.checkpoint_path}: {e}") from None
+            wall_before = float(meta.get("wall_s", 0.0))
+            rd.truncate_metrics(algo.generation)
+        else:  # killed before the first checkpoint: start again
+            algo = _make_algorithm(config, problem)
+            rd.truncate_metrics(-1)
+        if algo.done and rd.best_path.is_file():
+            best_genome = np.array(rd.best()["genome"], dtype=np.float64)
+            return RunResult(
+                rd.path,
+                best_genome,
+                float(rd.best()["fitness"]),
+                algo.generation,
+                algo.evaluations,
+                wall_before,
+            )
+        return _loop(
+            config,
+            rd,
+            problem,
+            evaluator,
+            algo,
+            progress=progress,
+            report=report,
+            stop_after=stop_after,
+            wall_before=wall_before,
+        )
+    finally:
+        evaluator.close()
+
+
+def _loop(
+    config: Config,
+    rd: RunDir,
+    problem: Problem,
+    evaluator: Evaluator,
+    algo: Any,
+    *,
+    progress: str,
+    report: bool,
+    stop_after: int | None,
+    wall_before: float,
+) -> RunResult:
+    run = config.run
+    episodes = config.evaluation.episodes
+    t0 = time.perf_counter()
+    first = 0 if run.algorithm == "steady_state" else 1
+    done_before = (algo.generation - first + 1) if algo.started else 0
+    total = run.generations - first + 1
+    last_state: tuple | None = None
+
+    def checkpoint(state: tuple) -> None:
+        arrays, meta = state
+        save_checkpoint(rd.checkpoint_path, arrays, meta)
+
+    with Progress(total, rd.path.name, mode=progress, initial=done_before) as bar:
+        try:
+            while not algo.done:
+                req = algo.ask()
+                seeds = seeding.episode_seeds(
+                    run.seed, req.generation, req.ids, episodes, phase=req.phase
+                )
+                fit = evaluator(req.genomes, seeds)
+                fit = np.asarray(fit, dtype=np.float64).reshape(len(req.ids), episodes)
+                stats = algo.tell(fit.mean(axis=1))
+                if stats is None:
+                    continue
+                wall = wall_before + time.perf_counter() - t0
+                rd.append_metrics(
+                    {
+                        "generation": stats.generation,
+                        "evaluations": stats.evaluations,
+                        "best": stats.best,
+                        "mean": stats.mean,
+                        "std": stats.std,
+                        "wall_s": wall,
+                    }
+                )
+                arrays, meta = algo.state()
+                last_state = (arrays, {"algo": meta, "seed": run.seed, "wall_s": wall})
+                bar.update(1, best=stats.best, mean=stats.mean)
+                if stats.generation % run.checkpoint_every == 0 or algo.done:
+                    checkpoint(last_state)
+                if stop_after is not None and stats.generation >= stop_after and not algo.done:
+                    raise RunStopped(f"stopped after generation {stats.generation}")
+        except (KeyboardInterrupt, RunStopped, ClusterLost) as e:
+            if last_state is not None:
+                checkpoint(last_state)
+            rd.write_info(_info(config, status="stopped"))
+            if isinstance(e, KeyboardInterrupt):
+                raise RunStopped(
+                    f"interrupted; the last completed generation is checkpointed. "
+                    f"Continue with: evobrains resume {rd.path}"
+                ) from None
+            if isinstance(e, ClusterLost):
+                raise ClusterLost(
+                    f"{e}; the last completed generation is checkpointed. "
+                    f"Continue with: evobrains resume {rd.path} [--backend local]"
+                ) from None
+            raise
+    wall = wall_before + time.perf_counter() - t0
+    genome, fitness = algo.best()
+    rd.write_best(
+        {
+            "fitness": fitness,
+            "generation": algo.generation,
+            "evaluations": algo.evaluations,
+            "genome": genome.tolist(),
+            "layout": problem.layout.describe(),
+            "decoded": problem.describe(genome),
+        }
+    )
+    rd.write_info({**_info(config, status="finished"), "wall_s": wall})
+    if report and run.traces:
+        from ..report.run_report import build_run_report
+
+        build_run_report(rd.path, quiet=progress == "quiet")
+    return RunResult(rd.path, genome, fitness, algo.generation, algo.evaluations, wall)
+
+
+def _info(config: Config, *, status: str) -> dict[str, Any]:
+    import numba
+
+    return {
+        "status": status,
+        "evobrains": __version__,
+        "python": sys.version.split()[0],
+        "numpy": np.__version__,
+        "numba": numba.__version__,
+        "platform": platform.platform(),
+        "machine": platform.machine(),
+        "seed": config.run.seed,
+        "task": config.run.task,
+        "algorithm": config.run.algorithm,
+        "time": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+    }

@@ -1,0 +1,94 @@
+"""run_jobs with the local backend, and the Ray backend's errors without Ray installed.
+
+(run_jobs on Ray is in test_ray.py, which shares one Ray cluster.)
+"""
+
+import json
+import sys
+from pathlib import Path
+
+import pytest
+
+from evobrains.config import load_config
+from evobrains.evaluate.local import make_evaluator
+from evobrains.experiments.jobs import run_jobs
+from evobrains.experiments.tasks import build_problem
+from evobrains.params import ConfigError
+from evobrains.runs import RunStopped, run_experiment
+
+NOISY = ["generations=4", "function.noise_sd=0.5", "evaluation.episodes=2"]
+
+
+def metrics_without_wall(path):
+    lines = (Path(path) / "metrics.csv").read_text().splitlines()
+    return [",".join(line.split(",")[:-1]) for line in lines]
+
+
+def best(path):
+    return json.loads((Path(path) / "best.json").read_text())
+
+
+def job(tmp_path, seed, name=None):
+    return load_config("gaot-demo", NOISY, seed=seed), tmp_path / (name or f"s{seed}")
+
+
+def test_local_jobs_are_ordinary_runs(tmp_path):
+    results = run_jobs([job(tmp_path, 1), job(tmp_path, 2)], backend="local", progress=False)
+    assert [r.run_dir.name for r in results] == ["s1", "s2"]
+    for seed, r in zip((1, 2), results):
+        ref = run_experiment(
+            load_config("gaot-demo", NOISY, seed=seed), tmp_path / f"ref{seed}", progress="quiet"
+        )
+        assert metrics_without_wall(r.run_dir) == metrics_without_wall(ref.run_dir)
+        assert best(r.run_dir) == best(ref.run_dir)
+        assert r.best_fitness == ref.best_fitness
+
+
+def test_finished_jobs_are_kept_and_stopped_ones_resumed(tmp_path):
+    config, path = job(tmp_path, 3)
+    ref = run_experiment(config, tmp_path / "ref", progress="quiet", report=False)
+    with pytest.raises(RunStopped):
+        run_experiment(config, path, progress="quiet", report=False, stop_after=2)
+    done_cfg, done_path = job(tmp_path, 4)
+    run_jobs([(done_cfg, done_path)], backend="local", progress=False, report=False)
+    stamp = (done_path / "metrics.csv").stat().st_mtime_ns
+    results = run_jobs(
+        [(config, path), (done_cfg, done_path)], backend="local", progress=False, report=False
+    )
+    assert metrics_without_wall(results[0].run_dir) == metrics_without_wall(ref.run_dir)
+    assert best(results[0].run_dir) == best(ref.run_dir)
+    assert (done_path / "metrics.csv").stat().st_mtime_ns == stamp  # not run again
+    assert results[1].best_fitness == best(done_path)["fitness"]
+
+
+def test_bad_jobs_are_one_clear_error(tmp_path):
+    with pytest.raises(ConfigError, match="backend: got 'dask'"):
+        run_jobs([job(tmp_path, 1)], backend="dask", progress=False)
+    with pytest.raises(ConfigError, match="for two jobs"):
+        run_jobs([job(tmp_path, 1), job(tmp_path, 2, name="s1")], backend="local", progress=False)
+    run_jobs([job(tmp_path, 1)], backend="local", progress=False, report=False)
+    with pytest.raises(ConfigError, match="another config"):
+        run_jobs([job(tmp_path, 9, name="s1")], backend="local", progress=False)
+
+
+def test_ray_backend_without_ray_says_how_to_install(monkeypatch, tmp_path):
+    monkeypatch.setitem(sys.modules, "ray", None)  # import ray -> ImportError
+    message = r"backend 'ray' needs the extra: pip install 'evobrains\[ray\]'"
+    config = load_config("gaot-demo", ['evaluation.backend="ray"'])
+    with pytest.raises(ConfigError, match=message):
+        make_evaluator(
+            config.problem_spec(), config.evaluation, build_problem(config.problem_spec())
+        )
+    with pytest.raises(ConfigError, match=message):
+        run_jobs([job(tmp_path, 1)], backend="ray", progress=False)
+
+
+def test_cli_without_ray_is_one_line(monkeypatch, tmp_path, capsys):
+    from evobrains.cli import main
+
+    monkeypatch.setitem(sys.modules, "ray", None)
+    rc = main(["run", "gaot-demo", "--backend", "ray", "--out", str(tmp_path / "d"), "--quiet"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1
+    assert "pip install 'evobrains[ray]'" in err[0]
+    assert not (tmp_path / "d").exists()  # nothing half-written

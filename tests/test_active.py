@@ -5,15 +5,20 @@ import pytest
 
 import evobrains.active.generate as generate_mod
 from evobrains.active import (
+    CRITICAL,
     METHODS,
+    VARIANTS,
     ActiveParams,
+    evolve_candidates,
     example_errors,
     generate_candidates,
+    novelty,
     one_point_crossover,
     run_method,
     select_critical,
     select_random,
     step_mutation,
+    uncertainty,
     uniform_crossover,
 )
 from evobrains.active.analysis import (
@@ -239,3 +244,99 @@ def test_analysis_measures_by_hand():
     assert examples_to_reach(n, np.array([5, 4, 3, 2, 1.0]), 3.0, never=99) == 3
     assert examples_to_reach(n, np.array([5, 4, 3, 2, 1.0]), 0.5, never=99) == 99
     assert distinct_levels(np.array([[1, 2], [1, 3], [1, 3]])) == 1.5
+
+
+# -- other readings of the GA and of "critical" (named options) --------------------------------
+def test_step_mutation_with_larger_steps_stays_on_the_grid_and_reaches_farther():
+    rng = np.random.default_rng(5)
+    pts = rng.integers(0, 10, size=(4000, 3))
+    moved = step_mutation(pts, SHAPE, rng, max_step=4)
+    diff = np.abs(moved - pts)
+    assert np.all((diff > 0).sum(axis=1) == 1)  # still one coordinate, and it always moves
+    assert moved.min() >= 0 and moved.max() <= 9
+    assert diff.max() == 4 and set(np.unique(diff.sum(axis=1)).tolist()) == {1, 2, 3, 4}
+    # Reflection by hand: from 0 a step of -3 lands on 3; from 9 a step of +2 on 7.
+    one = np.array([[0, 5, 5]])
+    got = {
+        tuple(step_mutation(one, SHAPE, np.random.default_rng(s), max_step=3)[0]) for s in range(60)
+    }
+    assert all(abs(a - 0) + abs(b - 5) + abs(c - 5) <= 3 for a, b, c in got)
+    assert (3, 5, 5) in got and all(a >= 0 for a, _, _ in got)
+    with pytest.raises(ValueError, match="max_step"):
+        step_mutation(one, SHAPE, rng, max_step=0)
+
+
+def test_step_mutation_default_keeps_its_random_stream():
+    pts = np.random.default_rng(0).integers(0, 10, size=(50, 3))
+    a = step_mutation(pts, SHAPE, np.random.default_rng(9))
+    b = step_mutation(pts, SHAPE, np.random.default_rng(9), max_step=1)
+    assert np.array_equal(a, b)
+
+
+def test_uncertainty_and_novelty_by_hand():
+    class Fixed:
+        def predict(self, X):
+            return np.array([[0.5, 0.5], [0.0, 1.0], [0.75, 0.0]])
+
+    assert uncertainty(Fixed(), np.zeros((3, 1))).tolist() == [1.0, 0.0, 0.25]
+    ref = np.array([[0, 0], [3, 4]])
+    assert np.allclose(novelty(np.array([[0, 0], [3, 0], [6, 8]]), ref), [0, 3, 5])
+    assert np.all(np.isinf(novelty(np.array([[1, 1]]), np.empty((0, 2)))))
+
+
+def test_evolve_one_generation_is_generate_candidates_sorted_by_fitness():
+    parents = np.array([[2, 2, 2], [5, 5, 5]])
+    fit = lambda P: P.sum(axis=1).astype(float)  # noqa: E731
+    one = generate_candidates(parents, shape=SHAPE, n=12, rng=np.random.default_rng(4))
+    pts, f = evolve_candidates(
+        parents, fit, shape=SHAPE, n=12, generations=1, rng=np.random.default_rng(4)
+    )
+    assert sorted(map(tuple, pts)) == sorted(map(tuple, one))
+    assert np.all(np.diff(f) <= 0) and np.array_equal(f, fit(pts))
+
+
+def test_evolve_climbs_its_fitness_and_asks_about_each_child_once():
+    scored = []
+
+    def fit(P):
+        scored.extend(ravel(P, SHAPE).tolist())
+        return P.sum(axis=1).astype(float)  # maximal at (9, 9, 9)
+
+    parents = np.array([[0, 0, 0], [1, 0, 0]])
+    best = []
+    for g in (1, 3, 10):
+        scored.clear()
+        pts, f = evolve_candidates(
+            parents, fit, shape=SHAPE, n=6, generations=g, rng=np.random.default_rng(1)
+        )
+        best.append(f.max())
+        assert len(scored) == len(set(scored))  # no child scored twice
+        assert not np.isin(ravel(pts, SHAPE), ravel(parents, SHAPE)).any()
+        assert len(pts) == 6 and set(ravel(pts, SHAPE).tolist()) <= set(scored)
+    assert best[0] < best[1] < best[2] and best[2] >= 9  # one generation reaches <= 4
+    with pytest.raises(ValueError, match="generations"):
+        evolve_candidates(
+            parents, fit, shape=SHAPE, n=3, generations=0, rng=np.random.default_rng()
+        )
+
+
+def test_variants_are_active_with_options_and_teacher_free_ones_ask_only_for_examples():
+    p = ActiveParams(budget=16, batch=4, max_epochs=10, candidates=8)
+    for name, (base, changes) in VARIANTS.items():
+        r = run_method(name, 2, params=p)
+        same = run_method(base, 2, params=p.replace(**changes))
+        assert r.method == name and r.example_ids().tolist() == same.example_ids().tolist()
+    for crit, needs_teacher in CRITICAL.items():
+        r = run_method("active", 2, params=p.replace(critical=crit, generations=2))
+        assert len(np.unique(r.example_ids())) == p.budget, crit
+        if needs_teacher:
+            assert r.queries > p.budget, crit
+        else:
+            assert r.queries == p.budget and set(r.query_order) == set(r.example_ids()), crit
+    # Workspace novelty over generations leaves the start's neighbourhood at once.
+    far = run_method("active", 2, params=p.replace(critical="novelty", generations=4))
+    near = run_method("active", 2, params=p)
+    cells = lambda r: np.array([[e["ix"], e["iy"], e["iz"]] for e in r.examples])  # noqa: E731
+    assert xy_coverage(cells(far), 10) > xy_coverage(cells(near), 10)
+    with pytest.raises(ConfigError, match="critical"):
+        ActiveParams(critical="loud")

@@ -23,7 +23,14 @@ def test_reproduce_writes_figures_claims_and_report(tmp_path, tiny):
     out = tmp_path / "arm"
     claims = reproduce("zhang-arm", out, seeds=2, quick=True, progress=False)
     ids = [c.id for c in claims]
-    assert ids == ["fewer-examples", "xy-coverage", "local-then-jumps", "early-angle-variety"]
+    assert ids == [
+        "fewer-examples",
+        "xy-coverage",
+        "local-then-jumps",
+        "early-angle-variety",
+        "active-novelty-fewer-examples",
+        "active-config-fewer-examples",
+    ]
     data = json.loads((out / "claims.json").read_text())
     assert [d["id"] for d in data] == ids
     assert all({"id", "claim", "measured", "passed"} <= set(d) for d in data)
@@ -43,6 +50,12 @@ def test_reproduce_writes_figures_claims_and_report(tmp_path, tiny):
     assert {(r["method"], r["seed"]) for r in rows} == {
         (m, s) for m in zhang_arm.RUN_METHODS for s in (0, 1)
     }
+    assert set(data[0]["measured"]["mean_error_at"]) == {"16"}
+    assert set(data[0]["measured"]["mean_queries"]) == set(zhang_arm.RUN_METHODS)
+    nov = data[4]["measured"]
+    assert nov["mean_queries"]["active-novelty"] == 16  # teacher-free: asks only for examples
+    assert len(nov["examples_to_reach"]["active-novelty"]) == 2
+    assert "Extra reading" in data[4]["claim"] and "Extra reading" in data[5]["claim"]
     cov = data[1]["measured"]
     assert cov["examples"] == 16 and len(cov["active_training_coverage"]) == 2
 

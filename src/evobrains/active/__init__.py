@@ -5,19 +5,38 @@ GA, :func:`select_critical` keeps those any ``predict``-able model gets most wro
 :func:`run_method` runs the whole loop of Fig. 4 (or a baseline) for the robot arm.
 """
 
-from .generate import generate_candidates, one_point_crossover, step_mutation, uniform_crossover
-from .loop import METHODS, ActiveParams, ActiveResult, generalisation, run_method
-from .select import example_errors, select_critical, select_random
+from .generate import (
+    evolve_candidates,
+    generate_candidates,
+    one_point_crossover,
+    step_mutation,
+    uniform_crossover,
+)
+from .loop import (
+    CRITICAL,
+    METHODS,
+    VARIANTS,
+    ActiveParams,
+    ActiveResult,
+    generalisation,
+    run_method,
+)
+from .select import example_errors, novelty, select_critical, select_random, uncertainty
 
 __all__ = [
     "generate_candidates",
+    "evolve_candidates",
     "one_point_crossover",
     "uniform_crossover",
     "step_mutation",
     "example_errors",
     "select_critical",
     "select_random",
+    "uncertainty",
+    "novelty",
     "METHODS",
+    "VARIANTS",
+    "CRITICAL",
     "ActiveParams",
     "ActiveResult",
     "generalisation",

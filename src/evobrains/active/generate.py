@@ -13,7 +13,8 @@ needs a model, so the generator serves any learner (see :mod:`evobrains.active.s
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -24,6 +25,7 @@ __all__ = [
     "uniform_crossover",
     "step_mutation",
     "generate_candidates",
+    "evolve_candidates",
     "CROSSOVERS",
 ]
 
@@ -61,11 +63,13 @@ def step_mutation(
     rng: np.random.Generator,
     *,
     rows: np.ndarray | None = None,
+    max_step: int = 1,
 ) -> Points:
-    """Move one random coordinate of each selected row by one cell (+1 or -1).
+    """Move one random coordinate of each selected row by 1..``max_step`` cells, either way.
 
-    At the grid's edge the step is reflected inward, so the point always moves. ``rows`` is a
-    boolean mask (default: all rows).
+    The step's size is uniform in 1..``max_step`` (default 1: one cell) and its sign is +/-
+    with probability 1/2. At the grid's edge the step is reflected inward (and clipped to the
+    axis), so the point always moves. ``rows`` is a boolean mask (default: all rows).
     """
     out = np.array(points, dtype=np.int64, copy=True)
     n, d = out.shape
@@ -74,10 +78,18 @@ def step_mutation(
     hi = np.asarray(shape, dtype=np.int64) - 1
     coord = rng.integers(0, d, size=n)
     step = np.where(rng.random(n) < 0.5, -1, 1)
+    if max_step < 1:
+        raise ValueError(f"max_step: got {max_step}; allowed: >= 1")
+    if max_step > 1:  # drawn only then, so that one-cell steps keep their random stream
+        step = step * rng.integers(1, max_step + 1, size=n)
     r = np.arange(n)
     moved = out[r, coord] + step
-    moved = np.where(moved < 0, 1, moved)
-    moved = np.where(moved > hi[coord], hi[coord] - 1, moved)
+    moved = np.where(moved < 0, -moved, moved)  # reflect at the edges
+    moved = np.where(moved > hi[coord], 2 * hi[coord] - moved, moved)
+    moved = np.clip(moved, 0, hi[coord])
+    # A step reflected back onto its start (x + s = 2 edge - x) goes to that edge instead.
+    same = moved == out[r, coord]
+    moved = np.where(same, np.clip(out[r, coord] + step, 0, hi[coord]), moved)
     # A grid axis of size 1 cannot move; keep the point there.
     moved = np.where(hi[coord] == 0, 0, moved)
     out[r[rows], coord[rows]] = moved[rows]
@@ -96,12 +108,14 @@ def generate_candidates(
     mutation_rate: float = 0.5,
     parent_weights: np.ndarray | None = None,
     max_walk: int = 64,
+    mutation_step: int = 1,
 ) -> Points:
     """One GA generation of up to ``n`` new, distinct grid points bred from ``parents``.
 
     Pairs of parents are drawn (uniformly, or in proportion to ``parent_weights``, e.g. their
     current errors); a pair is crossed with ``crossover_rate`` (else the child copies the first
-    parent), and a child is mutated by :func:`step_mutation` with ``mutation_rate``. A child that
+    parent), and a child is mutated by :func:`step_mutation` (steps of 1..``mutation_step``
+    cells) with ``mutation_rate``. A child that
     is a parent, in ``exclude`` or a repeat of another child is rejected; rejected children are
     mutated again (a random walk from where they stand, at most ``max_walk`` steps), so
     that the search cannot stall in a region it has filled. Fewer than ``n`` come back only
@@ -153,7 +167,9 @@ def generate_candidates(
     j = rng.choice(parents.shape[0], size=n, p=p)
     children = CROSSOVERS[crossover](parents[i], parents[j], rng)
     children = np.where((rng.random(n) < crossover_rate)[:, None], children, parents[i])
-    children = step_mutation(children, shape, rng, rows=rng.random(n) < mutation_rate)
+    children = step_mutation(
+        children, shape, rng, rows=rng.random(n) < mutation_rate, max_step=mutation_step
+    )
 
     out: list[np.ndarray] = []
     pending = children
@@ -168,7 +184,81 @@ def generate_candidates(
         pending = pending[~keep]
         if len(pending) == 0:
             break
-        pending = step_mutation(pending, shape, rng)
+        pending = step_mutation(pending, shape, rng, max_step=mutation_step)
     if not out:
         return np.empty((0, d), dtype=np.int64)
     return np.stack(out).astype(np.int64)
+
+
+def evolve_candidates(
+    parents: Points,
+    fitness: Callable[[Points], np.ndarray],
+    *,
+    shape: Sequence[int],
+    n: int,
+    generations: int,
+    rng: np.random.Generator,
+    exclude: Points | None = None,
+    parent_weights: np.ndarray | None = None,
+    **ga: Any,
+) -> tuple[Points, np.ndarray]:
+    """Several GA generations over a population seeded from ``parents``; the ``n`` fittest.
+
+    Generation 1 breeds ``n`` children from ``parents`` (:func:`generate_candidates`, with the
+    operators' keyword arguments ``ga``; ``parent_weights`` weigh ``parents`` in this generation
+    only); every later generation breeds ``n`` children from the current population. The
+    population is the ``n`` fittest children found so far ((mu + lambda) truncation: a child
+    joins only by beating a member). ``fitness(points) -> (m,)`` scores points (larger = more
+    wanted); it is called once per generation, on that generation's children only, so a
+    fitness that asks a teacher asks about each child once. Children are never parents, never
+    in ``exclude`` and never a point scored before.
+
+    Returns ``(points (m, D), fitness (m,))``, fittest first (ties: the earlier child first),
+    ``m <= n``. With ``generations=1`` the points are those of one :func:`generate_candidates`
+    call, sorted by fitness.
+
+    Example: walk away from what is labelled with a model-free fitness, the distance to the
+    nearest labelled point::
+
+        >>> import numpy as np
+        >>> from evobrains.active import evolve_candidates, novelty
+        >>> labelled = np.array([[0, 0]])
+        >>> far = lambda P: novelty(P, labelled)
+        >>> rng = np.random.default_rng(0)
+        >>> pts, fit = evolve_candidates(
+        ...     labelled, far, shape=(10, 10), n=4, generations=8, rng=rng, mutation_rate=1.0
+        ... )
+        >>> bool(fit.min() > 1.0)  # eight generations travel beyond the one-cell neighbours
+        True
+    """
+    if generations < 1:
+        raise ValueError(f"generations: got {generations}; allowed: >= 1")
+    shape = tuple(int(s) for s in shape)
+    d = len(shape)
+    parents = np.asarray(parents, dtype=np.int64)
+    seen = [np.asarray(exclude, dtype=np.int64).reshape(-1, d)] if exclude is not None else []
+    pop = np.empty((0, d), dtype=np.int64)
+    pop_fit = np.empty(0)
+    breeders, weights = parents, parent_weights
+    for _ in range(generations):
+        kids = generate_candidates(
+            breeders,
+            shape=shape,
+            n=n,
+            rng=rng,
+            exclude=np.vstack([parents, pop, *seen]),
+            parent_weights=weights,
+            **ga,
+        )
+        if len(kids) == 0:
+            break
+        seen.append(kids)
+        f = np.asarray(fitness(kids), dtype=np.float64).reshape(-1)
+        if f.shape[0] != kids.shape[0]:
+            raise ValueError(f"fitness: got {f.shape[0]} values; allowed: one per point")
+        allp = np.vstack([pop, kids])
+        allf = np.concatenate([pop_fit, f])
+        keep = np.argsort(-allf, kind="stable")[:n]
+        pop, pop_fit = allp[keep], allf[keep]
+        breeders, weights = pop, None
+    return pop, pop_fit

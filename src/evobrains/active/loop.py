@@ -22,6 +22,11 @@ pool          pool    error      every point of the pool (all 1000 targets)
 passive       pool    random     only the chosen points (random grid points)
 ============  ======  =========  ==================================================
 
+The paper's method admits other readings of its GA and of "critical" (docs/fidelity_arm.md);
+they are options of :class:`ActiveParams` (``critical``, ``generations``, ``mutation_step``)
+whose defaults are the reading above, and :data:`VARIANTS` names the ones the reproduction runs
+(``run_method("active-uncertainty", ...)`` is ``active`` with those options).
+
 Training examples and teacher queries (distinct targets labelled) are counted separately.
 """
 
@@ -37,11 +42,13 @@ from ..brains.mlp import MLP, MLPParams
 from ..params import Interval, ListOf, Options, Params, param
 from ..seeding import ACTIVE, generator
 from ..worlds.arm import Arm, Teacher
-from .generate import CROSSOVERS, generate_candidates
-from .select import CRITERIA, example_errors, select_critical, select_random
+from .generate import CROSSOVERS, evolve_candidates, generate_candidates
+from .select import CRITERIA, example_errors, novelty, select_random, uncertainty
 
 __all__ = [
     "METHODS",
+    "VARIANTS",
+    "CRITICAL",
     "ActiveParams",
     "ActiveResult",
     "generalisation",
@@ -53,6 +60,26 @@ METHODS: dict[str, tuple[str, str]] = {
     "generate": ("ga", "random"),
     "pool": ("pool", "error"),
     "passive": ("pool", "random"),
+}
+# What makes an example critical (ActiveParams.critical) -> whether the measure needs the
+# teacher's label of every point it scores.
+CRITICAL: dict[str, bool] = {
+    "error": True,  # largest current error of the network (the default reading)
+    "config": True,  # teacher's joint angles farthest from the training set's
+    "uncertainty": False,  # network outputs nearest 0.5 (no label needed)
+    "novelty": False,  # workspace cell farthest from the training inputs
+    "config_predicted": False,  # network's predicted angles farthest from the training set's
+}
+# Named readings the reproduction runs beside the paper's method as read by default: the base
+# method and the ActiveParams fields they change (see docs/fidelity_arm.md).
+VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
+    # "the example creation component searches in the work space": five generations per round
+    # whose fitness is the distance from the training inputs; no teacher query to choose.
+    "active-novelty": ("active", {"critical": "novelty", "generations": 5}),
+    # "the selection component seeks critical examples in the configuration space": keep the
+    # candidates whose (teacher-given) joint angles the training set lacks most; mutation
+    # steps of up to 3 cells so that the candidates reach such angles.
+    "active-config": ("active", {"critical": "config", "mutation_step": 3}),
 }
 # Fixed forever: a method's stream counter (changing one changes every run's results).
 _METHOD_STREAM = {"active": 1, "generate": 2, "pool": 3, "passive": 4}
@@ -85,6 +112,27 @@ class ActiveParams(Params):
     )
     error_kind: str = param(
         "squared", Options(("squared", "bits")), "error of an example for the 'error' criterion"
+    )
+    critical: str = param(
+        "error",
+        Options(tuple(CRITICAL)),
+        "what the selection component keeps (and the GA's fitness): 'error' = largest current "
+        "error, teacher labels every candidate; 'config' = teacher's joint angles farthest "
+        "from the training set's (teacher labels every candidate); 'uncertainty' = outputs "
+        "nearest 0.5; 'novelty' = farthest workspace cell from the training inputs; "
+        "'config_predicted' = predicted joint angles farthest from the training set's (the "
+        "last three need no teacher: only the kept examples are labelled); used by the "
+        "selecting methods (active, pool)",
+    )
+    generations: int = param(
+        1,
+        Interval(int, 1, None),
+        "GA generations per round: the population (seeded from the training inputs) evolves "
+        "under the 'critical' measure as fitness, keeping the 'candidates' fittest; only the "
+        "final population is a candidate set (1 = one generation of children); active only",
+    )
+    mutation_step: int = param(
+        1, Interval(int, 1, None), "largest mutation step, grid cells (size uniform in 1..this)"
     )
 
     def _check_fields(self) -> None:
@@ -165,8 +213,13 @@ def run_method(
     The network's initial weights and the given examples come from streams shared by all
     methods, so methods with the same seed differ only in how they get their examples.
     """
+    name = method
+    if method in VARIANTS:
+        method, changes = VARIANTS[method]
+        params = (params if params is not None else ActiveParams()).replace(**changes)
     if method not in METHODS:
-        raise ValueError(f"method: got {method!r}; allowed: one of {', '.join(METHODS)}")
+        allowed = ", ".join([*METHODS, *VARIANTS])
+        raise ValueError(f"method: got {method!r}; allowed: one of {allowed}")
     t0 = time.perf_counter()
     arm = arm if arm is not None else Arm()
     p = params if params is not None else ActiveParams()
@@ -187,12 +240,28 @@ def run_method(
     in_set = np.zeros(arm.n_targets, dtype=bool)
     X = np.empty((0, arm.n_inputs))
     T = np.empty((0, arm.n_outputs))
-    res = ActiveResult(method=method, seed=seed)
+    A = np.empty((0, 4))  # the training set's joint angles (deg), as the teacher gave them
+    res = ActiveResult(method=name, seed=seed)
+    span = arm.angle_high - arm.angle_low
+
+    def criticality(cells: np.ndarray) -> np.ndarray:
+        """``p.critical`` of candidate cells (larger = more critical); may ask the teacher."""
+        Xc = arm.encode_inputs(cells)
+        if p.critical == "error":
+            return example_errors(net, Xc, teacher(cells)[1], kind=p.error_kind)
+        if p.critical == "config":
+            return novelty((teacher(cells)[0] - arm.angle_low) / span, (A - arm.angle_low) / span)
+        if p.critical == "uncertainty":
+            return uncertainty(net, Xc)
+        if p.critical == "novelty":
+            return novelty(cells, grid[ids])
+        guess = arm.decode_angles(net.predict(Xc))  # config_predicted
+        return novelty((guess - arm.angle_low) / span, (A - arm.angle_low) / span)
 
     def add(new_ids: list[int], how: str, rnd: int) -> None:
-        nonlocal X, T
+        nonlocal X, T, A
         new_idx = grid[new_ids]
-        _, code = teacher(new_idx)
+        ang, code = teacher(new_idx)
         for t in new_ids:
             # Distance (mm) to the nearest example already trained: the size of a 'jump'.
             if ids:
@@ -218,6 +287,7 @@ def run_method(
         in_set[new_ids] = True
         X = np.vstack([X, arm.encode_inputs(new_idx)])
         T = np.vstack([T, code])
+        A = np.vstack([A, ang])
 
     add(given[:1], "given", 0)
     queue = given[1:]
@@ -246,31 +316,49 @@ def run_method(
             take, queue = queue[:k], queue[k:]
             add(take, "given", rnd)
             continue
-        if source == "ga":
-            weights = None
-            if p.parent_selection == "error":
-                weights = example_errors(net, X, T, kind=p.error_kind) + 1e-12
+        ga = {
+            "crossover": p.crossover,
+            "crossover_rate": p.crossover_rate,
+            "mutation_rate": p.mutation_rate,
+            "mutation_step": p.mutation_step,
+        }
+        weights = None
+        if source == "ga" and p.parent_selection == "error":
+            weights = example_errors(net, X, T, kind=p.error_kind) + 1e-12
+        if source == "ga" and CRITERIA[criterion]:
+            # Create and select in one: the GA evolves under the critical measure as fitness
+            # (one generation by default), the 'batch' fittest of its final population join.
+            cand, _ = evolve_candidates(
+                grid[ids],
+                criticality,
+                shape=arm.grid_shape,
+                n=max(p.candidates, k),
+                generations=p.generations,
+                rng=rng,
+                parent_weights=weights,
+                **ga,
+            )
+            chosen = arm.target_ids(cand[:k]) if len(cand) else np.empty(0, dtype=np.int64)
+        elif source == "ga":
             cand = generate_candidates(
                 grid[ids],
                 shape=arm.grid_shape,
                 n=max(p.candidates, k),
                 rng=rng,
-                crossover=p.crossover,
-                crossover_rate=p.crossover_rate,
-                mutation_rate=p.mutation_rate,
                 parent_weights=weights,
+                **ga,
             )
             cand_ids = arm.target_ids(cand)
+            chosen = cand_ids[select_random(cand_ids.size, k, rng)]
         else:
             cand_ids = np.flatnonzero(~in_set)
-        if cand_ids.size == 0:
+            if CRITERIA[criterion]:  # the whole pool is scored (labelled, if the measure asks)
+                score = criticality(grid[cand_ids])
+                chosen = cand_ids[np.argsort(-score, kind="stable")[:k]]
+            else:
+                chosen = cand_ids[select_random(cand_ids.size, k, rng)]
+        if chosen.size == 0:
             break
-        if CRITERIA[criterion]:
-            _, code = teacher(grid[cand_ids])  # the teacher labels every candidate
-            Xc = arm.encode_inputs(grid[cand_ids])
-            chosen = cand_ids[select_critical(net, Xc, code, k, kind=p.error_kind)]
-        else:
-            chosen = cand_ids[select_random(cand_ids.size, k, rng)]
         add(chosen.tolist(), source, rnd)
 
     res.queries = teacher.queries

@@ -4,10 +4,14 @@
 active learning loop of Fig. 4 and three baselines under the same training schedule
 (:mod:`evobrains.active.loop`): ``active`` (GA creation + critical selection), ``generate``
 (GA creation, random choice), ``pool`` (critical selection from the 1000 known targets) and
-``passive`` (random grid points). It then measures the paper's claims, draws the learning curves,
-the Fig. 5 exploration map and the configuration-space view, and writes ``claims.json`` and a
-self-contained ``report.html``. ``evobrains report DIR`` rebuilds figures, claims and report
-from the saved runs (:func:`build_report`). Walk-through: docs/zhang-arm.md.
+``passive`` (random grid points), and two other readings of the paper's method as named
+variants (:data:`evobrains.active.VARIANTS`): ``active-novelty`` (a GA of several generations
+whose fitness is the distance from the training inputs) and ``active-config`` (keep the
+candidates whose joint angles the training set lacks). It then measures the paper's claims
+(plus one labelled extra claim per variant), draws the learning curves, the Fig. 5 exploration
+map and the configuration-space view, and writes ``claims.json`` and a self-contained
+``report.html``. ``evobrains report DIR`` rebuilds figures, claims and report from the saved
+runs (:func:`build_report`). Walk-through: docs/zhang-arm.md.
 """
 
 from __future__ import annotations
@@ -29,6 +33,7 @@ from ..active.analysis import (
     xy_coverage,
 )
 from ..active.loop import METHODS, ActiveParams, ActiveResult, run_method
+from ..active.loop import VARIANTS as READINGS  # not "VARIANTS": that name means --variant
 from ..brains.mlp import MLPParams
 from ..params import ConfigError
 from ..runs.atomic import atomic_write_json, atomic_write_text
@@ -40,8 +45,16 @@ __all__ = ["reproduce", "build_report", "settings", "DEFAULT_SEEDS", "QUICK_SEED
 PAPER = "zhang-arm"
 DEFAULT_SEEDS = 8
 QUICK_SEEDS = 4
-RUN_METHODS = ("active", "passive", "pool", "generate")
-COLORS = {"active": "C3", "passive": "C0", "pool": "C2", "generate": "C1"}
+RUN_METHODS = ("active", "passive", "pool", "generate", *READINGS)
+COLORS = {
+    "active": "C3",
+    "passive": "C0",
+    "pool": "C2",
+    "generate": "C1",
+    "active-novelty": "C4",
+    "active-config": "C5",
+}
+REPORT_AT = (150, 250)  # hand error reported at these example counts (and at the budget)
 METRICS = {
     "bit_error_rate": "bit error rate",
     "angle_error_deg": "joint-angle error (deg)",
@@ -230,6 +243,11 @@ def _claims(
             "final": {
                 k: {m: float(np.mean(c[:, -1])) for m, c in curves[k].items()} for k in METRICS
             },
+            "mean_error_at": {
+                str(n): {m: float(np.mean(c[:, n - 1])) for m, c in curves[PRIMARY].items()}
+                for n in (*[a for a in REPORT_AT if a < budget], budget)
+            },
+            "mean_queries": {m: float(np.mean([r.queries for r in rs])) for m, rs in runs.items()},
             "other_metrics": {
                 k: {
                     "threshold": t["threshold"],
@@ -316,7 +334,57 @@ def _claims(
         caveat + f"Distinct {2**arm.p.angle_bits}-level values per joint among the first "
         f"{early} examples, averaged over the 4 joints; active > passive (Mann-Whitney).",
     )
-    return [c1, c2, c3, c4], {"curves": curves, "ns": ns, "coverage": cov, "jumps": js}
+    extra = _variant_claims(runs, tests, caveat, budget)
+    return [c1, c2, c3, c4, *extra], {"curves": curves, "ns": ns, "coverage": cov, "jumps": js}
+
+
+def _describe(meth: str) -> str:
+    if meth in READINGS:
+        base, changes = READINGS[meth]
+        return ", ".join(METHODS[base]) + "; " + ", ".join(f"{k}={v}" for k, v in changes.items())
+    return ", ".join(METHODS.get(meth, ("?",)))
+
+
+def _variant_claims(
+    runs: dict[str, list[ActiveResult]], tests: dict[str, Any], caveat: str, budget: int
+) -> list[Claim]:
+    """One extra claim per variant run: the fewer-examples test under that reading."""
+    prim = tests[PRIMARY]
+    out = []
+    for v in READINGS:
+        if v not in runs:
+            continue
+        reach = prim["examples_to_reach"]
+        t = mann_whitney_greater(reach["passive"], reach[v])
+        base, changes = READINGS[v]
+        opts = ", ".join(f"{k}={val}" for k, val in changes.items())
+        out.append(
+            Claim(
+                f"{v}-fewer-examples",
+                f"Extra reading '{v}' ({base} with {opts}; not the paper's method as read "
+                "by default): it reaches the error passive learning has at half the budget "
+                "with fewer examples than passive learning.",
+                {
+                    "metric": PRIMARY,
+                    "threshold": prim["threshold"],
+                    "examples_to_reach": {m: reach[m] for m in (v, "passive", "active")},
+                    "mean_examples_to_reach": {
+                        m: prim["mean_examples_to_reach"][m] for m in (v, "passive", "active")
+                    },
+                    "vs_passive": t,
+                    "queries_at_reach": [_queries_at(r, n) for r, n in zip(runs[v], reach[v])],
+                    "mean_queries": {
+                        m: float(np.mean([r.queries for r in runs[m]]))
+                        for m in (v, "passive", "active")
+                    },
+                },
+                bool(t["p_greater"] < ALPHA and np.mean(reach[v]) < np.mean(reach["passive"])),
+                caveat + f"As fewer-examples, for this reading: one-sided Mann-Whitney U "
+                f"(passive > {v}), alpha {ALPHA}; never = {budget + 1}. Teacher queries are "
+                "counted separately (see measured).",
+            )
+        )
+    return out
 
 
 def _angles(arm: Arm, r: ActiveResult) -> np.ndarray:
@@ -366,8 +434,8 @@ def _fig_exploration(runs: dict[str, list[ActiveResult]], arm: Arm, budget: int)
     from ..report.figures import plt
 
     g = arm.p.grid_n
-    shown = [m for m in ("active", "passive", "generate") if m in runs]
-    fig, axes = plt.subplots(1, len(shown), figsize=(4.6 * len(shown), 4.2), layout="constrained")
+    shown = [m for m in ("active", "passive", "generate", *READINGS) if m in runs]
+    fig, axes = plt.subplots(1, len(shown), figsize=(4.2 * len(shown), 4.0), layout="constrained")
     axes = np.atleast_1d(axes)
     lo = arm.positions(np.zeros((1, 3), dtype=np.int64))[0]
     s = arm.p.grid_step
@@ -404,7 +472,7 @@ def _fig_config_space(runs: dict[str, list[ActiveResult]], arm: Arm, budget: int
     from ..report.figures import plt
 
     pairs = [(1, 2), (2, 3), (0, 1)]
-    shown = [m for m in ("active", "passive") if m in runs]
+    shown = [m for m in ("active", "passive", "active-config") if m in runs]
     fig, axes = plt.subplots(
         len(shown), 3, figsize=(13, 3.9 * len(shown)), squeeze=False, layout="constrained"
     )
@@ -430,7 +498,7 @@ def _fig_locality(runs: dict[str, list[ActiveResult]], arm: Arm) -> Any:
     from ..report.figures import plt
 
     fig, axes = plt.subplots(1, 2, figsize=(11, 3.6))
-    for meth in ("active", "passive", "generate"):
+    for meth in ("active", "passive", "generate", *READINGS):
         if meth not in runs:
             continue
         for i, r in enumerate(runs[meth]):
@@ -475,7 +543,7 @@ def _analyse(out_dir: Path, meta: dict[str, Any]) -> tuple[list[Claim], Path]:
         table.append(
             {
                 "method": meth,
-                "source, criterion": ", ".join(METHODS[meth]),
+                "source, criterion": _describe(meth),
                 "examples": int(np.mean([r["examples"] for r in sel])),
                 "teacher queries": f"{np.mean([r['queries'] for r in sel]):.0f}",
                 **{

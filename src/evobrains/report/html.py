@@ -35,6 +35,7 @@ font-size:.9em}td,th{border:1px solid #ccc;padding:.3em .6em;vertical-align:top}
 th{background:#f3f3f3}.pass{color:#17701c;font-weight:bold}.fail{color:#b00;font-weight:bold}
 pre{background:#f7f7f7;padding:.8em;overflow-x:auto;font-size:.85em}
 .meta{font-size:.85em;color:#555}
+td pre{white-space:pre-wrap;word-break:break-word;max-width:480px;margin:0}
 """
 
 
@@ -102,11 +103,35 @@ def _cell(v: Any) -> str:
     return "" if v is None else str(v)
 
 
+def _short(v: Any) -> str:
+    if isinstance(v, bool) or v is None:
+        return json.dumps(v)
+    if isinstance(v, float):
+        return f"{v:.4g}"
+    if isinstance(v, (list, tuple)) and all(not isinstance(x, (dict, list)) for x in v):
+        return "[" + ", ".join(_short(x) for x in v) + "]"
+    return json.dumps(v, default=str) if not isinstance(v, (int, str)) else str(v)
+
+
+def compact(obj: Any, indent: int = 0) -> str:
+    """Nested measurements as short indented ``key: value`` lines, numbers to 4 digits."""
+    if not isinstance(obj, dict):
+        return " " * indent + _short(obj)
+    lines = []
+    for k, v in obj.items():
+        if isinstance(v, dict):
+            lines.append(" " * indent + f"{k}:")
+            lines.append(compact(v, indent + 2))
+        else:
+            lines.append(" " * indent + f"{k}: {_short(v)}")
+    return "\n".join(lines)
+
+
 def _claims(claims: Iterable[Any]) -> str:
     rows = []
     for c in claims:
         cls = "pass" if c.passed else "fail"
-        measured = html.escape(json.dumps(c.measured, default=str, indent=1))
+        measured = html.escape(compact(c.measured))
         note = f"<br><small>{html.escape(c.note)}</small>" if getattr(c, "note", "") else ""
         rows.append(
             f"<tr><td>{html.escape(c.id)}</td><td>{html.escape(c.claim)}{note}</td>"

@@ -51,6 +51,25 @@ class PopulationCheckpoint:
     started: bool
     rng: np.random.Generator
 
+    def _take_fitness(self, fitness: np.ndarray) -> tuple[EvalRequest, np.ndarray]:
+        """The pending request and its checked fitness; clears the request."""
+        req = getattr(self, "_pending", None)
+        if req is None:
+            raise RuntimeError("tell() without a pending ask()")
+        f = np.asarray(fitness, dtype=np.float64).reshape(-1)
+        if f.shape[0] != req.ids.shape[0]:
+            raise ValueError(f"fitness: got {f.shape[0]} values for {req.ids.shape[0]} rows")
+        if not np.all(np.isfinite(f)):
+            raise ValueError("fitness: values must be finite")
+        self._pending = None
+        self.evaluations += f.size
+        return req, f
+
+    def _first_generation(self, f: np.ndarray) -> GenerationStats:
+        self.fitness[:] = f
+        self.started = True
+        return population_stats(self.generation, self.evaluations, self.fitness)
+
     def _between_generations(self) -> bool:
         return getattr(self, "_pending", None) is None
 

@@ -132,20 +132,9 @@ class SteadyStateEA(PopulationCheckpoint):
         return x
 
     def tell(self, fitness: np.ndarray) -> GenerationStats:
-        req = self._pending
-        if req is None:
-            raise RuntimeError("tell() without a pending ask()")
-        f = np.asarray(fitness, dtype=np.float64).reshape(-1)
-        if f.shape[0] != req.ids.shape[0]:
-            raise ValueError(f"fitness: got {f.shape[0]} values for {req.ids.shape[0]} rows")
-        if not np.all(np.isfinite(f)):
-            raise ValueError("fitness: values must be finite")
-        self._pending = None
-        self.evaluations += f.size
+        req, f = self._take_fitness(fitness)
         if not self.started:
-            self.fitness[:] = f
-            self.started = True
-            return population_stats(self.generation, self.evaluations, self.fitness)
+            return self._first_generation(f)
         if self.params.reevaluate:
             self.fitness[:] = f[: self.population]
             f = f[self.population :]

@@ -56,7 +56,9 @@ class RunSettings(Params):
     generations: int = param(100, Interval(int, 1, 1_000_000), "generations (GAOT's maxGen)")
     algorithm: str = param("gaot", Options(tuple(ALGORITHMS)), "the evolutionary algorithm")
     checkpoint_every: int = param(10, Interval(int, 1, None), "generations between checkpoints")
-    traces: bool = param(True, Boolean(), "build the run report (figures of the best individual) at the end")
+    traces: bool = param(
+        True, Boolean(), "build the run report (figures of the best individual) at the end"
+    )
 
 
 @dataclass(frozen=True)

@@ -181,7 +181,8 @@ def reference_episode(problem: TransportProblem, genome: np.ndarray, seed: int) 
         (wp.bucket - A[r]) * (wp.k_s * moved[r]) - wp.k_d * cheb_rect(pos[r], (tx, ty), tsize)
         for r in range(R)
     ]
-    return {"positions": np.array(path), "robot_fitness": np.array(F)}
+    w0 = [sg * m for sg, m in zip(sign, brains[0]["mag"])]
+    return {"positions": np.array(path), "robot_fitness": np.array(F), "weights0": np.array(w0)}
 
 
 def sum_seq(terms):
@@ -205,3 +206,7 @@ def test_kernel_matches_reference(seed):
     np.testing.assert_array_equal(tr["positions"], ref["positions"])
     np.testing.assert_array_equal(tr["robot_fitness"], ref["robot_fitness"])
     assert tr["iterations"].max() > 1
+    # robot 0's recurrent weights after the episode, replayed from the trace (eq. 3)
+    learned = problem.learned_weights(genome, tr)
+    np.testing.assert_array_equal(learned, ref["weights0"])
+    assert not np.array_equal(learned, problem.initial_weights(genome))

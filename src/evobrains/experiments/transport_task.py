@@ -16,16 +16,25 @@ from ..brains.multinet import MultinetParams
 from ..worlds.transport import TransportParams, TransportProblem
 from .tasks import Task, register
 
-__all__ = ["build", "figures", "plot_paths", "plot_settling"]
+__all__ = [
+    "build",
+    "figures",
+    "plot_paths",
+    "plot_settling",
+    "start_out_of_sight",
+    "winner_period",
+    "rnn_period",
+]
 
 
 def build(sections: dict[str, Any], seed: int) -> TransportProblem:
     return TransportProblem(sections["world"], sections["brain"])
 
 
-def plot_paths(ax: Any, trace: dict[str, Any], *, title: str = "") -> None:
-    """Robots' paths toward the table with the obstacles (Fig. 8)."""
-    from matplotlib.patches import Rectangle
+def plot_paths(ax: Any, trace: dict[str, Any], *, title: str = "", legend: bool = True) -> None:
+    """Robots' paths toward the table with the obstacles (Fig. 8); axes in cells."""
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch, Rectangle
 
     W, H = trace["grid"]
     tw, th = trace["table_size"]
@@ -45,8 +54,17 @@ def plot_paths(ax: Any, trace: dict[str, Any], *, title: str = "") -> None:
     ax.set_xlim(-0.5, W - 0.5)
     ax.set_ylim(-0.5, H - 0.5)
     ax.set_aspect("equal")
-    ax.set_xticks([])
-    ax.set_yticks([])
+    ax.set_xlabel("x (cells)")
+    ax.set_ylabel("y (cells)")
+    ax.tick_params(labelsize=7)
+    if legend:
+        handles = [
+            Line2D([], [], color="0.3", marker="o", ls="-", ms=5, label="path from start"),
+            Line2D([], [], color="0.3", marker="s", ls="", ms=6, label="end"),
+            Patch(color="tab:brown", alpha=0.8, label="table"),
+            Patch(color="0.35", label="obstacle"),
+        ]
+        ax.legend(handles=handles, fontsize=7, loc="lower right", framealpha=0.8)
     if title:
         ax.set_title(title, fontsize=9)
 
@@ -68,6 +86,76 @@ def plot_settling(ax: Any, trace: dict[str, Any], *, settle: int = 4) -> int:
     ax.set_title(f"step {pick}: {verdict} after {row.size} iterations", fontsize=9)
     ax.grid(alpha=0.3)
     return pick
+
+
+def start_out_of_sight(problem: TransportProblem, seeds: np.ndarray) -> np.ndarray:
+    """Per episode seed (flattened), the fraction of robots that start with the table out of
+    sight (farther than ``sight_range``): the layouts in which the Ksight penalty can bite
+    before a robot moves."""
+    from ..worlds import _transport_kernels as K
+    from ..worlds._transport_rng import rng_state
+
+    wi, R = problem._wi, problem.world.n_robots
+    pos = np.empty((R, 2), dtype=np.int64)
+    obs = np.empty((problem.world.n_obstacles, 2), dtype=np.int64)
+    flat = np.asarray(seeds, dtype=np.uint64).ravel()
+    out = np.empty(flat.size)
+    for i, s in enumerate(flat):
+        tx, ty = K.make_layout(rng_state(np.uint64(s)), wi, pos, obs)
+        out[i] = np.mean([K._outsight(r, pos, tx, ty, wi) for r in range(R)])
+    return out
+
+
+def winner_period(row: np.ndarray, *, tail: int = 12, max_period: int = 6) -> int:
+    """Smallest period p <= ``max_period`` of the last ``tail`` SOM winners of one input
+    (``row`` as recorded, -1 after the last iteration); 0 when none (aperiodic or too short).
+    p = 1 is a fixed winner, p >= 2 an oscillation between patterns."""
+    r = np.asarray(row)
+    r = r[r >= 0]
+    if r.size < tail:
+        return 0
+    t = r[-tail:]
+    for p in range(1, max_period + 1):
+        if np.array_equal(t[p:], t[:-p]):
+            return p
+    return 0
+
+
+def rnn_period(
+    problem: TransportProblem,
+    genome: np.ndarray,
+    inputs: np.ndarray,
+    *,
+    weights: np.ndarray | None = None,
+    steps: int = 300,
+    max_period: int = 20,
+    tol: float = 1e-6,
+) -> np.ndarray:
+    """For each constant input row, the period of the RNN's pattern x after ``steps``
+    iterations from rest with frozen weights (1 = fixed point), 0 when aperiodic within
+    ``max_period`` (to ``tol`` in every neuron)."""
+    from ..brains import multinet as M
+
+    g = np.atleast_2d(np.asarray(genome, dtype=np.float64))
+    scal = M.decode_genomes(g, problem.brain, problem.layout)[0][0]
+    t = problem.topology
+    w = problem.initial_weights(g[0]) if weights is None else np.asarray(weights)
+    n = problem.brain.n_neurons
+    out = np.zeros(len(inputs), dtype=np.int64)
+    for q, inp in enumerate(np.atleast_2d(inputs)):
+        vi = np.ascontiguousarray(t.v @ inp) * scal[M.S_V]
+        xi, eta, zeta, x, tmp = (np.zeros(n) for _ in range(5))
+        hist = []
+        for it in range(steps + max_period):
+            M.rnn_update(vi, t.rowptr, t.col, w, xi, eta, zeta, x, tmp, *scal[:4])
+            if it >= steps - 1:
+                hist.append(x.copy())
+        h = np.array(hist)
+        for p in range(1, max_period + 1):
+            if np.max(np.abs(h[p:] - h[:-p])) < tol:
+                out[q] = p
+                break
+    return out
 
 
 def figures(run_dir: Path, problem: TransportProblem, config: Any, genome: np.ndarray) -> list:

@@ -242,18 +242,58 @@ class TransportProblem:
         rec["grid"] = (w.width, w.height)
         return rec
 
+    def initial_weights(self, genome: np.ndarray) -> np.ndarray:
+        """(E,) signed recurrent weights a brain starts with: the topology's patterns scaled
+        by the genome's w_exc / w_inh."""
+        from ..brains.multinet import S_WEXC, S_WINH
+
+        g = check_genomes(genome, self.layout)
+        scal, _ = decode_genomes(g, self.brain, self.layout)
+        t = self.topology
+        return t.sign * t.mag * np.where(t.sign > 0, scal[0, S_WEXC], scal[0, S_WINH])
+
+    def learned_weights(self, genome: np.ndarray, trace: dict[str, Any]) -> np.ndarray:
+        """(E,) signed recurrent weights of robot 0 at the end of a traced episode.
+
+        The kernel applies eq. 3 once per input, with the RNN state it ends that input on,
+        which the trace records (``rnn_state``); replaying the same compiled update on those
+        states gives the learned weights exactly.
+        """
+        from ..brains.multinet import S_DECAY, S_HEBB, hebbian_update
+
+        g = check_genomes(genome, self.layout)
+        scal, _ = decode_genomes(g, self.brain, self.layout)
+        t = self.topology
+        w = self.initial_weights(g[0])
+        mag = np.abs(w)
+        for x in trace["rnn_state"]:
+            hebbian_update(
+                t.rowptr, t.col, t.sign, mag, w, np.ascontiguousarray(x),
+                scal[0, S_HEBB], scal[0, S_DECAY],
+            )  # fmt: skip
+        return w
+
     def lyapunov(
-        self, genome: np.ndarray, inputs: np.ndarray, *, steps: int = 400, skip: int = 200
+        self,
+        genome: np.ndarray,
+        inputs: np.ndarray,
+        *,
+        steps: int = 400,
+        skip: int = 200,
+        weights: np.ndarray | None = None,
     ) -> np.ndarray:
-        """Largest Lyapunov exponent of the recurrent layer (initial, frozen weights) for each
-        constant input row of ``inputs`` (M, 24); per RNN iteration."""
+        """Largest Lyapunov exponent of the recurrent layer (weights frozen) for each
+        constant input row of ``inputs`` (M, 24); per RNN iteration. ``weights`` (E,): the
+        signed recurrent weights to freeze, e.g. :meth:`learned_weights`; default the
+        genome's initial ones (:meth:`initial_weights`)."""
         from ..brains.multinet import network_lyapunov
 
         g = check_genomes(genome, self.layout)
         scal, _ = decode_genomes(g, self.brain, self.layout)
         t = self.topology
-        scale = np.where(t.sign > 0, scal[0, 4], scal[0, 5])
-        w = t.sign * t.mag * scale
+        w = self.initial_weights(g[0]) if weights is None else np.asarray(weights, np.float64)
+        if w.shape != t.col.shape:
+            raise ValueError(f"weights: shape {t.col.shape} expected, got {w.shape}")
         inputs = np.atleast_2d(np.asarray(inputs, dtype=np.float64))
         return np.array(
             [

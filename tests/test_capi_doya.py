@@ -89,3 +89,70 @@ def test_quick_reproduction_writes_everything(tmp_path):
     assert main(["report", str(out)]) == 0
     assert (out / "report.html").is_file()
     assert json.loads((out / "claims.json").read_text()) == data
+
+
+def test_nest_alternation():
+    F, W, N = an.FOOD, an.WATER, an.NEST
+    assert an.nest_alternation(np.array([F, N, W, N, F, N, W])) == 1.0  # the sequence
+    assert an.nest_alternation(np.array([F, N, W, F, N, W, F, N, W])) == 0.0  # a loop
+    assert np.isnan(an.nest_alternation(np.array([F, N, W])))
+    # staying on (re-entering) the nest is one stay
+    assert an.nest_alternation(np.array([F, N, N, W, N, F])) == 1.0
+
+
+def test_variants_default_is_the_paper():
+    from evobrains.experiments import capi_doya
+    from evobrains.experiments.reproduce import driver, variants
+
+    assert capi_doya.VARIANTS["paper"] == ()
+    assert capi_doya.DEFAULT_VARIANT == "paper"
+    assert set(variants(driver("capi-doya-2005"))) >= {"paper", "robust"}
+    assert variants(driver("zhang-arm")) == ()
+    assert variants(driver("zhang-transport")) == ()
+    # every robust override is a valid key of every arm's config
+    from evobrains.config import load_config
+
+    for arm in capi_doya.ARMS:
+        cfg = load_config(arm.preset, [*arm.overrides, *capi_doya.VARIANTS["robust"]])
+        assert cfg.to_dict()["gaot"]["reevaluate"] is True
+
+
+@pytest.mark.parametrize(
+    "paper, variant, message",
+    [
+        ("capi-doya-2005", "robustt", "did you mean 'robust'"),
+        ("zhang-arm", "robust", "has no variants"),
+    ],
+)
+def test_bad_variant_is_one_clear_error(tmp_path, paper, variant, message):
+    from evobrains.params import ConfigError
+
+    out = tmp_path / "x"
+    with pytest.raises(ConfigError, match=message):
+        reproduce(paper, out, variant=variant, quick=True, progress=False)
+    assert not out.exists()  # nothing written
+
+
+def test_cli_variant_is_passed_through(tmp_path, monkeypatch, capsys):
+    import evobrains.experiments.capi_doya as cd
+    from evobrains.cli import main
+
+    seen = {}
+
+    def fake(out_dir, *, variant="paper", **kw):
+        seen.update(kw, variant=variant)
+        return []
+
+    monkeypatch.setattr(cd, "reproduce", fake)
+    assert (
+        main(["reproduce", "capi-doya-2005", "--variant", "robust", "--out", str(tmp_path / "o")])
+        == 0
+    )
+    assert seen["variant"] == "robust"
+    seen.clear()
+    assert main(["reproduce", "capi-doya-2005", "--out", str(tmp_path / "p")]) == 0
+    assert seen["variant"] == "paper"  # the driver's default
+    assert (
+        main(["reproduce", "zhang-arm", "--variant", "robust", "--out", str(tmp_path / "q")]) == 2
+    )
+    assert "has no variants" in capsys.readouterr().err

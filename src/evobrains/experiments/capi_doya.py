@@ -13,6 +13,11 @@ Method, as the paper's sections 3-5 lay it out:
    with statistics over seeds; write ``claims.json`` and ``report.html``.
 
 ``build_report(out_dir)`` redoes steps 3-4 from the run directories alone.
+
+``variant`` picks a named set of overrides applied to every arm (``VARIANTS``): ``"paper"``
+(the default) is the paper's configuration, unchanged; ``"robust"`` goes beyond the paper
+against the noisy fitness that GAOT's lazy evaluation keeps (docs/capi-doya-2005.md). The
+variant is recorded in ``reproduce.json`` and in the report.
 """
 
 from __future__ import annotations
@@ -23,10 +28,11 @@ from pathlib import Path
 from typing import Any
 
 from ..config import load_config
+from ..params import ConfigError
 from ..runs.atomic import atomic_write_json
 from .claims import Claim, write_claims
 
-__all__ = ["ARMS", "DEFAULT_SEEDS", "QUICK_SEEDS", "reproduce", "build_report"]
+__all__ = ["ARMS", "DEFAULT_SEEDS", "QUICK_SEEDS", "VARIANTS", "reproduce", "build_report"]
 
 DEFAULT_SEEDS = 10
 QUICK_SEEDS = 2
@@ -34,6 +40,19 @@ QUICK_SEEDS = 2
 QUICK_OVERRIDES = ("population=60", "generations=12")
 EVAL_EPISODES = 20
 QUICK_EVAL_EPISODES = 4
+# named variants: overrides for every arm; "paper" is the faithful configuration
+VARIANTS: dict[str, tuple[str, ...]] = {
+    "paper": (),
+    "robust": ("gaot.reevaluate=true", "evaluation.episodes=3"),
+}
+VARIANT_NOTES = {
+    "paper": "the paper's configuration (GAOT lazy evaluation, 1 episode per evaluation)",
+    "robust": (
+        "beyond the paper: every row and the elite re-evaluated each generation, "
+        "on the mean of 3 episodes"
+    ),
+}
+DEFAULT_VARIANT = "paper"
 
 
 @dataclass(frozen=True)
@@ -89,11 +108,15 @@ def reproduce(
     quick: bool,
     backend: str = "local",
     progress: bool = True,
+    variant: str = DEFAULT_VARIANT,
 ) -> list[Claim]:
     from .jobs import run_jobs
 
+    if variant not in VARIANTS:
+        raise ConfigError(f"--variant: got {variant!r}; allowed: {', '.join(VARIANTS)}")
     t0 = time.perf_counter()
-    overrides = QUICK_OVERRIDES if quick else ()
+    # the quick budget comes last, so that it wins over a variant's budget
+    overrides = (*VARIANTS[variant], *(QUICK_OVERRIDES if quick else ()))
     seed_list = [seed_base + k for k in range(seeds)]
     jobs = []
     for arm in ARMS:
@@ -108,6 +131,8 @@ def reproduce(
             "quick": quick,
             "backend": backend,
             "arms": [a.id for a in ARMS],
+            "variant": variant,
+            "variant_note": VARIANT_NOTES[variant],
             "overrides": list(overrides),
         },
     )
@@ -121,6 +146,7 @@ def build_report(
 ) -> list[Claim]:
     """Re-measure, draw, check the claims and write report.html from the run directories."""
     from . import capi_doya_analysis as analysis
+    from . import capi_doya_explain as explain
     from . import capi_doya_figures as figures
 
     out_dir = Path(out_dir)
@@ -134,6 +160,8 @@ def build_report(
     )
     claims = analysis.check_claims(data)
     write_claims(out_dir / "claims.json", claims)
+    why = explain.explain(claims, data)
+    atomic_write_json(out_dir / "explanations.json", why)
     figs = figures.draw_all(out_dir, data)
     timing = {
         "evolution_s": evolve_s if evolve_s is not None else info.get("evolution_s"),
@@ -142,5 +170,5 @@ def build_report(
     if evolve_s is not None:
         info = {**info, "evolution_s": evolve_s}
         atomic_write_json(out_dir / "reproduce.json", info)
-    figures.write_report(out_dir, data, claims, figs, info, timing)
+    figures.write_report(out_dir, data, claims, figs, info, timing, why)
     return claims

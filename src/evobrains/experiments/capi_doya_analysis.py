@@ -32,8 +32,22 @@ def test_seeds(run_seed: int, episodes: int) -> np.ndarray:
     return seeding.episode_seeds(run_seed, TEST_GENERATION, np.array([0]), episodes)[0]
 
 
+def nest_alternation(visited: np.ndarray) -> float:
+    """Share of successive departures from the nest whose destinations differ (F then W, or
+    W then F). The sequence needs 1.0: which way to leave the nest depends on where the
+    agent came from, the task's non-Markovian step. A loop through the three landmarks
+    always leaves the nest the same way: 0.0. NaN with fewer than two departures."""
+    v = np.asarray(visited)
+    v = v[np.r_[True, v[1:] != v[:-1]]] if v.size else v  # re-entering the same: one stay
+    dest = v[1:][v[:-1] == NEST]
+    if dest.size < 2:
+        return float("nan")
+    return float(np.mean(dest[1:] != dest[:-1]))
+
+
 def episode_stats(trace: dict[str, Any]) -> dict[str, float]:
-    """Visits of one episode: in order, out of order, completed F-N-W-N cycles."""
+    """Visits of one episode: in order, out of order, completed F-N-W-N cycles, and how
+    often the destination after the nest alternates (:func:`nest_alternation`)."""
     visit, goal = trace["visit"], trace["goal"]
     at = np.flatnonzero(visit >= 0)
     correct = visit[at] == goal[at]
@@ -44,11 +58,18 @@ def episode_stats(trace: dict[str, Any]) -> dict[str, float]:
         "wrong_visits": n_bad,
         "in_order_fraction": n_ok / max(n_ok + n_bad, 1),
         "cycles": n_ok // 4,
+        "nest_alternation": nest_alternation(visit[at]),
     }
 
 
 def _mean_stats(rows: list[dict[str, float]]) -> dict[str, float]:
-    return {k: float(np.mean([r[k] for r in rows])) for k in rows[0]}
+    """Means over episodes; a statistic undefined in every episode (NaN) stays NaN."""
+    out = {}
+    for k in rows[0]:
+        v = np.array([r[k] for r in rows], dtype=np.float64)
+        out[k] = float(v[~np.isnan(v)].mean()) if np.any(~np.isnan(v)) else float("nan")
+    out["fitness_sd"] = float(np.std([r["fitness"] for r in rows]))
+    return out
 
 
 def _variant(config: Config, **world: Any) -> Config:
@@ -142,6 +163,9 @@ def collect(out_dir: Path, arms: tuple, seeds: list[int], *, episodes: int) -> d
             stats = _mean_stats([episode_stats(tr) for tr in traces])
             slow = build_problem(_variant(config, control_period=HARDWARE_PERIOD).problem_spec())
             slow_stats = _mean_stats([episode_stats(slow.trace(genome, int(k))) for k in ts])
+            bounds = {
+                pol: float(problem.evaluate_policy(pol, ts).mean()) for pol in ("scripted", "idle")
+            }
             runs[arm.id].append(
                 {
                     "seed": s,
@@ -153,6 +177,7 @@ def collect(out_dir: Path, arms: tuple, seeds: list[int], *, episodes: int) -> d
                     "traces": traces,
                     "stats": stats,
                     "stats_90ms": slow_stats,
+                    "policies": bounds,
                 }
             )
     return {"arms": {a.id: a for a in arms}, "runs": runs, "episodes": episodes}
@@ -240,6 +265,8 @@ def check_claims(data: dict[str, Any]) -> list[Claim]:
             "fitness": float(_stat(v, "fitness").mean()),
             "correct_visits": float(_stat(v, "correct_visits").mean()),
             "in_order_fraction": float(_stat(v, "in_order_fraction").mean()),
+            "nest_alternation": _nanmean(_stat(v, "nest_alternation")),
+            "seeds_in_order_ge_0.8": int(np.sum(_stat(v, "in_order_fraction") >= 0.8)),
         }
         for b, v in fx.items()
     }
@@ -291,6 +318,7 @@ def check_claims(data: dict[str, Any]) -> list[Claim]:
     # 5. 2 tactile units, no nest reward: LRNN still completes the sequence; FFNN, GRNN don't
     t = {b: R[f"2tactile-{b}"] for b in ("ffnn", "grnn", "lrnn")}
     cycles = {b: float(np.median(_stat(v, "cycles"))) for b, v in t.items()}
+    in_order = {b: float(_stat(v, "in_order_fraction").mean()) for b, v in t.items()}
     fin = {b: _stat(v, "fitness") for b, v in t.items()}
     lf, lg2 = (
         mann_whitney_greater(fin["lrnn"], fin["ffnn"]),
@@ -303,13 +331,23 @@ def check_claims(data: dict[str, Any]) -> list[Claim]:
             "FFNN and GRNN do not improve (sec. 4.2, end).",
             {
                 "median_cycles_per_episode": cycles,
+                "in_order_fraction": in_order,
                 "remeasured_fitness": {b: v.tolist() for b, v in fin.items()},
                 "lrnn_gt_ffnn": lf,
                 "lrnn_gt_grnn": lg2,
             },
-            bool(cycles["lrnn"] >= 1 and lf["p_greater"] < ALPHA and lg2["p_greater"] < ALPHA),
-            "passes when the LRNN's median completed F-N-W-N cycles per episode >= 1 and its "
-            f"re-measured fitness beats FFNN's and GRNN's (one-sided Mann-Whitney, p < {ALPHA})",
+            bool(
+                cycles["lrnn"] >= 1
+                and in_order["lrnn"] >= 0.8
+                and lf["p_greater"] < ALPHA
+                and lg2["p_greater"] < ALPHA
+            ),
+            "passes when the LRNN's median completed F-N-W-N cycles per episode >= 1 with >= 80 "
+            "% of its visits in order (as 'follow the sequence' in fixed-environment), and its "
+            f"re-measured fitness beats FFNN's and GRNN's (one-sided Mann-Whitney, p < {ALPHA}). "
+            "Changed: the 80 % condition is new; a loop through the three landmarks, which "
+            "makes 2 of every 3 visits in order, completes >= 1 cycle too, so cycles alone "
+            "did not measure 'completes the sequence'",
         )
     )
 
@@ -341,6 +379,12 @@ def check_claims(data: dict[str, Any]) -> list[Claim]:
         )
     )
     return out
+
+
+def _nanmean(v: np.ndarray) -> float | None:
+    """Mean of the defined values; None (JSON null) when none is defined."""
+    v = np.asarray(v, dtype=np.float64)
+    return float(v[~np.isnan(v)].mean()) if np.any(~np.isnan(v)) else None
 
 
 def _last_gen(R: dict[str, list[dict[str, Any]]]) -> float:

@@ -39,6 +39,20 @@ def _arena(ax: Any, size: float, landmarks: np.ndarray, title: str) -> None:
         ax.add_patch(plt.Circle((x, y), 0.15, fill=False, color=COLOURS[j], lw=0.6, ls=":"))
 
 
+def _label_side(p: np.ndarray, centre: np.ndarray, size: float) -> tuple[int, int]:
+    """Which side of a landmark its visit numbers go: away from the other landmarks, but
+    never off the arena."""
+    side = []
+    for k in range(2):
+        s = 1 if p[k] >= centre[k] else -1
+        if p[k] > size - 1.2:
+            s = -1
+        elif p[k] < 1.2:
+            s = 1
+        side.append(s)
+    return side[0], side[1]
+
+
 def plot_trajectory(
     ax: Any,
     trace: dict[str, Any],
@@ -48,30 +62,63 @@ def plot_trajectory(
     t1: int | None = None,
     title: str = "",
     number: bool = True,
+    per_row: int = 4,
 ) -> None:
-    """Path from step t0 to t1, landmarks of step t0, visits numbered (green in order, red not)."""
+    """Path from step t0 to t1, landmarks of step t0, and the visits numbered in the order
+    they happen (green: in sequence, red: out of sequence). The numbers of each landmark
+    are set out in rows of ``per_row`` beside it, on the side away from the others, so
+    that they never overlap."""
+    import matplotlib.patheffects as pe
+
     t1 = trace["pose"].shape[0] if t1 is None else t1
     pose = trace["pose"][t0:t1]
-    _arena(ax, size, trace["landmarks"][t0], title)
+    lms = trace["landmarks"][t0]
+    visit, goal = trace["visit"][t0:t1], trace["goal"][t0:t1]
+    at = np.flatnonzero(visit >= 0)
+    n_ok = int(np.sum(visit[at] == goal[at]))
+    if number and title:
+        title = f"{title}\n{n_ok} in order, {at.size - n_ok} wrong"
+    _arena(ax, size, lms, title)
     ax.plot(pose[:, 0], pose[:, 1], color="0.35", lw=0.8, zorder=2)
     ax.scatter([pose[0, 0]], [pose[0, 1]], marker="^", s=50, color="k", zorder=4, label="start")
     if not number:
         return
-    visit, goal = trace["visit"][t0:t1], trace["goal"][t0:t1]
-    k = 0
-    for t in np.flatnonzero(visit >= 0):
-        k += 1
-        ok = visit[t] == goal[t]
+    centre = lms.mean(axis=0)
+    count = [0, 0, 0]
+    ncols = [min(per_row, max(1, int(np.sum(visit[at] == j)))) for j in range(3)]
+    halo = [pe.withStroke(linewidth=2, foreground="white")]
+    for k, t in enumerate(at, start=1):
+        j = int(visit[t])
+        sx, sy = _label_side(lms[j], centre, size)
+        col, row = count[j] % per_row, count[j] // per_row
+        count[j] += 1
+        dx = 10 + 10 * col if sx > 0 else -10 - 10 * (ncols[j] - 1 - col)
+        dy = sy * (7 + 9 * row)
         ax.annotate(
             str(k),
-            pose[t, :2],
-            xytext=(4, 4),
+            lms[j],
+            xytext=(dx, dy),
             textcoords="offset points",
-            fontsize=7,
-            color="darkgreen" if ok else "crimson",
+            ha="center",
+            va="center",
+            fontsize=6.5,
+            color="darkgreen" if visit[t] == goal[t] else "crimson",
             weight="bold",
             zorder=5,
+            path_effects=halo,
+            annotation_clip=False,
         )
+
+
+def _visit_legend(ax: Any) -> None:
+    from matplotlib.lines import Line2D
+
+    handles, _ = ax.get_legend_handles_labels()
+    handles += [
+        Line2D([], [], ls="", marker="$n$", color="darkgreen", label="n-th visit, in order"),
+        Line2D([], [], ls="", marker="$n$", color="crimson", label="n-th visit, wrong"),
+    ]
+    ax.legend(handles=handles, loc="upper left", fontsize=6.5, framealpha=0.85)
 
 
 def hinton(ax: Any, matrix: np.ndarray, row_labels: list[str], col_labels: list[str]) -> None:
@@ -102,20 +149,22 @@ def _phases(T: int) -> list[tuple[int, int]]:
 
 
 def _fig_fixed(data: dict[str, Any]) -> tuple[Any, str]:
-    fig, axes = plt.subplots(1, 2, figsize=(9, 4.4), layout="constrained")
+    fig, axes = plt.subplots(1, 2, figsize=(9, 4.8), layout="constrained")
     for ax, b, fig_no in zip(axes, ("ffnn", "grnn"), (4, 5)):
         r = best_run(data["runs"][f"fixed-{b}"])
         tr = r["traces"][0]
         plot_trajectory(
             ax,
             tr,
-            title=f"Fig. {fig_no}: {LABEL[b]}, fixed environment "
-            f"(seed {r['seed']}, fitness {tr['fitness']:.0f})",
+            title=f"Fig. {fig_no}: {LABEL[b]}, fixed environment\n"
+            f"seed {r['seed']}, fitness {tr['fitness']:.0f} in this 100 s episode",
         )
-    axes[0].legend(loc="upper left", fontsize=7)
+    _visit_legend(axes[0])
     return fig, (
-        "Figs. 4-5: trajectories of the best FFNN and GRNN in the fixed environment; "
-        "visits numbered in order (green: in sequence, red: out of sequence)."
+        "Figs. 4-5: one 100 s test episode of the best FFNN and GRNN (the seeds whose best "
+        "controllers score highest on fresh episodes) in the fixed environment. Visits are "
+        "numbered in the order they happen, beside the landmark visited (green: in sequence, "
+        "red: out of sequence); dotted circles: the 0.15 m reach radius."
     )
 
 
@@ -129,15 +178,50 @@ def _fig_curves(data: dict[str, Any], env: str) -> tuple[Any, str]:
         for ax, col in zip(axes, ("mean", "best")):
             curves = np.array([r["metrics"][col] for r in runs])
             plot_fitness_curves(ax, gen, curves, label=LABEL[b], color=BRAIN_COLOURS[b])
+    last = None
+    for k, b in enumerate(BRAINS):
+        runs = data["runs"][f"{env}-{b}"]
+        if not runs:
+            continue
+        last = float(runs[0]["metrics"]["generation"][-1])
+        re = np.array([r["stats"]["fitness"] for r in runs])
+        axes[1].errorbar(
+            [last * (1.03 + 0.025 * k)],
+            [re.mean()],
+            yerr=[re.std()] if re.size > 1 else None,
+            fmt="D",
+            ms=5,
+            color=BRAIN_COLOURS[b],
+            capsize=3,
+            label=f"{LABEL[b]} best, re-measured" if k == 0 else None,
+        )
+    all_runs = [r for b in BRAINS for r in data["runs"][f"{env}-{b}"]]
+    if all_runs and "policies" in all_runs[0]:
+        scripted = float(np.mean([r["policies"]["scripted"] for r in all_runs]))
+        for ax in axes:
+            ax.set_title(
+                f"for scale: the scripted policy (an upper bound) scores {scripted:.1f}",
+                fontsize=8,
+                loc="right",
+                color="0.3",
+            )
     for ax, what in zip(axes, ("average fitness of the population", "best fitness")):
         ax.set_xlabel("generation")
-        ax.set_ylabel(f"{what} (visit reward)")
+        ax.set_ylabel(f"{what}\n(visit rewards per 100 s episode)")
         ax.grid(alpha=0.3)
-    axes[0].legend()
+    axes[0].legend(fontsize=8, loc="lower right")
+    h, lab = axes[1].get_legend_handles_labels()
+    if last is not None:
+        axes[1].legend(
+            h[-1:], ["best, re-measured (mean +- sd over seeds)"], fontsize=7, loc="upper left"
+        )
     n = len(data["runs"][f"{env}-lrnn"])
     return fig, (
-        f"Fig. 6 ({env} environment): average and best fitness per generation, "
-        f"mean over {n} seeds with a 95 % band."
+        f"Fig. 6 ({env} environment): population-average and best fitness per generation "
+        f"as evolution stored them (one episode per evaluation), mean over {n} seeds with a "
+        f"95 % band. Diamonds at the right: the same best controllers re-measured on "
+        f"{data['episodes']} fresh episodes (mean and sd over seeds); the gap is the luck "
+        "that lazy evaluation keeps."
     )
 
 
@@ -145,20 +229,28 @@ def _fig_changing(
     data: dict[str, Any], arm_prefix: str, brains: tuple[str, ...], fig_no: str
 ) -> tuple[Any, str]:
     fig, axes = plt.subplots(
-        len(brains), 3, figsize=(10, 3.4 * len(brains)), squeeze=False, layout="constrained"
+        len(brains), 3, figsize=(10, 3.7 * len(brains)), squeeze=False, layout="constrained"
     )
     for row, b in enumerate(brains):
         r = best_run(data["runs"][f"{arm_prefix}-{b}"])
         tr = r["traces"][0]
+        dt = float(tr["t"][1] - tr["t"][0])
         for col, (t0, t1) in enumerate(_phases(tr["pose"].shape[0])):
             plot_trajectory(
-                axes[row, col], tr, t0=t0, t1=t1, title=f"{LABEL[b]}: environment {col + 1}"
+                axes[row, col],
+                tr,
+                t0=t0,
+                t1=t1,
+                title=f"{b.upper()} (seed {r['seed']}): environment {col + 1}, "
+                f"{t0 * dt:.0f}-{t1 * dt:.0f} s",
             )
-    axes[0, 0].legend(loc="upper left", fontsize=7)
+    _visit_legend(axes[0, 0])
     return fig, (
-        f"Fig. {fig_no}: trajectories of the best controllers across the three "
-        "phases of the changing environment (food and water swap at T/3 and back "
-        "at 2T/3); visits numbered per phase, green in sequence, red not."
+        f"Fig. {fig_no}: one 100 s test episode of the best controller of each brain (the "
+        "seed whose best scores highest on fresh episodes), cut into the three phases of "
+        "the changing environment (food and water swap at T/3 = 33 s and back at 2T/3); "
+        "visits numbered per phase in the order they happen, beside the landmark visited "
+        "(green: in sequence, red: out of sequence)."
     )
 
 
@@ -168,33 +260,42 @@ def _fig_activations(data: dict[str, Any]) -> tuple[Any, str]:
     t = tr["t"]
     nm = tr["memory"].shape[1]
     fig, axes = plt.subplots(
-        4 + nm, 1, figsize=(10, 1.0 * (4 + nm) + 1), sharex=True, layout="constrained"
+        5 + nm, 1, figsize=(10, 1.0 * (5 + nm) + 1), sharex=True, layout="constrained"
     )
-    axes[0].plot(t, tr["inputs"][:, 0], lw=0.6, color="k")
-    axes[0].set_ylabel("angle", rotation=0, ha="right")
+    goal_y = {0: 0, 2: 1, 1: 2}  # food, nest, water from the bottom
+    axes[0].step(t, [goal_y[int(v)] for v in tr["goal"]], where="post", color="k", lw=0.9)
+    axes[0].set_yticks([0, 1, 2], ["F", "N", "W"])
+    axes[0].set_ylim(-0.4, 2.4)
+    axes[0].set_ylabel("next goal", rotation=0, ha="right")
+    axes[1].plot(t, tr["inputs"][:, 0], lw=0.6, color="k")
+    axes[1].set_ylabel("angle\n(0: 45° right,\n1: 45° left)", rotation=0, ha="right")
     for j, c in enumerate(("tab:red", "tab:green", "tab:blue")):
-        axes[1].plot(t, tr["inputs"][:, 1 + j], lw=0.8, color=c)
-    axes[1].set_ylabel("R G B", rotation=0, ha="right")
+        axes[2].plot(t, tr["inputs"][:, 1 + j], lw=0.8, color=c)
+    axes[2].set_ylabel("colour\nR G B", rotation=0, ha="right")
     n_tact = tr["inputs"].shape[1] - 4
     for j in range(n_tact):
-        axes[2].plot(t, tr["inputs"][:, 4 + j], lw=0.9, color=COLOURS[(0, 1, 2)[j]])
-    axes[2].set_ylabel("tactile", rotation=0, ha="right")
+        axes[3].plot(t, tr["inputs"][:, 4 + j], lw=0.9, color=COLOURS[j])
+    axes[3].set_ylabel("tactile\n" + " ".join("FWN"[:n_tact]), rotation=0, ha="right")
     for j in range(nm):
-        axes[3 + j].step(t, tr["memory"][:, j], lw=0.9, color="tab:purple", where="post")
-        axes[3 + j].set_ylabel(f"M{j + 1}", rotation=0, ha="right")
-        axes[3 + j].set_ylim(-0.2, 1.2)
-    axes[-1].plot(t, tr["outputs"][:, 0], lw=0.6, label="left")
-    axes[-1].plot(t, tr["outputs"][:, 1], lw=0.6, label="right")
-    axes[-1].set_ylabel("wheels", rotation=0, ha="right")
+        axes[4 + j].step(t, tr["memory"][:, j], lw=0.9, color="tab:purple", where="post")
+        axes[4 + j].set_ylabel(f"memory M{j + 1}", rotation=0, ha="right")
+        axes[4 + j].set_ylim(-0.2, 1.2)
+    axes[-1].plot(t, tr["outputs"][:, 0], lw=0.8, color="tab:blue", label="left")
+    axes[-1].plot(t, tr["outputs"][:, 1], lw=0.6, color="tab:orange", ls="--", label="right")
+    axes[-1].set_ylabel("wheels\n(1: 0.5 m/s)", rotation=0, ha="right")
     axes[-1].legend(loc="upper right", fontsize=7, ncol=2)
     axes[-1].set_xlabel("time (s)")
     for ts in np.flatnonzero(tr["visit"] >= 0):
         for ax in axes:
             ax.axvline(t[ts], color=COLOURS[tr["visit"][ts]], lw=0.6, alpha=0.6)
+    for ax in axes:
+        ax.axvspan(t[len(t) // 3], t[2 * len(t) // 3], color="0.9", zorder=0)
     return fig, (
-        "Fig. 8: LRNN activations over one episode of the changing environment "
-        "(inputs, binary memory units, wheel outputs); vertical lines mark visits in "
-        f"the landmark's colour (seed {r['seed']})."
+        "Fig. 8: the best LRNN over one test episode of the changing environment (seed "
+        f"{r['seed']}): the sequence's next goal, the inputs, the binary memory units and the "
+        "wheel outputs. Vertical lines mark visits in the landmark's colour (red food, blue "
+        "water, green nest); the grey band is the middle third, when food and water are "
+        "swapped."
     )
 
 
@@ -207,7 +308,9 @@ def _fig_hinton(data: dict[str, Any]) -> tuple[Any, str]:
     rows = names + [f"M{j + 1}(t-1)" for j in range(nm)]
     fig, ax = plt.subplots(figsize=(2.2 + 0.7 * nm, 5.5), layout="constrained")
     hinton(ax, np.vstack([w_im, w_mm]) if nm else w_im, rows, [f"M{j + 1}" for j in range(nm)])
-    ax.set_title("inputs and previous memory -> memory", fontsize=9)
+    ax.set_title("weights into the memory units", fontsize=9)
+    ax.set_xlabel("to memory unit")
+    ax.set_ylabel("from input or memory unit (t - 1)")
     thr = ", ".join(f"{v:.3f}" for v in d["thresh"])
     init = " ".join(str(int(v)) for v in d["m0"])
     return fig, (
@@ -297,6 +400,11 @@ def draw_all(out_dir: Path, data: dict[str, Any]) -> list[tuple[str, Path, str]]
     return made
 
 
+def _nanmean(values: list[float]) -> float | None:
+    v = np.asarray(values, dtype=np.float64)
+    return float(v[~np.isnan(v)].mean()) if np.any(~np.isnan(v)) else None
+
+
 def _arm_table(data: dict[str, Any]) -> list[dict[str, Any]]:
     rows = []
     for arm_id, runs in data["runs"].items():
@@ -310,9 +418,11 @@ def _arm_table(data: dict[str, Any]) -> list[dict[str, Any]]:
                 "final mean fitness": float(np.mean([r["metrics"]["mean"][-1] for r in runs])),
                 "final best fitness": float(np.mean([r["metrics"]["best"][-1] for r in runs])),
                 "best re-measured": float(np.mean([r["stats"]["fitness"] for r in runs])),
+                "scripted policy": float(np.mean([r["policies"]["scripted"] for r in runs])),
                 "in-order visits": float(np.mean([r["stats"]["correct_visits"] for r in runs])),
                 "wrong visits": float(np.mean([r["stats"]["wrong_visits"] for r in runs])),
                 "cycles": float(np.mean([r["stats"]["cycles"] for r in runs])),
+                "nest alternation": _nanmean([r["stats"]["nest_alternation"] for r in runs]),
                 "hidden units": float(
                     np.mean([d0.describe(r["genome"])["n_hidden"] for r in runs])
                 ),
@@ -328,8 +438,10 @@ def write_report(
     figs: list,
     info: dict[str, Any],
     timing: dict[str, Any],
+    explanations: dict[str, str] | None = None,
 ) -> Path:
     held = sum(c.passed for c in claims)
+    variant = info.get("variant", "paper")
     intro = (
         "This page reproduces Capi, G. & Doya, K. (2005), Evolution of neural architecture "
         "fitting environmental dynamics, Adaptive Behavior 13(1). Every arm was evolved with "
@@ -338,6 +450,7 @@ def write_report(
         "claims hold. A claim that does not hold is reported with its numbers; see "
         "docs/capi-doya-2005.md for what may explain it."
     )
+    intro += f"\n\nVariant: {variant}, {info.get('variant_note', 'the paper configuration')}."
     if info.get("quick"):
         intro += (
             "\n\nThis is a --quick run: a budget far below the paper's (population "
@@ -348,6 +461,11 @@ def write_report(
         ("text", intro),
         ("heading", "Claims"),
         ("claims", claims),
+    ]
+    if explanations:
+        blocks.append(("heading", "What was measured and what may explain it"))
+        blocks += [("text", f"{cid}: {text}") for cid, text in explanations.items()]
+    blocks += [
         ("heading", "Arms"),
         ("table", _arm_table(data)),
         ("heading", "Figures"),
@@ -364,6 +482,7 @@ def write_report(
             "table",
             [
                 {
+                    "variant": variant,
                     "overrides": " ".join(info.get("overrides", [])) or "(none)",
                     "seeds": str(info["seeds"]),
                     "backend": info.get("backend", ""),

@@ -269,6 +269,60 @@ def _outsight(r: int, pos: np.ndarray, tx: int, ty: int, wi: np.ndarray) -> int:
 
 
 @nb.njit(cache=True)
+def move_team(
+    moves: np.ndarray,
+    pos: np.ndarray,
+    tx: int,
+    ty: int,
+    obs: np.ndarray,
+    wi: np.ndarray,
+    moved: np.ndarray,
+    coll: np.ndarray,
+    pushed: np.ndarray,
+) -> tuple:
+    """One move of the team (sec. 4): in carry mode the table is pushed first; then the robots
+    move one after another in index order. Fills ``moved``, ``coll``, ``pushed`` (R,) bool;
+    returns the table's corner."""
+    for r in range(pos.shape[0]):
+        moved[r] = False
+        pushed[r] = False
+    if wi[I_CARRY]:
+        tx, ty = push_table(moves, pos, tx, ty, obs, wi, pushed, moved)
+    for r in range(pos.shape[0]):
+        c = False
+        if not pushed[r]:
+            moved[r], c = try_move(r, moves[r], pos, tx, ty, obs, wi)
+        coll[r] = c
+    return tx, ty
+
+
+@nb.njit(cache=True)
+def robot_penalty(r: int, pos: np.ndarray, tx: int, ty: int, wi: np.ndarray, wf: np.ndarray,
+                  coll: bool) -> tuple:  # fmt: skip
+    """(away, out of sight, penalty) of robot r after a move (eq. 7)."""
+    aw = _away(r, pos, wi)
+    os_ = _outsight(r, pos, tx, ty, wi)
+    p = wf[F_KCOLL] * coll + wf[F_KAWAY] * aw + wf[F_KSIGHT] * os_
+    return aw, os_, p
+
+
+@nb.njit(cache=True)
+def goal_distance(tx: int, ty: int, gx: int, gy: int, wi: np.ndarray) -> float:
+    """Carry mode: the table's Chebyshev distance to its goal; else 0."""
+    return float(max(abs(tx - gx), abs(ty - gy))) if wi[I_CARRY] else 0.0
+
+
+@nb.njit(cache=True)
+def robot_fitness(r: int, pos: np.ndarray, tx: int, ty: int, wi: np.ndarray, wf: np.ndarray,
+                  penalty: float, n_moved: float, goal_d: float) -> tuple:  # fmt: skip
+    """(F, D) of robot r (eq. 8-10): F = (bucket - A) x k_s S - k_d D (- k_goal goal_d)."""
+    d = float(rect_distance(pos[r, 0], pos[r, 1], tx, ty, wi[I_TAB_W], wi[I_TAB_H]))
+    f = (wf[F_BUCKET] - penalty) * (wf[F_KS] * n_moved) - wf[F_KD] * d
+    f -= wf[F_KGOAL] * goal_d
+    return f, d
+
+
+@nb.njit(cache=True)
 def rollout(
     scal: np.ndarray,
     u0: np.ndarray,
@@ -341,7 +395,6 @@ def rollout(
     kc, ka, ks = wf[F_KCOLL], wf[F_KAWAY], wf[F_KSIGHT]
     pmax = kc + ka + ks
     n_settled, n_inputs, n_iters = 0.0, 0.0, 0.0
-    tw, th = wi[I_TAB_W], wi[I_TAB_H]
     for r in range(R):  # the penalty before the first move (no collision yet)
         pen_prev[r] = _away(r, pos, wi) * ka + _outsight(r, pos, tx, ty, wi) * ks
     if record:
@@ -392,26 +445,16 @@ def rollout(
                 if r == 0:
                     rec_x[t] = x[0]
         # 2. carrying phase (option), then the robots move one after another
+        tx, ty = move_team(moves, pos, tx, ty, obs, wi, moved_now, coll_now, pushed)
         for r in range(R):
-            moved_now[r] = False
-            pushed[r] = False
-        if wi[I_CARRY]:
-            tx, ty = push_table(moves, pos, tx, ty, obs, wi, pushed, moved_now)
-        for r in range(R):
-            coll = False
-            if not pushed[r]:
-                moved_now[r], coll = try_move(r, moves[r], pos, tx, ty, obs, wi)
-            coll_now[r] = coll
-            n_coll[r] += coll
+            n_coll[r] += coll_now[r]
             n_moved[r] += moved_now[r]
         # 3. penalties of eq. 7, and the reinforcement s of the output layer: the normalised
         #    fall of this robot's penalty since its previous move, in [-1, 1]
         for r in range(R):
-            aw = _away(r, pos, wi)
-            os_ = _outsight(r, pos, tx, ty, wi)
+            aw, os_, p = robot_penalty(r, pos, tx, ty, wi, wf, coll_now[r])
             n_away[r] += aw
             n_sight[r] += os_
-            p = kc * coll_now[r] + ka * aw + ks * os_
             bucket_a[r] += p
             s = (pen_prev[r] - p) / pmax if pmax > 0.0 else 0.0
             cognitron_update(u[r], win[r], moves[r], act[r], s, scal[S_OUT])
@@ -422,12 +465,10 @@ def rollout(
             rec_pos[t + 1] = pos
             rec_table[t + 1, 0], rec_table[t + 1, 1] = tx, ty
     # -- fitness per robot (eq. 8-10) -------------------------------------------------------
-    goal_d = float(max(abs(tx - goal_x), abs(ty - goal_y))) if wi[I_CARRY] else 0.0
+    goal_d = goal_distance(tx, ty, goal_x, goal_y, wi)
     fsum, dsum = 0.0, 0.0
     for r in range(R):
-        d = float(rect_distance(pos[r, 0], pos[r, 1], tx, ty, tw, th))
-        f = (wf[F_BUCKET] - bucket_a[r]) * (wf[F_KS] * n_moved[r]) - wf[F_KD] * d
-        f -= wf[F_KGOAL] * goal_d
+        f, d = robot_fitness(r, pos, tx, ty, wi, wf, bucket_a[r], n_moved[r], goal_d)
         fsum += f
         dsum += d
         if record:
@@ -492,3 +533,55 @@ def evaluate_kernel(
             np.empty((0, 2), dtype=np.int64),
         )
     return out
+
+
+# -- the world without brains, one move at a time (evobrains.interop's TransportEnv) ---------
+@nb.njit(cache=True)
+def team_reset(seed: np.uint64, wi: np.ndarray, pos: np.ndarray, obs: np.ndarray,
+               table: np.ndarray) -> None:  # fmt: skip
+    """The layout of episode ``seed`` (the rollout's): fills ``pos`` (R, 2), ``obs``
+    (n_obs, 2) and ``table`` (4,) = (x0, y0, goal x, goal y)."""
+    tx, ty = make_layout(rng_state(seed), wi, pos, obs)
+    table[0], table[1], table[2], table[3] = tx, ty, tx, ty + wi[I_GOAL]
+
+
+@nb.njit(cache=True)
+def team_sense(pos: np.ndarray, table: np.ndarray, obs: np.ndarray, wi: np.ndarray,
+               out: np.ndarray) -> None:  # fmt: skip
+    """``out`` (R, 24): every robot's detectors on the same snapshot."""
+    for r in range(pos.shape[0]):
+        sense(r, pos, table[0], table[1], obs, wi, out[r])
+
+
+@nb.njit(cache=True)
+def team_step(
+    moves: np.ndarray,
+    pos: np.ndarray,
+    table: np.ndarray,
+    obs: np.ndarray,
+    wi: np.ndarray,
+    wf: np.ndarray,
+    flags: np.ndarray,
+    pen: np.ndarray,
+    acc: np.ndarray,
+    fitness: np.ndarray,
+    out: np.ndarray,
+) -> None:
+    """One move of the team with ``moves`` (R,) in 0..8, as the rollout makes it.
+
+    ``flags`` (3, R) bool scratch (moved, collided, pushed); ``pen`` (R, 3) int64 gets the
+    move's (collision, away, out of sight); ``acc`` (2, R) float64 accumulates (penalty A,
+    steps moved S); ``fitness`` (R,) gets each robot's F as if the episode ended
+    now (eq. 10); ``out`` (R, 24) the next observations.
+    """
+    tx, ty = move_team(moves, pos, table[0], table[1], obs, wi, flags[0], flags[1], flags[2])
+    table[0], table[1] = tx, ty
+    goal_d = goal_distance(tx, ty, table[2], table[3], wi)
+    for r in range(pos.shape[0]):
+        aw, os_, p = robot_penalty(r, pos, tx, ty, wi, wf, flags[1, r])
+        pen[r, 0], pen[r, 1], pen[r, 2] = flags[1, r], aw, os_
+        acc[0, r] += p
+        acc[1, r] += flags[0, r]
+    for r in range(pos.shape[0]):
+        fitness[r] = robot_fitness(r, pos, tx, ty, wi, wf, acc[0, r], acc[1, r], goal_d)[0]
+    team_sense(pos, table, obs, wi, out)

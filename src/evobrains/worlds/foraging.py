@@ -18,7 +18,14 @@ from ..seeding import world_seed
 from . import foraging_ref
 from .foraging_kernel import FOOD, NEST, POLICIES, WATER, WorldConsts, rollout
 
-__all__ = ["ForagingParams", "ForagingProblem", "place_landmarks", "LANDMARKS", "COLOURS"]
+__all__ = [
+    "ForagingParams",
+    "ForagingProblem",
+    "make_world",
+    "place_landmarks",
+    "LANDMARKS",
+    "COLOURS",
+]
 
 LANDMARKS = ("food", "water", "nest")  # ids 0, 1, 2
 COLOURS = {"food": (1.0, 0.0, 0.0), "water": (0.0, 0.0, 1.0), "nest": (0.0, 1.0, 0.0)}
@@ -116,6 +123,31 @@ def _relocate(p: ForagingParams, base: np.ndarray, rng: np.random.Generator) -> 
     raise ConfigError("world.change: got 'relocate'; allowed: an arena with room to relocate")
 
 
+def make_world(world: ForagingParams, seed: int = 0) -> tuple[np.ndarray, WorldConsts]:
+    """The landmark phases ``(3, 3, 2)`` (before T/3, to 2T/3, after) of run ``seed``'s
+    layout ``world.layout_index``, and the kernel's constants: what every driver of the
+    compiled world (rollout, ``world_step``) reads."""
+    rng = np.random.default_rng(world_seed(seed, world.layout_index))
+    base = place_landmarks(world, rng)
+    second = base[[WATER, FOOD, NEST]] if world.change == "swap" else _relocate(world, base, rng)
+    if world.environment == "fixed":
+        second = base
+    landmarks = np.ascontiguousarray(np.stack([base, second, base]))  # (3, 3, 2)
+    T = world.steps
+    changing = world.environment == "changing"
+    half = math.radians(world.view_angle) / 2
+    consts = WorldConsts(
+        arena=world.arena_size, reach2=world.reach_radius**2, cos2_half=math.cos(half) ** 2,
+        inv_view=1.0 / math.radians(world.view_angle), noise_sd=world.angle_noise,
+        max_speed=world.max_speed, track=world.track_width, dt=world.physics_dt,
+        substeps=world.substeps, steps=T,
+        t_change1=T // 3 if changing else T + 1, t_change2=(2 * T) // 3 if changing else T + 1,
+        n_tactile=world.tactile_units, nest_reward=1.0 if world.nest_reward else 0.0,
+        start=0 if world.sequence_start == "food" else 3, policy=0,
+    )  # fmt: skip
+    return landmarks, consts
+
+
 class ForagingProblem:
     """Cyber Rodent foraging: visit food, nest, water, nest, ... in order.
 
@@ -168,39 +200,33 @@ class ForagingProblem:
         M = brain.max_memory if self.brain.USES_MEMORY else 1
         self.packing = Packing(self.n_inputs, 2, brain.max_hidden, M)
         self.block_size = int(block_size)
-        rng = np.random.default_rng(world_seed(seed, world.layout_index))
-        base = place_landmarks(world, rng)
-        second = (
-            base[[WATER, FOOD, NEST]] if world.change == "swap" else _relocate(world, base, rng)
-        )
-        if world.environment == "fixed":
-            second = base
-        self.landmarks = np.ascontiguousarray(np.stack([base, second, base]))  # (3, 3, 2)
-        T = world.steps
-        changing = world.environment == "changing"
-        half = math.radians(world.view_angle) / 2
-        self.consts = WorldConsts(
-            arena=world.arena_size, reach2=world.reach_radius**2, cos2_half=math.cos(half) ** 2,
-            inv_view=1.0 / math.radians(world.view_angle), noise_sd=world.angle_noise,
-            max_speed=world.max_speed, track=world.track_width, dt=world.physics_dt,
-            substeps=world.substeps, steps=T,
-            t_change1=T // 3 if changing else T + 1, t_change2=(2 * T) // 3 if changing else T + 1,
-            n_tactile=world.tactile_units, nest_reward=1.0 if world.nest_reward else 0.0,
-            start=0 if world.sequence_start == "food" else 3, policy=0,
-        )  # fmt: skip
+        self.landmarks, self.consts = make_world(world, seed)
 
     # -- evaluation --------------------------------------------------------------------
-    def _run(self, packed: np.ndarray, seeds: np.ndarray, policy: str, rec: bool) -> tuple:
+    def _run(self, packed: np.ndarray, seeds: np.ndarray, policy: str, rec: bool,
+             actions: np.ndarray | None = None) -> tuple:  # fmt: skip
+        if policy not in POLICIES:
+            raise ValueError(f"policy: got {policy!r}; allowed: {', '.join(POLICIES)}")
         c = self.consts._replace(policy=POLICIES[policy])
         R, T, pk = packed.shape[0], c.steps, self.packing
         width = 3 + pk.n_in + pk.H + pk.M + pk.n_out + 1
         tr_f = np.zeros((R, T, width) if rec else (0, 0, 0))
         tr_i = np.zeros((R, T, 2) if rec else (0, 0, 0), dtype=np.int64)
+        acts = np.zeros((0, 0, 2))
+        if policy == "replay":
+            acts = np.ascontiguousarray(actions, dtype=np.float64)
+            if acts.shape != (R, T, 2) or not np.all(np.isfinite(acts)):
+                raise ValueError(
+                    f"actions: got shape {np.shape(actions)}; allowed: finite ({R}, {T}, 2) "
+                    "wheel outputs, one row of T steps per seed"
+                )
+        elif actions is not None:
+            raise ValueError(f"actions: given with policy {policy!r}; allowed: only 'replay'")
         dims = (pk.n_in, pk.n_out, pk.H, pk.M)
         fit = rollout(
             np.ascontiguousarray(packed), np.ascontiguousarray(seeds, dtype=np.uint64),
             self.landmarks, c, pk.offsets, dims, self.brain.USES_CONTEXT,
-            self.brain.USES_MEMORY, self.block_size, rec, tr_f, tr_i,
+            self.brain.USES_MEMORY, self.block_size, rec, tr_f, tr_i, acts,
         )  # fmt: skip
         return fit, tr_f, tr_i
 
@@ -221,16 +247,19 @@ class ForagingProblem:
         fit, _, _ = self._run(packed, s.reshape(-1), "brain", False)
         return fit.reshape(N, K)
 
-    def evaluate_policy(self, policy: str, seeds: np.ndarray) -> np.ndarray:
+    def evaluate_policy(self, policy: str, seeds: np.ndarray, *,
+                        actions: np.ndarray | None = None) -> np.ndarray:  # fmt: skip
         """Fitness (R,) of the ``"scripted"`` (knows the sequence and the landmark
-        positions: an upper bound) or ``"idle"`` (never moves) policy."""
+        positions: an upper bound), ``"idle"`` (never moves) or ``"replay"`` policy (the
+        wheel outputs ``actions`` (R, T, 2), given in advance, clipped to [0, 1])."""
         s = np.asarray(seeds, dtype=np.uint64).reshape(-1)
-        return self._run(np.zeros((s.size, self.packing.size)), s, policy, False)[0]
+        return self._run(np.zeros((s.size, self.packing.size)), s, policy, False, actions)[0]
 
     # -- traces --------------------------------------------------------------------------
-    def trace_batch(self, genomes: np.ndarray | None, seeds: np.ndarray, *,
-                    policy: str = "brain") -> dict[str, Any]:  # fmt: skip
-        """Traces of R rows (genome r with seed r), arrays with a leading R axis."""
+    def trace_batch(self, genomes: np.ndarray | None, seeds: np.ndarray, *, policy: str = "brain",
+                    actions: np.ndarray | None = None) -> dict[str, Any]:  # fmt: skip
+        """Traces of R rows (genome r with seed r), arrays with a leading R axis; ``actions``
+        (R, T, 2) for ``policy="replay"``."""
         s = np.asarray(seeds, dtype=np.uint64).reshape(-1)
         if policy == "brain":
             g = check_genomes(genomes, self.layout)
@@ -239,7 +268,7 @@ class ForagingProblem:
             packed = self.brain.pack(g, self.layout, self.packing)
         else:
             packed = np.zeros((s.size, self.packing.size))
-        fit, tf, ti = self._run(packed, s, policy, True)
+        fit, tf, ti = self._run(packed, s, policy, True, actions)
         pk, T = self.packing, self.consts.steps
         cut = np.cumsum([3, pk.n_in, pk.H, pk.M, pk.n_out])
         c = self.consts

@@ -1,13 +1,29 @@
-"""The compiled foraging rollout: N agents x T steps in one call, vectorised across agents.
+"""The compiled foraging world: per-agent step functions, the batched brain rollout, and the
+batched ``world_step`` that the Gymnasium environments run.
 
-Layout (shared/notes/performance.md): agents are cut into blocks of ``block`` rows; each
-block's packed brain rows are transposed to (P, B), so every weight and every state
-variable is a contiguous vector over agents and LLVM vectorises each loop over ``a``
-(AVX-512: 8 agents per instruction). Math is the branch-free :mod:`._fastmath`; choices are
-selects. Blocks run in parallel (``prange``); an agent's result depends only on its own
-packed row and seed, never on its block, its lane or the thread, so fitness is the same
-bit for bit with any thread count or chunking. :mod:`.foraging_ref` is the readable
-one-agent version of the same episode; tests require exact agreement.
+One world, written once. The @njit functions of the first section are the physics, acting
+on column ``a`` of structure-of-arrays state (``px[a]``, ``inside[j, a]``, ...):
+:func:`start_agent`, :func:`draw_noise`, :func:`sense` (a range of agents: as one loop it
+keeps its SIMD form when inlined), :func:`scripted_wheels`, :func:`set_wheels`,
+:func:`substep_agent`, :func:`end_step_agent`. They are inlined (``inline="always"``) into
+two drivers:
+
+* :func:`rollout` / :func:`_run_block`: N agents x T steps with the brain inside, the hot path
+  of evolution. Agents are cut into blocks of ``block`` rows; each block's packed brain rows are
+  transposed to (P, B), so every weight and every state variable is a contiguous vector over
+  agents and LLVM vectorises each loop over ``a`` (AVX-512: 8 agents per instruction). Math is
+  the branch-free :mod:`._fastmath`; choices are selects. Blocks run in parallel (``prange``);
+  an agent's result depends only on its own packed row and seed, never on its block, its lane
+  or the thread, so fitness is the same bit for bit with any thread count or chunking.
+* :func:`world_reset` / :func:`world_step`: one control step of n independent episodes, with
+  the actions given from outside (``evobrains.interop``'s ``ForagingEnv`` and
+  ``ForagingVectorEnv``). Each episode keeps its own step counter, so episodes may be at
+  different times.
+
+Both drivers make the same calls in the same order, so an episode stepped through
+:func:`world_step` with the actions a rollout's policy took gives that rollout's rewards bit
+for bit. :mod:`.foraging_ref` is the readable one-agent version of the same episode; tests
+require exact agreement.
 """
 
 from __future__ import annotations
@@ -21,12 +37,27 @@ from ..brains._common import block_step
 from . import _fastmath as fm
 from . import _rng
 
-__all__ = ["WorldConsts", "rollout", "FOOD", "WATER", "NEST", "SEQUENCE", "POLICIES"]
+__all__ = [
+    "WorldConsts",
+    "rollout",
+    "world_reset",
+    "world_step",
+    "FOOD",
+    "WATER",
+    "NEST",
+    "SEQUENCE",
+    "POLICIES",
+    "F_ROWS",
+    "I_ROWS",
+]
 
 FOOD, WATER, NEST = 0, 1, 2  # landmark ids; colours red, blue, green
 SEQUENCE = (FOOD, NEST, WATER, NEST)  # the cycle F-N-W-N; ``target`` indexes it
-POLICIES = {"brain": 0, "scripted": 1, "idle": 2}
+POLICIES = {"brain": 0, "scripted": 1, "idle": 2, "replay": 3}
 _INF = np.inf
+# rows of the stepping state (world_reset / world_step): float64 rows, then int64 rows
+F_ROWS = ("px", "py", "hc", "hs", "z", "spare", "v", "cw", "sw", "reward")
+I_ROWS = ("target", "t", "visit", "goal")
 
 
 class WorldConsts(NamedTuple):
@@ -47,9 +78,10 @@ class WorldConsts(NamedTuple):
     n_tactile: int  # 3 (food, water, nest) or 2 (food, water)
     nest_reward: float  # 1.0: nest visits rewarded +-1; 0.0: unrewarded
     start: int  # initial index into SEQUENCE
-    policy: int  # POLICIES: 0 brain, 1 scripted, 2 idle
+    policy: int  # POLICIES: 0 brain, 1 scripted, 2 idle, 3 replay (given actions)
 
 
+# -- one agent's world: inlined into both drivers ---------------------------------------------
 @njit(cache=True, inline="always")
 def target_landmark(idx: int) -> int:
     """SEQUENCE[idx] without a table lookup: F, N, W, N."""
@@ -59,6 +91,12 @@ def target_landmark(idx: int) -> int:
 @njit(cache=True, inline="always", error_model="numpy")
 def clip(v: float, lo: float, hi: float) -> float:
     return lo if v < lo else (hi if v > hi else v)
+
+
+@njit(cache=True, inline="always")
+def layout_phase(t: int, w: WorldConsts) -> int:
+    """0 before ``t_change1``, 1 before ``t_change2``, then 2: the row of ``lm`` in use."""
+    return (1 if t >= w.t_change1 else 0) + (1 if t >= w.t_change2 else 0)
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -73,6 +111,136 @@ def steer_to(px: float, py: float, c: float, s: float, tx: float, ty: float) -> 
     return clip(base - 0.5 * turn, 0.0, 1.0), clip(base + 0.5 * turn, 0.0, 1.0)
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def scripted_wheels(px: float, py: float, c: float, s: float, goal: int, fx: float,
+                    fy: float, wx: float, wy: float, nx: float, ny: float) -> tuple:  # fmt: skip
+    """The scripted policy: :func:`steer_to` the landmark ``goal`` (it knows the layout)."""
+    tx = fx if goal == FOOD else (wx if goal == WATER else nx)
+    ty = fy if goal == FOOD else (wy if goal == WATER else ny)
+    return steer_to(px, py, c, s, tx, ty)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def start_agent(a: int, seed: np.uint64, lm: np.ndarray, w: WorldConsts, px: np.ndarray,
+                py: np.ndarray, hc: np.ndarray, hs: np.ndarray, r0: np.ndarray, r1: np.ndarray,
+                r2: np.ndarray, r3: np.ndarray, inside: np.ndarray) -> None:  # fmt: skip
+    """Start of an episode (sec. 3.2): the generator from ``seed``, a uniform position and
+    heading; starting inside a landmark's reach is not a visit."""
+    s0, s1, s2, s3 = _rng.seed_state(seed)
+    u0, s0, s1, s2, s3 = _rng.uniform(s0, s1, s2, s3)
+    u1, s0, s1, s2, s3 = _rng.uniform(s0, s1, s2, s3)
+    u2, s0, s1, s2, s3 = _rng.uniform(s0, s1, s2, s3)
+    r0[a], r1[a], r2[a], r3[a] = s0, s1, s2, s3
+    px[a] = u0 * w.arena
+    py[a] = u1 * w.arena
+    hs[a], hc[a] = fm.sincos(2.0 * np.pi * u2)
+    for j in range(3):
+        dx, dy = px[a] - lm[0, j, 0], py[a] - lm[0, j, 1]
+        inside[j, a] = 1.0 if dx * dx + dy * dy < w.reach2 else 0.0
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def draw_noise(a: int, r0: np.ndarray, r1: np.ndarray, r2: np.ndarray, r3: np.ndarray,
+               z: np.ndarray, spare: np.ndarray) -> None:  # fmt: skip
+    """A Box-Muller pair on even steps: ``z[a]`` now, ``spare[a]`` for the odd step after."""
+    u1, s0, s1, s2, s3 = _rng.uniform(r0[a], r1[a], r2[a], r3[a])
+    u2, s0, s1, s2, s3 = _rng.uniform(s0, s1, s2, s3)
+    r0[a], r1[a], r2[a], r3[a] = s0, s1, s2, s3
+    z[a], spare[a] = _rng.normal_pair(u1, u2)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def sense(lo: int, hi: int, px: np.ndarray, py: np.ndarray, hc: np.ndarray, hs: np.ndarray,
+          z: np.ndarray, tact: np.ndarray, fx: float, fy: float, wx: float, wy: float,
+          nx: float, ny: float, w: WorldConsts, x: np.ndarray) -> None:  # fmt: skip
+    """The inputs ``x[:, a]`` of agents ``lo <= a < hi``: the nearest landmark in the view
+    cone (angle + noise ``z[a]``, colour), then the tactile units."""
+    for a in range(lo, hi):
+        c, s = hc[a], hs[a]
+        best, bj, blat, bfwd = _INF, -1, 0.0, 1.0
+        for j in range(3):
+            lx = fx if j == 0 else (wx if j == 1 else nx)
+            ly = fy if j == 0 else (wy if j == 1 else ny)
+            dx, dy = lx - px[a], ly - py[a]
+            fwd = c * dx + s * dy
+            lat = c * dy - s * dx  # > 0: on the left
+            d2 = dx * dx + dy * dy
+            vis = fwd > 0.0 and fwd * fwd >= w.cos2_half * d2
+            better = vis and d2 < best
+            best = d2 if better else best
+            bj = j if better else bj
+            blat = lat if better else blat
+            bfwd = fwd if better else bfwd
+        ang = clip(0.5 + fm.atan2(blat, bfwd) * w.inv_view + w.noise_sd * z[a], 0.0, 1.0)
+        x[0, a] = ang if bj >= 0 else 0.0
+        x[1, a] = 1.0 if bj == FOOD else 0.0  # R
+        x[2, a] = 1.0 if bj == NEST else 0.0  # G
+        x[3, a] = 1.0 if bj == WATER else 0.0  # B
+        x[4, a] = tact[FOOD, a]
+        x[5, a] = tact[WATER, a]
+        if w.n_tactile == 3:
+            x[6, a] = tact[NEST, a]
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def set_wheels(a: int, yl: float, yr: float, w: WorldConsts, v: np.ndarray, cw: np.ndarray,
+               sw: np.ndarray, rew: np.ndarray, visit: np.ndarray) -> None:  # fmt: skip
+    """Differential drive (eq. 4): the outputs (left, right) give the advance per substep
+    ``v[a]`` and the rotation per substep (``cw[a]``, ``sw[a]``); clears the step's reward."""
+    vl = w.max_speed * yl
+    vr = w.max_speed * yr
+    v[a] = 0.5 * (vl + vr) * w.dt
+    sw[a], cw[a] = fm.sincos((vr - vl) / w.track * w.dt)
+    rew[a] = 0.0
+    visit[a] = -1
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def substep_agent(a: int, px: np.ndarray, py: np.ndarray, hc: np.ndarray, hs: np.ndarray,
+                  v: np.ndarray, cw: np.ndarray, sw: np.ndarray, inside: np.ndarray,
+                  tact: np.ndarray, target: np.ndarray, rew: np.ndarray, visit: np.ndarray,
+                  fx: float, fy: float, wx: float, wy: float, nx: float, ny: float,
+                  w: WorldConsts) -> None:  # fmt: skip
+    """One physics substep: move (walls stop the robot), turn, and score visits: entering a
+    landmark's reach is +gain in order (the sequence advances, its tactile unit turns on),
+    -gain out of order (sec. 3.2)."""
+    c, s = hc[a], hs[a]
+    qx = clip(px[a] + v[a] * c, 0.0, w.arena)
+    qy = clip(py[a] + v[a] * s, 0.0, w.arena)
+    px[a], py[a] = qx, qy
+    hc[a] = c * cw[a] - s * sw[a]
+    hs[a] = s * cw[a] + c * sw[a]
+    idx = target[a]
+    r = rew[a]
+    vj = visit[a]
+    for j in range(3):
+        lx = fx if j == 0 else (wx if j == 1 else nx)
+        ly = fy if j == 0 else (wy if j == 1 else ny)
+        dx, dy = qx - lx, qy - ly
+        now = dx * dx + dy * dy < w.reach2
+        entered = now and inside[j, a] == 0.0
+        ok = entered and target_landmark(idx) == j
+        bad = entered and target_landmark(idx) != j
+        gain = w.nest_reward if j == NEST else 1.0
+        r += gain if ok else (-gain if bad else 0.0)
+        vj = j if entered else vj
+        idx = (idx + 1) & 3 if ok else idx
+        tact[j, a] = 1.0 if ok else (tact[j, a] if now else 0.0)
+        inside[j, a] = 1.0 if now else 0.0
+    target[a] = idx
+    rew[a] = r
+    visit[a] = vj
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def end_step_agent(a: int, hc: np.ndarray, hs: np.ndarray) -> None:
+    """Keep the heading a unit vector."""
+    c, s = hc[a], hs[a]
+    nrm = np.sqrt(c * c + s * s)
+    hc[a], hs[a] = c / nrm, s / nrm
+
+
+# -- driver 1: the brain rollout ---------------------------------------------------------------
 @njit(cache=True, error_model="numpy")
 def _run_block(
     packed: np.ndarray,
@@ -87,6 +255,7 @@ def _run_block(
     rec: bool,
     tr_f: np.ndarray,
     tr_i: np.ndarray,
+    acts: np.ndarray,
 ) -> None:
     n_in, n_out, H, M = dims
     n = packed.shape[0]
@@ -101,74 +270,39 @@ def _run_block(
     y, work = np.zeros((n_out, n)), np.zeros((H + M + 1, n))
     v, cw, sw = np.zeros(n), np.zeros(n), np.zeros(n)
     rew, visit, goal = np.zeros(n), np.zeros(n, np.int64), np.zeros(n, np.int64)
-    two_pi = 2.0 * np.pi
     for a in range(n):  # start: seed, random position and heading (sec. 3.2)
-        s0, s1, s2, s3 = _rng.seed_state(seeds[a])
-        u0, s0, s1, s2, s3 = _rng.uniform(s0, s1, s2, s3)
-        u1, s0, s1, s2, s3 = _rng.uniform(s0, s1, s2, s3)
-        u2, s0, s1, s2, s3 = _rng.uniform(s0, s1, s2, s3)
-        r0[a], r1[a], r2[a], r3[a] = s0, s1, s2, s3
-        px[a] = u0 * w.arena
-        py[a] = u1 * w.arena
-        hs[a], hc[a] = fm.sincos(two_pi * u2)
-        for j in range(3):  # starting on a landmark is not a visit
-            dx, dy = px[a] - lm[0, j, 0], py[a] - lm[0, j, 1]
-            inside[j, a] = 1.0 if dx * dx + dy * dy < w.reach2 else 0.0
+        start_agent(a, seeds[a], lm, w, px, py, hc, hs, r0, r1, r2, r3, inside)
         fit[a] = 0.0
     for k in range(H):
         h[k, :] = W[off[7] + k]
     for i in range(M):
         m[i, :] = W[off[8] + i]
     for t in range(w.steps):
-        ph = (1 if t >= w.t_change1 else 0) + (1 if t >= w.t_change2 else 0)
+        ph = layout_phase(t, w)
         fx, fy = lm[ph, FOOD, 0], lm[ph, FOOD, 1]
         wx, wy = lm[ph, WATER, 0], lm[ph, WATER, 1]
         nx, ny = lm[ph, NEST, 0], lm[ph, NEST, 1]
         # -- noise: a Box-Muller pair every second step
         if t % 2 == 0:
             for a in range(n):
-                u1, s0, s1, s2, s3 = _rng.uniform(r0[a], r1[a], r2[a], r3[a])
-                u2, s0, s1, s2, s3 = _rng.uniform(s0, s1, s2, s3)
-                r0[a], r1[a], r2[a], r3[a] = s0, s1, s2, s3
-                z[a], spare[a] = _rng.normal_pair(u1, u2)
+                draw_noise(a, r0, r1, r2, r3, z, spare)
         else:
             z[:] = spare
         # -- sensing: nearest landmark in the view cone, its colour, tactile units
+        sense(0, n, px, py, hc, hs, z, tact, fx, fy, wx, wy, nx, ny, w, x)
         for a in range(n):
-            c, s = hc[a], hs[a]
-            best, bj, blat, bfwd = _INF, -1, 0.0, 1.0
-            for j in range(3):
-                lx = fx if j == 0 else (wx if j == 1 else nx)
-                ly = fy if j == 0 else (wy if j == 1 else ny)
-                dx, dy = lx - px[a], ly - py[a]
-                fwd = c * dx + s * dy
-                lat = c * dy - s * dx  # > 0: on the left
-                d2 = dx * dx + dy * dy
-                vis = fwd > 0.0 and fwd * fwd >= w.cos2_half * d2
-                better = vis and d2 < best
-                best = d2 if better else best
-                bj = j if better else bj
-                blat = lat if better else blat
-                bfwd = fwd if better else bfwd
-            ang = clip(0.5 + fm.atan2(blat, bfwd) * w.inv_view + w.noise_sd * z[a], 0.0, 1.0)
-            x[0, a] = ang if bj >= 0 else 0.0
-            x[1, a] = 1.0 if bj == FOOD else 0.0  # R
-            x[2, a] = 1.0 if bj == NEST else 0.0  # G
-            x[3, a] = 1.0 if bj == WATER else 0.0  # B
-            x[4, a] = tact[FOOD, a]
-            x[5, a] = tact[WATER, a]
-            if w.n_tactile == 3:
-                x[6, a] = tact[NEST, a]
             goal[a] = target_landmark(target[a])
         # -- the controller
         if w.policy == 0:
             block_step(W, off, dims, use_ctx, use_mem, x, h, m, y, work)
         elif w.policy == 1:
             for a in range(n):
-                tl = goal[a]
-                tx = fx if tl == FOOD else (wx if tl == WATER else nx)
-                ty = fy if tl == FOOD else (wy if tl == WATER else ny)
-                y[0, a], y[1, a] = steer_to(px[a], py[a], hc[a], hs[a], tx, ty)
+                y[0, a], y[1, a] = scripted_wheels(px[a], py[a], hc[a], hs[a], goal[a],
+                                                   fx, fy, wx, wy, nx, ny)  # fmt: skip
+        elif w.policy == 3:
+            for a in range(n):
+                y[0, a] = clip(acts[a, t, 0], 0.0, 1.0)
+                y[1, a] = clip(acts[a, t, 1], 0.0, 1.0)
         else:
             y[:] = 0.0
         if rec:
@@ -189,46 +323,15 @@ def _run_block(
                 for o in range(n_out):
                     tr_f[a, t, col + o] = y[o, a]
                 tr_i[a, t, 0] = goal[a]
-        # -- differential drive (eq. 4), integrated in physics substeps
+        # -- differential drive (eq. 4), integrated in physics substeps; visits
         for a in range(n):
-            vl = w.max_speed * y[0, a]
-            vr = w.max_speed * y[1, a]
-            v[a] = 0.5 * (vl + vr) * w.dt
-            sw[a], cw[a] = fm.sincos((vr - vl) / w.track * w.dt)
-            rew[a] = 0.0
-            visit[a] = -1
+            set_wheels(a, y[0, a], y[1, a], w, v, cw, sw, rew, visit)
         for _ in range(w.substeps):
             for a in range(n):
-                c, s = hc[a], hs[a]
-                qx = clip(px[a] + v[a] * c, 0.0, w.arena)  # walls stop the robot
-                qy = clip(py[a] + v[a] * s, 0.0, w.arena)
-                px[a], py[a] = qx, qy
-                hc[a] = c * cw[a] - s * sw[a]
-                hs[a] = s * cw[a] + c * sw[a]
-                idx = target[a]
-                r = rew[a]
-                vj = visit[a]
-                for j in range(3):  # visits: entering the reach radius (sec. 3.2)
-                    lx = fx if j == 0 else (wx if j == 1 else nx)
-                    ly = fy if j == 0 else (wy if j == 1 else ny)
-                    dx, dy = qx - lx, qy - ly
-                    now = dx * dx + dy * dy < w.reach2
-                    entered = now and inside[j, a] == 0.0
-                    ok = entered and target_landmark(idx) == j
-                    bad = entered and target_landmark(idx) != j
-                    gain = w.nest_reward if j == NEST else 1.0
-                    r += gain if ok else (-gain if bad else 0.0)
-                    vj = j if entered else vj
-                    idx = (idx + 1) & 3 if ok else idx
-                    tact[j, a] = 1.0 if ok else (tact[j, a] if now else 0.0)
-                    inside[j, a] = 1.0 if now else 0.0
-                target[a] = idx
-                rew[a] = r
-                visit[a] = vj
-        for a in range(n):  # keep the heading a unit vector
-            c, s = hc[a], hs[a]
-            nrm = np.sqrt(c * c + s * s)
-            hc[a], hs[a] = c / nrm, s / nrm
+                substep_agent(a, px, py, hc, hs, v, cw, sw, inside, tact, target, rew, visit,
+                              fx, fy, wx, wy, nx, ny, w)  # fmt: skip
+        for a in range(n):
+            end_step_agent(a, hc, hs)
             fit[a] += rew[a]
         if rec:
             for a in range(n):
@@ -250,20 +353,102 @@ def rollout(
     rec: bool,
     tr_f: np.ndarray,
     tr_i: np.ndarray,
+    acts: np.ndarray,
 ) -> np.ndarray:
     """Fitness (R,) of R agents: packed brain rows (R, P), seeds (R,) uint64, landmark
     phases ``lm`` (3, 3, 2). With ``rec``, fills ``tr_f`` (R, T, 3 + n_in + H + M + n_out +
-    1) and ``tr_i`` (R, T, 2); else they may be empty."""
+    1) and ``tr_i`` (R, T, 2); else they may be empty. ``acts`` (R, T, 2): the wheel outputs
+    of the ``replay`` policy (clipped to [0, 1]); else it may be empty."""
     R = packed.shape[0]
     fit = np.zeros(R)
     nb = (R + block - 1) // block
+    replay = w.policy == 3
     for b in prange(nb):
         lo = b * block
         hi = min(lo + block, R)
+        ac = acts[lo:hi] if replay else acts
         if rec:
             _run_block(packed[lo:hi], seeds[lo:hi], lm, w, off, dims, use_ctx, use_mem,
-                       fit[lo:hi], rec, tr_f[lo:hi], tr_i[lo:hi])  # fmt: skip
+                       fit[lo:hi], rec, tr_f[lo:hi], tr_i[lo:hi], ac)  # fmt: skip
         else:
             _run_block(packed[lo:hi], seeds[lo:hi], lm, w, off, dims, use_ctx, use_mem,
-                       fit[lo:hi], rec, tr_f, tr_i)  # fmt: skip
+                       fit[lo:hi], rec, tr_f, tr_i, ac)  # fmt: skip
     return fit
+
+
+# -- driver 2: n episodes, one control step at a time, actions from outside -----------------
+@njit(cache=True, inline="always", error_model="numpy")
+def _observe(e: int, lm: np.ndarray, w: WorldConsts, f: np.ndarray, r: np.ndarray,
+             tact: np.ndarray, it: np.ndarray, x: np.ndarray) -> None:  # fmt: skip
+    """Episode ``e`` at its step ``t``: the noise draw and the inputs, as the rollout does."""
+    t = it[1, e]
+    ph = layout_phase(t, w)
+    if t % 2 == 0:
+        draw_noise(e, r[0], r[1], r[2], r[3], f[4], f[5])
+    else:
+        f[4, e] = f[5, e]
+    sense(e, e + 1, f[0], f[1], f[2], f[3], f[4], tact, lm[ph, FOOD, 0], lm[ph, FOOD, 1],
+          lm[ph, WATER, 0], lm[ph, WATER, 1], lm[ph, NEST, 0], lm[ph, NEST, 1], w, x)  # fmt: skip
+    it[3, e] = target_landmark(it[0, e])
+
+
+@njit(cache=True, error_model="numpy")
+def world_reset(mask: np.ndarray, seeds: np.ndarray, lm: np.ndarray, w: WorldConsts,
+                f: np.ndarray, r: np.ndarray, inside: np.ndarray, tact: np.ndarray,
+                it: np.ndarray, x: np.ndarray) -> None:  # fmt: skip
+    """Start episode e (where ``mask[e]``) from ``seeds[e]`` (uint64, the rollout's episode
+    seed) and write its first inputs ``x[:, e]``.
+
+    State (n episodes): ``f`` (len(F_ROWS), n) float64, ``r`` (4, n) uint64 generator state,
+    ``inside`` and ``tact`` (3, n) float64, ``it`` (len(I_ROWS), n) int64, ``x`` (n_in, n).
+    """
+    for e in range(mask.shape[0]):
+        if not mask[e]:
+            continue
+        start_agent(e, seeds[e], lm, w, f[0], f[1], f[2], f[3], r[0], r[1], r[2], r[3], inside)
+        for j in range(3):
+            tact[j, e] = 0.0
+        f[4, e] = 0.0
+        f[5, e] = 0.0
+        f[9, e] = 0.0
+        it[0, e] = w.start
+        it[1, e] = 0
+        it[2, e] = -1
+        _observe(e, lm, w, f, r, tact, it, x)
+
+
+@njit(cache=True, error_model="numpy")
+def world_step(actions: np.ndarray, lm: np.ndarray, w: WorldConsts, f: np.ndarray,
+               r: np.ndarray, inside: np.ndarray, tact: np.ndarray, it: np.ndarray,
+               x: np.ndarray) -> None:  # fmt: skip
+    """One control step of every episode with wheel outputs ``actions`` (n, 2) (clipped to
+    [0, 1]): drive, substeps, visits; the step's reward is ``f[9]``, the landmark entered
+    ``it[2]`` (-1: none); then ``it[1]`` (the step count) advances and ``x`` holds the next
+    inputs. The caller ends episodes at ``it[1] == w.steps``."""
+    for e in range(actions.shape[0]):
+        ph = layout_phase(it[1, e], w)
+        fx, fy = lm[ph, FOOD, 0], lm[ph, FOOD, 1]
+        wx, wy = lm[ph, WATER, 0], lm[ph, WATER, 1]
+        nx, ny = lm[ph, NEST, 0], lm[ph, NEST, 1]
+        yl = clip(actions[e, 0], 0.0, 1.0)
+        yr = clip(actions[e, 1], 0.0, 1.0)
+        set_wheels(e, yl, yr, w, f[6], f[7], f[8], f[9], it[2])
+        for _ in range(w.substeps):
+            substep_agent(e, f[0], f[1], f[2], f[3], f[6], f[7], f[8], inside, tact, it[0],
+                          f[9], it[2], fx, fy, wx, wy, nx, ny, w)  # fmt: skip
+        end_step_agent(e, f[2], f[3])
+        it[1, e] += 1
+        _observe(e, lm, w, f, r, tact, it, x)
+
+
+@njit(cache=True, error_model="numpy")
+def scripted_actions(lm: np.ndarray, w: WorldConsts, f: np.ndarray, it: np.ndarray,
+                     out: np.ndarray) -> None:  # fmt: skip
+    """``out`` (n, 2): the scripted policy's wheels for every episode's present state (the
+    rollout's ``scripted`` policy, from the same function)."""
+    for e in range(out.shape[0]):
+        ph = layout_phase(it[1, e], w)
+        out[e, 0], out[e, 1] = scripted_wheels(
+            f[0, e], f[1, e], f[2, e], f[3, e], it[3, e], lm[ph, FOOD, 0], lm[ph, FOOD, 1],
+            lm[ph, WATER, 0], lm[ph, WATER, 1], lm[ph, NEST, 0], lm[ph, NEST, 1],
+        )  # fmt: skip

@@ -92,7 +92,7 @@ def plot_trajectory(
         sx, sy = _label_side(lms[j], centre, size)
         col, row = count[j] % per_row, count[j] // per_row
         count[j] += 1
-        dx = 10 + 10 * col if sx > 0 else -10 - 10 * (ncols[j] - 1 - col)
+        dx = 10 + 12 * col if sx > 0 else -10 - 12 * (ncols[j] - 1 - col)
         dy = sy * (7 + 9 * row)
         ax.annotate(
             str(k),
@@ -118,7 +118,7 @@ def _visit_legend(ax: Any) -> None:
         Line2D([], [], ls="", marker="$n$", color="darkgreen", label="n-th visit, in order"),
         Line2D([], [], ls="", marker="$n$", color="crimson", label="n-th visit, wrong"),
     ]
-    ax.legend(handles=handles, loc="upper left", fontsize=6.5, framealpha=0.85)
+    ax.figure.legend(handles=handles, loc="outside lower center", ncol=6, fontsize=8)
 
 
 def hinton(ax: Any, matrix: np.ndarray, row_labels: list[str], col_labels: list[str]) -> None:
@@ -229,7 +229,7 @@ def _fig_changing(
     data: dict[str, Any], arm_prefix: str, brains: tuple[str, ...], fig_no: str
 ) -> tuple[Any, str]:
     fig, axes = plt.subplots(
-        len(brains), 3, figsize=(10, 3.7 * len(brains)), squeeze=False, layout="constrained"
+        len(brains), 3, figsize=(10, 3.7 * len(brains) + 0.6), squeeze=False, layout="constrained"
     )
     for row, b in enumerate(brains):
         r = best_run(data["runs"][f"{arm_prefix}-{b}"])

@@ -72,3 +72,18 @@ def test_user_toml_extends_a_preset(tmp_path):
 def test_resume_of_a_non_run(tmp_path):
     r = cli("resume", str(tmp_path))
     assert r.returncode == 2 and "run directory" in r.stderr
+
+
+@pytest.mark.slow
+@pytest.mark.ci
+def test_bench_json_is_one_object_with_kernel_and_baseline():
+    import json
+
+    r = cli("bench", "--json", "--quick")
+    assert r.returncode == 0, r.stderr
+    data = json.loads(r.stdout)  # exactly one JSON object on stdout
+    for brain in ("ffnn", "elman", "lrnn"):
+        assert data[brain]["agent_steps_per_s"] > 0
+        assert data[brain]["baseline_agent_steps_per_s"] > 0
+    assert data["multinet"]["robot_steps_per_s"] > 0
+    assert data["multinet"]["baseline_robot_steps_per_s"] > 0

@@ -212,7 +212,30 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+def _bench_entries(name: str, out: dict) -> dict:
+    """Flatten a bench module's result: one entry per brain, plus the run's settings."""
+    if name == "foraging":
+        entries = dict(out["brains"])
+        entries["foraging_settings"] = {k: v for k, v in out.items() if k != "brains"}
+        return entries
+    if name == "transport":
+        k, b = out["multinet_kernel"], out["dense_baseline"]
+        return {
+            "multinet": {
+                "robot_steps_per_s": k["robot_steps_per_s"],
+                "baseline_robot_steps_per_s": b["robot_steps_per_s"],
+                "speedup": out["ratio"],
+                "robot_steps": out["robot_steps"],
+                "threads": out["threads"],
+            }
+        }
+    return {name: out}
+
+
 def cmd_bench(args: argparse.Namespace) -> int:
+    import contextlib
+    import io
+
     from .report.html import environment
 
     names = [args.only] if args.only else list(BENCHES)
@@ -224,7 +247,12 @@ def cmd_bench(args: argparse.Namespace) -> int:
             if e.name == BENCHES[name]:
                 continue
             raise
-        result.update(mod.run(json=args.json, quick=args.quick))
+        if args.json:  # one JSON object on stdout: keep the module's own lines off it
+            with contextlib.redirect_stdout(io.StringIO()):
+                out = mod.run(json=False, quick=args.quick)
+        else:
+            out = mod.run(json=False, quick=args.quick)
+        result.update(_bench_entries(name, out))
     env = environment()
     result["machine"] = {
         "platform": env["platform"],
@@ -234,9 +262,6 @@ def cmd_bench(args: argparse.Namespace) -> int:
     }
     if args.json:
         print(json.dumps(result))
-    else:
-        for k, v in result.items():
-            print(f"{k}: {v}")
     return 0
 
 

@@ -14,7 +14,7 @@ locally, then side by side as Ray tasks (what ``reproduce --backend ray`` does).
 
 Also measured: the Ray backend's fixed cost per generation (a trivial problem: the 1-D GAOT
 demo without noise, so the time is all transport and scheduling) and Ray's start-up. From
-these, the model of where Ray pays on a cluster (see docs/performance_ray.md):
+these, the model of where Ray pays on a cluster (see docs/performance.md (Ray section)):
 
     t_local(T) = c * N * K * S / T          (one machine, T cores)
     t_ray(W)   = o + c * N * K * S / W      (W workers on the cluster)

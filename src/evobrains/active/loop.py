@@ -1,6 +1,6 @@
 """The active learning procedure of Zhang et al., Fig. 4, and its baselines, on one schedule.
 
-Fig. 4, as read here (docs/fidelity_arm.md):
+Fig. 4, as read here (docs/fidelity.md (robot arm)):
 
 1. initialise the network with random weights; the training set holds the first given example;
 2. train (backpropagation with momentum) until the error is acceptable or an epoch cap;
@@ -22,7 +22,7 @@ pool          pool    error      every point of the pool (all 1000 targets)
 passive       pool    random     only the chosen points (random grid points)
 ============  ======  =========  ==================================================
 
-The paper's method admits other readings of its GA and of "critical" (docs/fidelity_arm.md);
+The paper's method admits other readings of its GA and of "critical" (docs/fidelity.md (robot arm));
 they are options of :class:`ActiveParams` (``critical``, ``generations``, ``mutation_step``)
 whose defaults are the reading above, and :data:`VARIANTS` names the ones the reproduction runs
 (``run_method("active-uncertainty", ...)`` is ``active`` with those options).
@@ -71,7 +71,7 @@ CRITICAL: dict[str, bool] = {
     "config_predicted": False,  # network's predicted angles farthest from the training set's
 }
 # Named readings the reproduction runs beside the paper's method as read by default: the base
-# method and the ActiveParams fields they change (see docs/fidelity_arm.md).
+# method and the ActiveParams fields they change (see docs/fidelity.md (robot arm)).
 VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     # "the example creation component searches in the work space": five generations per round
     # whose fitness is the distance from the training inputs; no teacher query to choose.

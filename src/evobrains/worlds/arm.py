@@ -4,7 +4,7 @@ Zhang et al., "Active learning agents", sec. 2 (the arm of Zhang 1993): an RV-M1
 degrees of freedom, of which the waist, shoulder, elbow and wrist pitch are used; a network with
 30 binary inputs for the target (Px, Py, Pz) and 24 binary outputs for the joint angles
 (theta1..theta4); a simulated teacher "which led the arm to the desired position and measured
-the joint angles"; 1000 possible examples. Readings and defaults: docs/fidelity_arm.md.
+the joint angles"; 1000 possible examples. Readings and defaults: docs/fidelity.md (robot arm).
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """The Cyber Rodent food-nest-water-nest foraging world (Capi & Doya 2005, sec. 2-3, 5).
 
-Every reading of the paper made here is listed in docs/fidelity_foraging.md.
+Every reading of the paper made here is listed in docs/fidelity.md (Capi & Doya section).
 """
 
 from __future__ import annotations

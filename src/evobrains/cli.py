@@ -72,7 +72,7 @@ def _parser() -> argparse.ArgumentParser:
     rp.add_argument(
         "--variant",
         default=None,
-        help="a named variant of the driver (capi-doya-2005: paper (default) or robust)",
+        help="a named variant of the driver (capi-doya-2005: paper (default), robust, solve)",
     )
     _backend_args(rp)
     rp.add_argument("--quiet", action="store_true")

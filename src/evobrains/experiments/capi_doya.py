@@ -44,12 +44,36 @@ QUICK_EVAL_EPISODES = 4
 VARIANTS: dict[str, tuple[str, ...]] = {
     "paper": (),
     "robust": ("gaot.reevaluate=true", "evaluation.episodes=3"),
+    # beyond the paper, the best configuration found for evolving the F-N-W-N sequence, though it
+    # does not reliably solve it: LRNN 78-80 % of visits in order, 3.2-3.8 cycles, fitness 11.0
+    # on fresh episodes, 3 seeds (docs/capi-doya-2005.md, "Beyond the paper").
+    # Robust, plus 10x Table 1's operator calls per generation (about 300
+    # of the 500 rows are new children each generation instead of about 30; under re-evaluation
+    # every row is scored anyway, so the extra children cost nothing) and 1000 generations.
+    # Cost: about 540k evaluations x 3 episodes per run, about 10x robust and 600x the paper;
+    # 200-290 s per arm and seed on one core of this project's 2-core machine.
+    "solve": (
+        "gaot.reevaluate=true",
+        "evaluation.episodes=3",
+        "generations=1000",
+        "gaot.arith_xover=20",
+        "gaot.heuristic_xover=[20, 3]",
+        "gaot.simple_xover=20",
+        "gaot.boundary_mutation=40",
+        "gaot.multi_nonunif_mutation=[60, 3.0]",
+        "gaot.nonunif_mutation=[40, 3.0]",
+        "gaot.unif_mutation=40",
+    ),
 }
 VARIANT_NOTES = {
     "paper": "the paper's configuration (GAOT lazy evaluation, 1 episode per evaluation)",
     "robust": (
         "beyond the paper: every row and the elite re-evaluated each generation, "
         "on the mean of 3 episodes"
+    ),
+    "solve": (
+        "beyond the paper: robust, plus 10x the operator calls per generation and 1000 "
+        "generations (about 10x robust's compute)"
     ),
 }
 DEFAULT_VARIANT = "paper"

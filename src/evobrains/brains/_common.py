@@ -24,7 +24,16 @@ from numba import njit
 from ..params import Interval, Options, Params, param
 from ..worlds import _fastmath as fm
 
-__all__ = ["BrainParams", "Packing", "block_step", "unit_mask", "WEIGHT_RANGE"]
+__all__ = [
+    "BrainParams",
+    "Packing",
+    "block_step",
+    "fixed_step",
+    "sizes_tag",
+    "tag_size",
+    "unit_mask",
+    "WEIGHT_RANGE",
+]
 
 WEIGHT_RANGE = 10.0  # sec. 2.2: input weights in [-10, 10], self [0, 10], lateral [-10, 0]
 BRAIN_NAMES = ("ffnn", "elman", "lrnn")
@@ -161,3 +170,68 @@ def block_step(
         out = y[o]
         for a in range(B):
             out[a] = fm.sigmoid(acc[a])
+
+
+# -- the same step with the sizes known to the compiler ----------------------------------
+def sizes_tag(dims: tuple[int, int, int, int], use_ctx: bool, use_mem: bool) -> tuple:
+    """The sizes as a value whose numba *type* holds them: one empty array per size, with
+    size + 1 dimensions (n_in, n_out, H, M, then 1 or 0 for ``use_ctx`` and ``use_mem``;
+    arrays of at least one dimension because a ``prange`` body takes neither nested tuples
+    nor 0-d arrays). A kernel that takes it compiles once per shape, with every loop bound
+    a constant (:func:`fixed_step`, :func:`tag_size`)."""
+    return tuple(np.empty((0,) * (int(d) + 1)) for d in (*dims, bool(use_ctx), bool(use_mem)))
+
+
+@njit(cache=True, inline="always")
+def tag_size(tag: np.ndarray) -> int:
+    """One size of :func:`sizes_tag`, a compile-time constant."""
+    return tag.ndim - 1
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def fixed_step(W: np.ndarray, off: np.ndarray, sizes: tuple, x: np.ndarray, h: np.ndarray,
+               m: np.ndarray, y: np.ndarray, work: np.ndarray) -> None:  # fmt: skip
+    """:func:`block_step` with the sizes from ``sizes`` (:func:`sizes_tag`), bit for bit.
+
+    Each unit is one loop over agents that sums all its sources in the same order as
+    :func:`block_step` (inputs, context, memory; j ascending), with the sum in a register:
+    the source loops have constant bounds, so LLVM unrolls them and vectorises over agents.
+    """
+    n_in, n_out = tag_size(sizes[0]), tag_size(sizes[1])
+    H, M = tag_size(sizes[2]), tag_size(sizes[3])
+    use_ctx, use_mem = tag_size(sizes[4]) == 1, tag_size(sizes[5]) == 1
+    B = x.shape[1]
+    if use_mem:  # memory first: the hidden layer reads this step's memory (fidelity.md)
+        for i in range(M):
+            rx, rm, rt = off[4] + i, off[5] + i, off[6] + i
+            for a in range(B):
+                acc = 0.0
+                for j in range(n_in):
+                    acc += W[rx + j * M, a] * x[j, a]
+                for j in range(M):
+                    acc += W[rm + j * M, a] * m[j, a]
+                work[H + i, a] = 1.0 if fm.sigmoid(acc) >= W[rt, a] else 0.0
+        for i in range(M):
+            m[i, :] = work[H + i]
+    for k in range(H):
+        rx, rc, rm = off[0] + k, off[1] + k, off[2] + k
+        for a in range(B):
+            acc = 0.0
+            for j in range(n_in):
+                acc += W[rx + j * H, a] * x[j, a]
+            if use_ctx:
+                for j in range(H):
+                    acc += W[rc + j * H, a] * h[j, a]
+            if use_mem:
+                for j in range(M):
+                    acc += W[rm + j * H, a] * m[j, a]
+            work[k, a] = fm.sigmoid(acc)
+    for k in range(H):
+        h[k, :] = work[k]
+    for o in range(n_out):
+        ro = off[3] + o
+        for a in range(B):
+            acc = 0.0
+            for j in range(H):
+                acc += W[ro + j * n_out, a] * h[j, a]
+            y[o, a] = fm.sigmoid(acc)

@@ -33,7 +33,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit, prange
 
-from ..brains._common import block_step
+from ..brains._common import fixed_step, sizes_tag, tag_size
 from . import _fastmath as fm
 from . import _rng
 
@@ -248,16 +248,15 @@ def _run_block(
     lm: np.ndarray,
     w: WorldConsts,
     off: np.ndarray,
-    dims: tuple[int, int, int, int],
-    use_ctx: bool,
-    use_mem: bool,
+    sizes: tuple,
     fit: np.ndarray,
     rec: bool,
     tr_f: np.ndarray,
     tr_i: np.ndarray,
     acts: np.ndarray,
 ) -> None:
-    n_in, n_out, H, M = dims
+    n_in, n_out = tag_size(sizes[0]), tag_size(sizes[1])
+    H, M = tag_size(sizes[2]), tag_size(sizes[3])
     n = packed.shape[0]
     W = np.ascontiguousarray(packed.T)  # (P, n): one vector over agents per weight
     px, py, hc, hs = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
@@ -294,7 +293,7 @@ def _run_block(
             goal[a] = target_landmark(target[a])
         # -- the controller
         if w.policy == 0:
-            block_step(W, off, dims, use_ctx, use_mem, x, h, m, y, work)
+            fixed_step(W, off, sizes, x, h, m, y, work)
         elif w.policy == 1:
             for a in range(n):
                 y[0, a], y[1, a] = scripted_wheels(px[a], py[a], hc[a], hs[a], goal[a],
@@ -339,7 +338,6 @@ def _run_block(
                 tr_i[a, t, 1] = visit[a]
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
 def rollout(
     packed: np.ndarray,
     seeds: np.ndarray,
@@ -358,7 +356,29 @@ def rollout(
     """Fitness (R,) of R agents: packed brain rows (R, P), seeds (R,) uint64, landmark
     phases ``lm`` (3, 3, 2). With ``rec``, fills ``tr_f`` (R, T, 3 + n_in + H + M + n_out +
     1) and ``tr_i`` (R, T, 2); else they may be empty. ``acts`` (R, T, 2): the wheel outputs
-    of the ``replay`` policy (clipped to [0, 1]); else it may be empty."""
+    of the ``replay`` policy (clipped to [0, 1]); else it may be empty.
+
+    The compiled kernel (:func:`_rollout`) gets the brain's sizes as a type
+    (:func:`~evobrains.brains._common.sizes_tag`): one compilation (cached on disk) per shape."""
+    sizes = sizes_tag(dims, use_ctx, use_mem)
+    return _rollout(packed, seeds, lm, w, off, sizes, block, rec, tr_f, tr_i, acts)
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def _rollout(
+    packed: np.ndarray,
+    seeds: np.ndarray,
+    lm: np.ndarray,
+    w: WorldConsts,
+    off: np.ndarray,
+    sizes: tuple,
+    block: int,
+    rec: bool,
+    tr_f: np.ndarray,
+    tr_i: np.ndarray,
+    acts: np.ndarray,
+) -> np.ndarray:
+    """:func:`rollout`, compiled for the sizes in the type of ``sizes``."""
     R = packed.shape[0]
     fit = np.zeros(R)
     nb = (R + block - 1) // block
@@ -368,11 +388,11 @@ def rollout(
         hi = min(lo + block, R)
         ac = acts[lo:hi] if replay else acts
         if rec:
-            _run_block(packed[lo:hi], seeds[lo:hi], lm, w, off, dims, use_ctx, use_mem,
-                       fit[lo:hi], rec, tr_f[lo:hi], tr_i[lo:hi], ac)  # fmt: skip
+            _run_block(packed[lo:hi], seeds[lo:hi], lm, w, off, sizes, fit[lo:hi], rec,
+                       tr_f[lo:hi], tr_i[lo:hi], ac)  # fmt: skip
         else:
-            _run_block(packed[lo:hi], seeds[lo:hi], lm, w, off, dims, use_ctx, use_mem,
-                       fit[lo:hi], rec, tr_f, tr_i, ac)  # fmt: skip
+            _run_block(packed[lo:hi], seeds[lo:hi], lm, w, off, sizes, fit[lo:hi], rec,
+                       tr_f, tr_i, ac)  # fmt: skip
     return fit
 
 

@@ -10,7 +10,7 @@ import numpy as np
 from ..report import save_figure, write_html_report
 from ..report.figures import plot_fitness_curves, plt
 
-__all__ = ["draw_all", "write_report", "plot_trajectory", "hinton"]
+__all__ = ["draw_all", "write_report", "plot_trajectory", "hinton", "activations_figure"]
 
 COLOURS = ("tab:red", "tab:blue", "tab:green")  # food, water, nest (sec. 3.1)
 NAMES = ("food", "water", "nest")
@@ -256,7 +256,17 @@ def _fig_changing(
 
 def _fig_activations(data: dict[str, Any]) -> tuple[Any, str]:
     r = best_run(data["runs"]["changing-lrnn"])
-    tr = r["traces"][0]
+    return activations_figure(r["traces"][0]), (
+        "Fig. 8: the best LRNN over one test episode of the changing environment (seed "
+        f"{r['seed']}): the sequence's next goal, the inputs, the binary memory units and the "
+        "wheel outputs. Vertical lines mark visits in the landmark's colour (red food, blue "
+        "water, green nest); the grey band is the middle third, when food and water are "
+        "swapped."
+    )
+
+
+def activations_figure(tr: dict[str, Any], *, changing: bool = True) -> Any:
+    """Inputs, memory units and outputs of one episode's trace over time, visits marked."""
     t = tr["t"]
     nm = tr["memory"].shape[1]
     fig, axes = plt.subplots(
@@ -288,15 +298,10 @@ def _fig_activations(data: dict[str, Any]) -> tuple[Any, str]:
     for ts in np.flatnonzero(tr["visit"] >= 0):
         for ax in axes:
             ax.axvline(t[ts], color=COLOURS[tr["visit"][ts]], lw=0.6, alpha=0.6)
-    for ax in axes:
-        ax.axvspan(t[len(t) // 3], t[2 * len(t) // 3], color="0.9", zorder=0)
-    return fig, (
-        "Fig. 8: the best LRNN over one test episode of the changing environment (seed "
-        f"{r['seed']}): the sequence's next goal, the inputs, the binary memory units and the "
-        "wheel outputs. Vertical lines mark visits in the landmark's colour (red food, blue "
-        "water, green nest); the grey band is the middle third, when food and water are "
-        "swapped."
-    )
+    if changing:
+        for ax in axes:
+            ax.axvspan(t[len(t) // 3], t[2 * len(t) // 3], color="0.9", zorder=0)
+    return fig
 
 
 def _fig_hinton(data: dict[str, Any]) -> tuple[Any, str]:

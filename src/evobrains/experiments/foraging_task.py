@@ -27,6 +27,33 @@ def check(config: Any) -> None:
     build(config.sections, config.run.seed)
 
 
+def figures(*, problem: ForagingProblem, config: Any, genome: Any, run_dir: Any) -> list:
+    """The run report's figures: the best controller's path and activations on one fresh
+    episode (the episode seed used by the reproduction's re-measurement)."""
+    from .capi_doya_analysis import episode_stats, test_seeds
+    from .capi_doya_figures import activations_figure, plot_trajectory, plt
+
+    seed = int(test_seeds(config.run.seed, 1)[0])
+    tr = problem.trace(genome, seed)
+    st = episode_stats(tr)
+    fig, ax = plt.subplots(figsize=(5.2, 5.6), layout="constrained")
+    plot_trajectory(
+        ax,
+        tr,
+        size=problem.world.arena_size,
+        title=f"best {config.sections['brain'].name}: fitness {st['fitness']:.0f}",
+    )
+    caption = (
+        "The best controller on one fresh episode: its path, the landmarks (at the "
+        "start of the episode) and its visits numbered, green in sequence, red not."
+    )
+    changing = problem.world.environment == "changing"
+    act = activations_figure(tr, changing=changing)
+    return [("best_trajectory", fig, caption),
+            ("best_activations", act, "The same episode over time: next goal, inputs, memory "
+             "units (LRNN), wheel outputs; vertical lines mark visits.")]  # fmt: skip
+
+
 register(
     Task(
         name="foraging",
@@ -34,6 +61,6 @@ register(
         sections={"world": ForagingParams, "brain": BrainParams},
         build=build,
         check=check,
-        figures=None,
+        figures=figures,
     )
 )

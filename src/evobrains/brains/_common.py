@@ -17,6 +17,7 @@ keeps the padded kernel bit-identical to a reference that loops over the used un
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numba import njit
@@ -101,6 +102,26 @@ class Packing:
 def unit_mask(count: np.ndarray, maximum: int) -> np.ndarray:
     """(N, maximum) bool: unit k is used when k < count."""
     return np.arange(maximum)[None, :] < np.asarray(count).reshape(-1, 1)
+
+
+def hidden_units(lay: Any, g: np.ndarray) -> np.ndarray:
+    """(N, H) bool: the hidden units each genome uses (its ceil-decoded ``n_hidden``)."""
+    return unit_mask(lay.decode_int(g, "n_hidden")[:, 0], lay.segment("n_hidden").int_range[1])
+
+
+def feedforward_masks(lay: Any, hid: np.ndarray) -> list[np.ndarray]:
+    """Functional-gene masks of the ``w_ih`` (in -> hidden) and ``w_ho`` (hidden -> out)
+    segments, flattened per row: a weight counts when its hidden unit is used."""
+    n = hid.shape[0]
+    n_in, n_out = lay.segment("w_ih").shape[0], lay.segment("w_ho").shape[1]
+    return [np.repeat(hid[:, None, :], n_in, axis=1).reshape(n, -1),
+            np.repeat(hid[:, :, None], n_out, axis=2).reshape(n, -1)]  # fmt: skip
+
+
+def feedforward_decode(lay: Any, g: np.ndarray, nh: int) -> dict[str, np.ndarray]:
+    """The used part of ``w_ih`` and ``w_ho`` of one genome row ``g`` (1, G), (from, to)."""
+    return {"w_ih": lay.get(g, "w_ih")[0][:, :nh].copy(),
+            "w_ho": lay.get(g, "w_ho")[0][:nh, :].copy()}  # fmt: skip
 
 
 # -- the compiled step, vectorised across a block of agents ------------------------------

@@ -20,7 +20,15 @@ from typing import Any
 import numpy as np
 
 from ..genome import GenomeLayout, Segment, concat_masks
-from ._common import WEIGHT_RANGE, Packing, block_step, unit_mask
+from ._common import (
+    WEIGHT_RANGE,
+    Packing,
+    block_step,
+    feedforward_decode,
+    feedforward_masks,
+    hidden_units,
+    unit_mask,
+)
 
 __all__ = ["layout", "decode", "pack", "step", "USES_CONTEXT", "USES_MEMORY"]
 
@@ -44,13 +52,9 @@ def layout(n_inputs: int = 7, n_outputs: int = 2, *, max_hidden: int = 5,
 
 def _active(lay: GenomeLayout, g: np.ndarray) -> np.ndarray:
     n = g.shape[0]
-    H = lay.segment("n_hidden").int_range[1]
-    hid = unit_mask(lay.decode_int(g, "n_hidden")[:, 0], H)
-    n_in = lay.segment("w_ih").shape[0]
-    n_out = lay.segment("w_ho").shape[1]
+    hid = hidden_units(lay, g)
     return concat_masks([
-        np.repeat(hid[:, None, :], n_in, axis=1).reshape(n, -1),
-        np.repeat(hid[:, :, None], n_out, axis=2).reshape(n, -1),
+        *feedforward_masks(lay, hid),
         (hid[:, :, None] & hid[:, None, :]).reshape(n, -1),
         hid,
         np.ones((n, 1), dtype=bool),
@@ -64,8 +68,7 @@ def decode(genome: np.ndarray, lay: GenomeLayout) -> dict[str, Any]:
         "brain": "elman",
         "n_hidden": nh,
         "n_memory": 0,
-        "w_ih": lay.get(g, "w_ih")[0][:, :nh].copy(),
-        "w_ho": lay.get(g, "w_ho")[0][:nh, :].copy(),
+        **feedforward_decode(lay, g, nh),
         "w_ch": lay.get(g, "w_ch")[0][:nh, :nh].copy(),
         "h0": lay.get(g, "h0")[0][:nh].copy(),
     }

@@ -29,7 +29,15 @@ from typing import Any
 import numpy as np
 
 from ..genome import GenomeLayout, Segment, concat_masks
-from ._common import WEIGHT_RANGE, Packing, block_step, unit_mask
+from ._common import (
+    WEIGHT_RANGE,
+    Packing,
+    block_step,
+    feedforward_decode,
+    feedforward_masks,
+    hidden_units,
+    unit_mask,
+)
 
 __all__ = ["layout", "decode", "pack", "step", "USES_CONTEXT", "USES_MEMORY", "lateral_pairs"]
 
@@ -64,9 +72,8 @@ def layout(n_inputs: int = 7, n_outputs: int = 2, *, max_hidden: int = 5,
 
 def _units(lay: GenomeLayout, g: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(N, H) used hidden, (N, M) used memory, (N, M) used and connected memory."""
-    H = lay.segment("n_hidden").int_range[1]
     M = lay.segment("n_memory").int_range[1]
-    hid = unit_mask(lay.decode_int(g, "n_hidden")[:, 0], H)
+    hid = hidden_units(lay, g)
     mem = unit_mask(lay.decode_int(g, "n_memory")[:, 0], M)
     con = mem & (lay.get(g, "connect") >= 0.5)
     return hid, mem, con
@@ -77,11 +84,9 @@ def _active(lay: GenomeLayout, g: np.ndarray) -> np.ndarray:
     hid, mem, con = _units(lay, g)
     M = mem.shape[1]
     n_in = lay.segment("w_ih").shape[0]
-    n_out = lay.segment("w_ho").shape[1]
     pairs = lateral_pairs(M)
     return concat_masks([
-        np.repeat(hid[:, None, :], n_in, axis=1).reshape(n, -1),
-        np.repeat(hid[:, :, None], n_out, axis=2).reshape(n, -1),
+        *feedforward_masks(lay, hid),
         np.repeat(mem[:, None, :], n_in, axis=1).reshape(n, -1),
         con,
         con[:, pairs[:, 0]] & con[:, pairs[:, 1]],
@@ -112,8 +117,7 @@ def decode(genome: np.ndarray, lay: GenomeLayout) -> dict[str, Any]:
         "n_hidden": nh,
         "n_memory": nm,
         "connected": con[0, :nm].copy(),
-        "w_ih": lay.get(g, "w_ih")[0][:, :nh].copy(),
-        "w_ho": lay.get(g, "w_ho")[0][:nh, :].copy(),
+        **feedforward_decode(lay, g, nh),
         "w_im": lay.get(g, "w_im")[0][:, :nm].copy(),
         "w_mm": _w_mm(lay, g, con)[0][:nm, :nm].copy(),
         "w_mh": lay.get(g, "w_mh")[0][:nm, :nh].copy(),

@@ -15,10 +15,11 @@ changed rows are evaluated (a child equal to a parent keeps that parent's fitnes
 remembered best replaces the worst row.
 
 GAOT evaluates each child the moment it is made; the only operator that reads fitness is
-the heuristic crossover, which may pick a child of the arithmetic crossover. So a cycle asks
-for evaluations in at most two batches: the rows changed before the heuristic crossover
-(phase 0, only when some exist), then all the rest (phase 1). The results are those of
-GAOT's one-at-a-time order.
+the heuristic crossover, which may pick a child of the arithmetic crossover or of an
+earlier heuristic call. So a cycle asks for evaluations in batches: the rows changed before
+the heuristic crossover (phase 0, only when some exist), the stale rows again before any
+heuristic call whose parents include one (phase 2 + the call's index), then all the rest
+(phase 1). The results are those of GAOT's one-at-a-time order.
 
 Generation counting is GAOT's: the initial population is generation 1 and ``generations``
 (maxGen) = 100 runs 99 cycles; operators see gen = 1..99.
@@ -139,11 +140,10 @@ class GaotGA(PopulationCheckpoint):
             return self._first_generation(f)
         cyc = self._cycle
         assert cyc is not None
-        if req.phase == 0:
-            self._store(req.ids, f)
+        self._store(req.ids, f)
+        if req.phase != 1:  # children evaluated before a heuristic crossover reads them
             self._second_half()
             return None
-        self._store(req.ids, f)
         return self._finish_cycle()
 
     # -- the cycle ---------------------------------------------------------------------------
@@ -167,6 +167,8 @@ class GaotGA(PopulationCheckpoint):
             "pop": self.pop[sel].copy(),
             "fit": self.fitness[sel].copy(),
             "stale": np.zeros(self.population, dtype=bool),
+            "heuristic_done": 0,
+            "pair": None,
         }
         self._cycle = cyc
         for _ in range(p.arith_xover):
@@ -183,8 +185,24 @@ class GaotGA(PopulationCheckpoint):
         p, rng, cyc = self.params, self.rng, self._cycle
         assert cyc is not None
         calls, retries = p.heuristic_xover
-        for _ in range(calls):
-            a, c = self._two_rows()
+        while cyc["heuristic_done"] < calls:
+            if cyc["pair"] is None:
+                a, c = self._two_rows()
+                if cyc["stale"][a] or cyc["stale"][c]:
+                    # a parent is an unevaluated child of an earlier call: GAOT would have
+                    # scored it the moment it was made, so score the stale rows first
+                    # (phases 2, 3, ...; the final batch keeps phase 1)
+                    cyc["pair"] = (a, c)
+                    ids = np.flatnonzero(cyc["stale"])
+                    phase = 2 + cyc["heuristic_done"]
+                    self._pending = EvalRequest(
+                        cyc["pop"][ids].copy(), ids, self.generation + 1, phase
+                    )
+                    return
+            else:
+                a, c = cyc["pair"]
+                cyc["pair"] = None
+            cyc["heuristic_done"] += 1
             ca, cc = ops.heuristic_xover(
                 cyc["pop"][a], cyc["pop"][c], cyc["fit"][a], cyc["fit"][c],
                 self.low, self.high, rng, retries=retries,

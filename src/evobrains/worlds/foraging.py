@@ -204,7 +204,8 @@ class ForagingProblem:
 
     # -- evaluation --------------------------------------------------------------------
     def _run(self, packed: np.ndarray, seeds: np.ndarray, policy: str, rec: bool,
-             actions: np.ndarray | None = None) -> tuple:  # fmt: skip
+             actions: np.ndarray | None = None,
+             stats: np.ndarray | None = None) -> tuple:  # fmt: skip
         if policy not in POLICIES:
             raise ValueError(f"policy: got {policy!r}; allowed: {', '.join(POLICIES)}")
         c = self.consts._replace(policy=POLICIES[policy])
@@ -226,7 +227,7 @@ class ForagingProblem:
         fit = rollout(
             np.ascontiguousarray(packed), np.ascontiguousarray(seeds, dtype=np.uint64),
             self.landmarks, c, pk.offsets, dims, self.brain.USES_CONTEXT,
-            self.brain.USES_MEMORY, self.block_size, rec, tr_f, tr_i, acts,
+            self.brain.USES_MEMORY, self.block_size, rec, tr_f, tr_i, acts, stats,
         )  # fmt: skip
         return fit, tr_f, tr_i
 
@@ -246,6 +247,19 @@ class ForagingProblem:
         packed = np.repeat(self.brain.pack(g, self.layout, self.packing), K, axis=0)
         fit, _, _ = self._run(packed, s.reshape(-1), "brain", False)
         return fit.reshape(N, K)
+
+    def evaluate_visits(self, genomes: np.ndarray, seeds: np.ndarray) -> tuple:
+        """Fitness (N, K) and visit counts (N, K, 4) int64 of N genomes over K episodes:
+        [in order, out of order, nest departures after the first, those that alternate]
+        (``foraging_kernel.visit_stats``). The counts come from the same compiled rollout
+        as :meth:`evaluate`, at its speed, for searches that use behaviour descriptors."""
+        g = check_genomes(genomes, self.layout)
+        s = self._seeds(seeds, g.shape[0])
+        N, K = s.shape
+        packed = np.repeat(self.brain.pack(g, self.layout, self.packing), K, axis=0)
+        counts = np.zeros((N * K, 4), np.int64)
+        fit, _, _ = self._run(packed, s.reshape(-1), "brain", False, stats=counts)
+        return fit.reshape(N, K), counts.reshape(N, K, 4)
 
     def evaluate_policy(self, policy: str, seeds: np.ndarray, *,
                         actions: np.ndarray | None = None) -> np.ndarray:  # fmt: skip

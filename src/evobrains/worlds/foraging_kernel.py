@@ -240,6 +240,29 @@ def end_step_agent(a: int, hc: np.ndarray, hs: np.ndarray) -> None:
     hc[a], hs[a] = c / nrm, s / nrm
 
 
+@njit(cache=True, inline="always")
+def visit_stats(j: int, goal: int, prev: np.ndarray, last_dest: np.ndarray, st: np.ndarray,
+                a: int) -> None:  # fmt: skip
+    """Count one control step's visit ``j`` (-1: none) into ``st[a]``: [in order, out of
+    order, nest departures after a first one, those whose destination differs from the
+    previous departure's]. Consecutive visits to one landmark are one stay, as in
+    ``capi_doya_analysis.nest_alternation``; the last two columns give it pooled."""
+    if j < 0:
+        return
+    if j == goal:
+        st[a, 0] += 1
+    else:
+        st[a, 1] += 1
+    if j != prev[a]:
+        if prev[a] == NEST:
+            if last_dest[a] >= 0:
+                st[a, 2] += 1
+                if j != last_dest[a]:
+                    st[a, 3] += 1
+            last_dest[a] = j
+        prev[a] = j
+
+
 # -- driver 1: the brain rollout ---------------------------------------------------------------
 @njit(cache=True, error_model="numpy")
 def _run_block(
@@ -254,6 +277,7 @@ def _run_block(
     tr_f: np.ndarray,
     tr_i: np.ndarray,
     acts: np.ndarray,
+    st: np.ndarray,
 ) -> None:
     n_in, n_out = tag_size(sizes[0]), tag_size(sizes[1])
     H, M = tag_size(sizes[2]), tag_size(sizes[3])
@@ -269,6 +293,8 @@ def _run_block(
     y, work = np.zeros((n_out, n)), np.zeros((H + M + 1, n))
     v, cw, sw = np.zeros(n), np.zeros(n), np.zeros(n)
     rew, visit, goal = np.zeros(n), np.zeros(n, np.int64), np.zeros(n, np.int64)
+    want_stats = st.shape[0] > 0
+    prev, last_dest = np.full(n, -1, np.int64), np.full(n, -1, np.int64)
     for a in range(n):  # start: seed, random position and heading (sec. 3.2)
         start_agent(a, seeds[a], lm, w, px, py, hc, hs, r0, r1, r2, r3, inside)
         fit[a] = 0.0
@@ -336,6 +362,9 @@ def _run_block(
             for a in range(n):
                 tr_f[a, t, tr_f.shape[2] - 1] = rew[a]
                 tr_i[a, t, 1] = visit[a]
+        if want_stats:
+            for a in range(n):
+                visit_stats(visit[a], goal[a], prev, last_dest, st, a)
 
 
 def rollout(
@@ -352,16 +381,19 @@ def rollout(
     tr_f: np.ndarray,
     tr_i: np.ndarray,
     acts: np.ndarray,
+    stats: np.ndarray | None = None,
 ) -> np.ndarray:
     """Fitness (R,) of R agents: packed brain rows (R, P), seeds (R,) uint64, landmark
     phases ``lm`` (3, 3, 2). With ``rec``, fills ``tr_f`` (R, T, 3 + n_in + H + M + n_out +
     1) and ``tr_i`` (R, T, 2); else they may be empty. ``acts`` (R, T, 2): the wheel outputs
-    of the ``replay`` policy (clipped to [0, 1]); else it may be empty.
+    of the ``replay`` policy (clipped to [0, 1]); else it may be empty. ``stats`` (R, 4)
+    int64, zeroed, receives the visit counts of :func:`visit_stats` when given.
 
     The compiled kernel (:func:`_rollout`) gets the brain's sizes as a type
     (:func:`~evobrains.brains._common.sizes_tag`): one compilation (cached on disk) per shape."""
     sizes = sizes_tag(dims, use_ctx, use_mem)
-    return _rollout(packed, seeds, lm, w, off, sizes, block, rec, tr_f, tr_i, acts)
+    st = np.zeros((0, 4), np.int64) if stats is None else stats
+    return _rollout(packed, seeds, lm, w, off, sizes, block, rec, tr_f, tr_i, acts, st)
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
@@ -377,22 +409,25 @@ def _rollout(
     tr_f: np.ndarray,
     tr_i: np.ndarray,
     acts: np.ndarray,
+    st: np.ndarray,
 ) -> np.ndarray:
     """:func:`rollout`, compiled for the sizes in the type of ``sizes``."""
     R = packed.shape[0]
     fit = np.zeros(R)
     nb = (R + block - 1) // block
     replay = w.policy == 3
+    counted = st.shape[0] > 0
     for b in prange(nb):
         lo = b * block
         hi = min(lo + block, R)
         ac = acts[lo:hi] if replay else acts
+        sb = st[lo:hi] if counted else st
         if rec:
             _run_block(packed[lo:hi], seeds[lo:hi], lm, w, off, sizes, fit[lo:hi], rec,
-                       tr_f[lo:hi], tr_i[lo:hi], ac)  # fmt: skip
+                       tr_f[lo:hi], tr_i[lo:hi], ac, sb)  # fmt: skip
         else:
             _run_block(packed[lo:hi], seeds[lo:hi], lm, w, off, sizes, fit[lo:hi], rec,
-                       tr_f, tr_i, ac)  # fmt: skip
+                       tr_f, tr_i, ac, sb)  # fmt: skip
     return fit
 
 

@@ -1,0 +1,102 @@
+"""MAP-Elites: cells, insertion, re-evaluated means, exact resume, and it illuminates."""
+
+import numpy as np
+import pytest
+
+from evobrains.evolution.map_elites import MapElites, MapElitesParams
+from evobrains.genome import GenomeLayout, Segment
+
+LAY = GenomeLayout((Segment("x", (2,), -1.0, 1.0),))
+
+
+def _algo(**kw) -> MapElites:
+    params = MapElitesParams(**{"bins": 4, "initial": 8, **kw})
+    return MapElites(LAY, params, population=10, generations=5, rng=np.random.default_rng(0))
+
+
+def test_cells_by_hand():
+    a = _algo()
+    d = np.array([[0.0, 0.0], [0.26, 0.0], [0.0, 0.26], [1.0, 1.0], [np.nan, 0.6], [2.0, -1.0]])
+    assert a.cell_of(d).tolist() == [0, 4, 1, 15, 2, 12]
+
+
+def test_fittest_per_cell_whatever_the_order():
+    a = _algo(initial=4)
+    req = a.ask()
+    desc = np.array([[0.1, 0.1], [0.1, 0.1], [0.9, 0.9], [0.1, 0.1]])
+    a.tell(np.array([1.0, 3.0, 2.0, 2.5]), desc)
+    e = a.elites()
+    assert e["cell"].tolist() == [0, 15]
+    assert e["fitness"].tolist() == [3.0, 2.0]
+    assert np.array_equal(e["genomes"][0], req.genomes[1])
+    # a later, worse child does not displace the elite; a better one does
+    req = a.ask()
+    n = req.genomes.shape[0]
+    f = np.full(n, 0.5)
+    d = np.tile([0.1, 0.1], (n, 1))
+    f[0] = 4.0
+    a.tell(f, d)
+    assert a.fitness[0] == 4.0 and np.array_equal(a.genomes[0], req.genomes[0])
+
+
+def test_reevaluation_averages_into_the_elite():
+    a = _algo(initial=1, reevaluate=0.5)
+    a.ask()
+    a.tell(np.array([10.0]), np.array([[0.5, 0.5]]))
+    req = a.ask()
+    assert req.genomes.shape[0] == 10  # 5 children + the one elite re-scored (capped at 1)
+    n = req.genomes.shape[0]
+    f = np.zeros(n)
+    f[-1] = 4.0  # the re-score
+    a.tell(f, np.tile([0.0, 0.0], (n, 1)))  # children land elsewhere
+    c = a.cell_of(np.array([[0.5, 0.5]]))[0]
+    assert a.fitness[c] == pytest.approx(7.0) and a.counts[c] == 2
+
+
+def test_children_stay_in_the_box():
+    a = _algo(iso_sigma=5.0, line_sigma=5.0)
+    a.ask()
+    a.tell(np.arange(8.0), np.random.default_rng(1).random((8, 2)))
+    g = a.ask().genomes
+    assert np.all(g >= -1.0) and np.all(g <= 1.0)
+
+
+def _objective(g: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    return -np.sum(g**2, axis=1), (g + 1.0) / 2.0
+
+
+def test_resume_is_bit_identical():
+    def run(stop: int | None) -> MapElites:
+        a = _algo(initial=20)
+        while not a.done:
+            if stop is not None and a.generation == stop and a._pending is None and a.started:
+                arrays, meta = a.state()
+                a = MapElites.from_state(LAY, a.params, arrays, meta, population=10,
+                                         generations=5)  # fmt: skip
+                stop = None
+            req = a.ask()
+            a.tell(*_objective(req.genomes))
+        return a
+
+    full, resumed = run(None), run(2)
+    for k in ("genomes", "fitness", "counts"):
+        assert np.array_equal(getattr(full, k), getattr(resumed, k))
+
+
+def test_fills_the_map():
+    params = MapElitesParams(bins=5, initial=20, iso_sigma=0.05, line_sigma=0.2)
+    a = MapElites(LAY, params, population=50, generations=40, rng=np.random.default_rng(3))
+    first = None
+    while not a.done:
+        req = a.ask()
+        a.tell(*_objective(req.genomes))
+        first = a.filled.size if first is None else first
+    assert a.filled.size == 25 > first
+    assert a.best()[1] > -0.01
+
+
+def test_tell_needs_descriptors():
+    a = _algo()
+    a.ask()
+    with pytest.raises(ValueError, match="descriptors"):
+        a.tell(np.zeros(8))

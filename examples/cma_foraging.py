@@ -82,7 +82,9 @@ def run_cma(
         gen += 1
     test = evobrains.evaluate_genomes(
         preset,
-        np.stack([best_x, es.mean]),
+        # es.mean lies in CMA's internal coordinates when bounds are given (it can leave the
+        # box); xfavorite is the distribution mean mapped into the box
+        np.stack([best_x, np.asarray(es.result.xfavorite)]),
         seed=seed,
         episodes=test_episodes,
         generation=TEST_GENERATION,

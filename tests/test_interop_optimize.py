@@ -75,3 +75,19 @@ def test_cma_example_evolves_through_evaluate_genomes(tmp_path):
     assert np.all((a["best_genome"] >= low) & (a["best_genome"] <= high))
     assert np.isfinite(a["test_fitness"]) and a["best_fitness"] >= 0
     np.testing.assert_array_equal(a["best_genome"], b["best_genome"])  # seeded: reproducible
+
+
+def test_out_of_bounds_genomes_are_rejected_or_clipped():
+    low, high = evobrains.genome_bounds("foraging-lrnn-changing")
+    g = np.vstack([(low + high) / 2, (low + high) / 2])
+    g[1, 3] = high[3] + 1.0
+    with pytest.raises(ValueError, match=r"row 1 gene 3 .* within the layout's bounds"):
+        evobrains.evaluate_genomes("foraging-lrnn-changing", g, seed=0)
+    clipped = evobrains.evaluate_genomes("foraging-lrnn-changing", g, seed=0, out_of_bounds="clip")
+    inside = g.copy()
+    inside[1, 3] = high[3]
+    assert np.array_equal(
+        clipped, evobrains.evaluate_genomes("foraging-lrnn-changing", inside, seed=0)
+    )
+    with pytest.raises(ValueError, match="out_of_bounds"):
+        evobrains.evaluate_genomes("foraging-lrnn-changing", g, seed=0, out_of_bounds="wrap")

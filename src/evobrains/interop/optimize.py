@@ -68,6 +68,7 @@ def evaluate_genomes(
     generation: int = 0,
     ids: np.ndarray | None = None,
     phase: int = 0,
+    out_of_bounds: str = "error",
 ) -> np.ndarray:
     """Fitness (N,) of genomes (N, G): the mean over ``episodes`` episodes, to be maximised.
 
@@ -85,7 +86,10 @@ def evaluate_genomes(
             episodes (as a run does), or keep it fixed for a deterministic objective.
         ids: (N,) individual ids for the episode seeds; ``arange(N)`` when None. With a GA's
             ``EvalRequest`` ids, generation and phase this reproduces a run's evaluations.
-        phase: the evaluation phase within a generation (GAOT's two batches).
+        phase: the evaluation phase within a generation (GAOT's batches).
+        out_of_bounds: ``"error"`` (a gene outside :func:`genome_bounds` raises, naming the
+            row, the gene and its bounds) or ``"clip"`` (genes are clipped into the box, as
+            an optimizer's repair step would).
 
     Returns:
         (N,) float64: the same values for a row whatever the batch, the threads or the
@@ -96,6 +100,7 @@ def evaluate_genomes(
     if g.ndim == 1:
         g = g[None, :]
     n = g.shape[0]
+    g = _in_bounds(g, problem.layout, out_of_bounds)
     rows = np.arange(n) if ids is None else np.asarray(ids, dtype=np.int64).reshape(-1)
     if rows.size != n:
         raise ValueError(f"ids: got {rows.size}; allowed: one per genome ({n})")
@@ -103,6 +108,23 @@ def evaluate_genomes(
         raise ValueError(f"episodes: got {episodes!r}; allowed: an integer >= 1")
     seeds = episode_seeds(seed, generation, rows, int(episodes), phase=phase)
     return np.asarray(problem.evaluate(g, seeds), dtype=np.float64).mean(axis=1)
+
+
+def _in_bounds(g: np.ndarray, layout: object, how: str) -> np.ndarray:
+    if how not in ("error", "clip"):
+        raise ValueError(f"out_of_bounds: got {how!r}; allowed: 'error' or 'clip'")
+    if g.ndim != 2 or g.shape[1] != layout.size:
+        return g  # the problem names the shape error
+    if how == "clip":
+        return np.clip(g, layout.low, layout.high)
+    bad = (g < layout.low) | (g > layout.high)
+    if bad.any():
+        r, k = (int(v) for v in np.argwhere(bad)[0])
+        raise ValueError(
+            f"genomes: row {r} gene {k} is {g[r, k]!r}; allowed: within the layout's bounds "
+            f"[{layout.low[k]:g}, {layout.high[k]:g}] (or out_of_bounds='clip')"
+        )
+    return g
 
 
 def genome_bounds(preset_or_config: str | Path | Config) -> tuple[np.ndarray, np.ndarray]:

@@ -1,0 +1,102 @@
+"""One writer per directory: an OS lock that the kernel drops when its process dies.
+
+``with DirectoryLock(run_dir): ...`` takes an exclusive ``flock`` on ``run_dir/.lock``
+without waiting. A second writer (another terminal, a retried scheduler job, a restarted Ray
+driver) gets :class:`DirectoryLocked` at once, naming the directory and the holder's process
+as the holder wrote it into the lock file. Nothing is left to clean up: the lock belongs to
+the open file, so a SIGKILLed holder releases it, and the file itself may stay. Readers
+(``evobrains report`` of a finished run, ``ForagingEnv`` loading a ``best.json``) take no
+lock and are never blocked.
+
+Network file systems: on Linux, ``flock`` on NFS v4 (and v3 with ``lockd``) is emulated with
+POSIX byte-range locks that the server enforces across machines; on file systems mounted
+with ``nolock``, or on some FUSE and SMB mounts, a lock may hold only within one machine.
+Run one writer per directory there by other means (docs/guarantees.md).
+"""
+
+from __future__ import annotations
+
+import errno
+import fcntl
+import json
+import os
+import socket
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from ..params import ConfigError
+
+__all__ = ["DirectoryLock", "DirectoryLocked", "LOCK_NAME", "lock_holder"]
+
+LOCK_NAME = ".lock"
+
+
+class DirectoryLocked(ConfigError):
+    """Another process writes this directory; the CLI prints it and exits 2."""
+
+
+def lock_holder(path: str | os.PathLike) -> dict[str, Any] | None:
+    """What the holder wrote into ``path/.lock`` (pid, host, command, since), if readable."""
+    try:
+        text = (Path(path) / LOCK_NAME).read_text()
+        return json.loads(text) if text.strip() else None
+    except (OSError, ValueError):
+        return None
+
+
+class DirectoryLock:
+    """Exclusive, non-blocking lock on a directory, held while the context is open."""
+
+    def __init__(self, path: str | os.PathLike, *, what: str = "directory") -> None:
+        self.path = Path(path)
+        self.what = what
+        self._fd: int | None = None
+
+    def acquire(self) -> DirectoryLock:
+        self.path.mkdir(parents=True, exist_ok=True)
+        fd = os.open(self.path / LOCK_NAME, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError as e:
+            os.close(fd)
+            if e.errno not in (errno.EWOULDBLOCK, errno.EAGAIN, errno.EACCES):
+                raise
+            h = lock_holder(self.path) or {}
+            who = f"process {h.get('pid', '?')} on {h.get('host', '?')}"
+            if h.get("command"):
+                who += f" ({h['command']})"
+            raise DirectoryLocked(
+                f"{self.what} {str(self.path)!r}: in use by {who}; allowed: one writer at a "
+                "time (wait for it, or stop it first)"
+            ) from None
+        info = {
+            "pid": os.getpid(),
+            "host": socket.gethostname(),
+            "command": " ".join(Path(sys.argv[0]).name.split() + sys.argv[1:])[:200],
+            "since": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+        }
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, (json.dumps(info) + "\n").encode(), 0)
+        self._fd = fd
+        return self
+
+    def release(self) -> None:
+        if self._fd is not None:
+            fd, self._fd = self._fd, None
+            try:
+                os.ftruncate(fd, 0)
+            finally:
+                fcntl.flock(fd, fcntl.LOCK_UN)
+                os.close(fd)
+
+    @property
+    def held(self) -> bool:
+        return self._fd is not None
+
+    def __enter__(self) -> DirectoryLock:
+        return self.acquire()
+
+    def __exit__(self, *exc: object) -> None:
+        self.release()

@@ -17,7 +17,7 @@ def _algo(**kw) -> MapElites:
 def test_cells_by_hand():
     a = _algo()
     d = np.array([[0.0, 0.0], [0.26, 0.0], [0.0, 0.26], [1.0, 1.0], [np.nan, 0.6], [2.0, -1.0]])
-    assert a.cell_of(d).tolist() == [0, 4, 1, 15, 2, 12]
+    assert a.archive.cell_of(d).tolist() == [0, 4, 1, 15, 2, 12]
 
 
 def test_fittest_per_cell_whatever_the_order():
@@ -36,7 +36,7 @@ def test_fittest_per_cell_whatever_the_order():
     d = np.tile([0.1, 0.1], (n, 1))
     f[0] = 4.0
     a.tell(f, d)
-    assert a.fitness[0] == 4.0 and np.array_equal(a.genomes[0], req.genomes[0])
+    assert a.archive.fitness[0] == 4.0 and np.array_equal(a.archive.genomes[0], req.genomes[0])
 
 
 def test_reevaluation_averages_into_the_elite():
@@ -49,8 +49,8 @@ def test_reevaluation_averages_into_the_elite():
     f = np.zeros(n)
     f[-1] = 4.0  # the re-score
     a.tell(f, np.tile([0.0, 0.0], (n, 1)))  # children land elsewhere
-    c = a.cell_of(np.array([[0.5, 0.5]]))[0]
-    assert a.fitness[c] == pytest.approx(7.0) and a.counts[c] == 2
+    c = a.archive.cell_of(np.array([[0.5, 0.5]]))[0]
+    assert a.archive.fitness[c] == pytest.approx(7.0) and a.archive.counts[c] == 2
 
 
 def test_children_stay_in_the_box():
@@ -80,7 +80,7 @@ def test_resume_is_bit_identical():
 
     full, resumed = run(None), run(2)
     for k in ("genomes", "fitness", "counts"):
-        assert np.array_equal(getattr(full, k), getattr(resumed, k))
+        assert np.array_equal(getattr(full.archive, k), getattr(resumed.archive, k))
 
 
 def test_fills_the_map():
@@ -90,8 +90,8 @@ def test_fills_the_map():
     while not a.done:
         req = a.ask()
         a.tell(*_objective(req.genomes))
-        first = a.filled.size if first is None else first
-    assert a.filled.size == 25 > first
+        first = a.archive.filled.size if first is None else first
+    assert a.archive.filled.size == 25 > first
     assert a.best()[1] > -0.01
 
 
@@ -100,3 +100,32 @@ def test_tell_needs_descriptors():
     a.ask()
     with pytest.raises(ValueError, match="descriptors"):
         a.tell(np.zeros(8))
+
+
+def test_cma_me_resumes_bit_identically_and_climbs():
+    from evobrains.evolution.cma_me import CmaMe, CmaMeParams
+
+    lay = GenomeLayout((Segment("x", (6,), -1.0, 1.0),))
+    params = CmaMeParams(bins=5, initial=20, emitters=2, sigma0=0.2, reevaluate=0.0)
+
+    def objective(g):
+        return -np.sum((g - 0.3) ** 2, axis=1), (g[:, :2] + 1.0) / 2.0
+
+    def run(stop):
+        a = CmaMe(lay, params, population=20, generations=60, rng=np.random.default_rng(5))
+        while not a.done:
+            if stop is not None and a.started and a.generation == stop:
+                arrays, meta = a.state()
+                a = CmaMe.from_state(lay, params, arrays, meta, population=20, generations=60)
+                stop = None
+            req = a.ask()
+            a.tell(*objective(req.genomes))
+        return a
+
+    full, resumed = run(None), run(17)
+    for k in ("genomes", "fitness", "counts"):
+        assert np.array_equal(getattr(full.archive, k), getattr(resumed.archive, k))
+    assert np.array_equal(full.cov, resumed.cov) and np.array_equal(full.sigma, resumed.sigma)
+    start = objective(lay.random(np.random.default_rng(0), 20))[0].max()
+    assert full.best()[1] > max(start, -0.1)  # the emitters climb toward the optimum
+    assert full.archive.filled.size >= 20

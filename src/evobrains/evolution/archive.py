@@ -1,0 +1,243 @@
+"""A grid archive of elites over behaviour descriptors in [0, 1]^D (MAP-Elites' map).
+
+Plain arrays, so it checkpoints as they are: ``genomes`` (cells, G), ``fitness`` (cells,),
+``descriptors`` (cells, D), ``counts`` (cells,): how many scores the cell's fitness averages
+(0: empty). Shared by :mod:`.map_elites` and :mod:`.cma_me`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..params import Interval, Params, param
+
+__all__ = [
+    "ArchiveParams",
+    "ArchiveSearch",
+    "GridArchive",
+    "ARRAYS",
+    "NEW",
+    "IMPROVED",
+    "NOT_ADDED",
+]
+
+
+@dataclass(frozen=True)
+class ArchiveParams(Params):
+    """The archive's fields, shared by the ``[map_elites]`` and ``[cma_me]`` tables."""
+
+    bins: int = param(20, Interval(int, 2, 1000), "cells per descriptor axis")
+    descriptors: int = param(2, Interval(int, 1, 3), "behaviour descriptors (axes) in [0, 1]")
+    initial: int = param(1000, Interval(int, 1, 10_000_000), "random genomes in generation 0")
+    reevaluate: float = param(
+        0.1, Interval(float, 0, 1, closed="left"), "share of each generation re-scoring elites"
+    )
+
+
+ARRAYS = ("genomes", "fitness", "descriptors", "counts")
+NOT_ADDED, IMPROVED, NEW = 0, 1, 2  # insertion status, as CMA-ME ranks them
+
+
+class GridArchive:
+    def __init__(self, bins: int, dims: int, genes: int) -> None:
+        self.bins, self.dims = bins, dims
+        cells = bins**dims
+        self.genomes = np.zeros((cells, genes))
+        self.fitness = np.full(cells, -np.inf)
+        self.descriptors = np.zeros((cells, dims))
+        self.counts = np.zeros(cells, np.int64)
+
+    def cell_of(self, descriptors: np.ndarray) -> np.ndarray:
+        """(N,) cell index of descriptors (N, D) in [0, 1] (clipped; NaN counts as 0)."""
+        b = self.bins
+        d = np.nan_to_num(np.asarray(descriptors, dtype=np.float64), nan=0.0)
+        idx = np.clip((d * b).astype(np.int64), 0, b - 1)
+        return np.ravel_multi_index(idx.T, (b,) * self.dims)
+
+    @property
+    def filled(self) -> np.ndarray:
+        return np.flatnonzero(self.counts > 0)
+
+    def insert(self, genomes: np.ndarray, fitness: np.ndarray,
+               desc: np.ndarray) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+        """Add each row whose cell is empty or less fit. Returns the status (N,) (``NEW``,
+        ``IMPROVED``, ``NOT_ADDED``) and the gain (N,): the fitness over the cell's before
+        (the fitness itself for a new cell). Rows sharing a cell are judged against the
+        archive before the batch, and the fittest of them is kept, so the batch's order
+        does not matter."""
+        cells = self.cell_of(desc)
+        before = self.fitness[cells].copy()
+        empty = self.counts[cells] == 0
+        gain = np.where(empty, fitness, fitness - before)
+        status = np.where(empty, NEW, np.where(fitness > before, IMPROVED, NOT_ADDED))
+        order = np.lexsort((-fitness, cells))
+        first = np.r_[True, cells[order][1:] != cells[order][:-1]]
+        for k in order[first]:
+            if status[k] != NOT_ADDED:
+                c = cells[k]
+                self.genomes[c], self.fitness[c] = genomes[k], fitness[k]
+                self.descriptors[c], self.counts[c] = desc[k], 1
+        return status, gain
+
+    def rescore(self, cells: np.ndarray, fitness: np.ndarray) -> None:
+        """Fold new scores of elites into their means; they stay in their cells."""
+        k = self.counts[cells]
+        self.fitness[cells] = (self.fitness[cells] * k + fitness) / (k + 1)
+        self.counts[cells] = k + 1
+
+    def elites(self) -> dict[str, np.ndarray]:
+        """The filled cells: ``cell`` and the archive's arrays at them."""
+        c = self.filled
+        return {"cell": c, **{k: getattr(self, k)[c].copy() for k in ARRAYS}}
+
+    def best(self) -> tuple[np.ndarray, float]:
+        f = self.filled
+        c = f[int(np.argmax(self.fitness[f]))]
+        return self.genomes[c].copy(), float(self.fitness[c])
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        return {k: getattr(self, k).copy() for k in ARRAYS}
+
+    def load(self, arrays: dict[str, np.ndarray]) -> None:
+        if arrays["genomes"].shape != self.genomes.shape:
+            raise ValueError(
+                f"checkpoint archive has shape {arrays['genomes'].shape}, "
+                f"config expects {self.genomes.shape}"
+            )
+        for k in ARRAYS:
+            setattr(self, k, np.array(arrays[k], dtype=getattr(self, k).dtype))
+
+
+class ArchiveSearch:
+    """What MAP-Elites and CMA-ME share: the archive, the re-scored elites, ask/tell
+    bookkeeping and checkpoints. A subclass makes the children (:meth:`_children`), may
+    learn from how they fared (:meth:`_learn`), and names its extra state arrays
+    (``state_arrays``)."""
+
+    name = "archive"
+    wants_descriptors = True
+    state_arrays: tuple[str, ...] = ()
+
+    def __init__(self, layout: object, params: object, *, population: int, generations: int,
+                 rng: np.random.Generator) -> None:  # fmt: skip
+        self.layout, self.params = layout, params
+        self.population, self.generations, self.rng = population, generations, rng
+        self.archive = GridArchive(params.bins, params.descriptors, layout.size)
+        self.generation = 0
+        self.evaluations = 0
+        self.started = False
+        self._pending: object = None
+        self._reeval = np.zeros(0, np.int64)
+
+    # -- subclass hooks ---------------------------------------------------------------------
+    def _children(self, n: int) -> np.ndarray:
+        raise NotImplementedError
+
+    def _learn(self, children: np.ndarray, status: np.ndarray, gain: np.ndarray) -> None:
+        return None
+
+    # -- ask / tell -------------------------------------------------------------------------
+    @property
+    def done(self) -> bool:
+        return self.started and self._pending is None and self.generation >= self.generations
+
+    def ask(self) -> object:
+        from .base import EvalRequest
+
+        if self._pending is not None:
+            return self._pending
+        if self.done:
+            raise RuntimeError(f"{self.name} has finished: no more generations to ask for")
+        if not self.started:
+            g = self.layout.random(self.rng, self.params.initial)
+            self._pending = EvalRequest(g, np.arange(g.shape[0]), 0, 0)
+            return self._pending
+        filled = self.archive.filled
+        n_re = min(int(round(self.params.reevaluate * self.population)), filled.size)
+        children = self._children(self.population - n_re)
+        self._reeval = np.sort(self.rng.choice(filled, size=n_re, replace=False))
+        genomes = np.vstack([children, self.archive.genomes[self._reeval]])
+        self._pending = EvalRequest(genomes, np.arange(genomes.shape[0]), self.generation + 1, 0)
+        return self._pending
+
+    def tell(self, fitness: np.ndarray, descriptors: np.ndarray | None = None) -> object:
+        req = self._pending
+        if req is None:
+            raise RuntimeError("tell() without a pending ask()")
+        n = req.genomes.shape[0]
+        f = np.asarray(fitness, dtype=np.float64).reshape(-1)
+        if descriptors is None:
+            raise ValueError("descriptors: got None; allowed: (N, D) behaviour descriptors")
+        d = np.asarray(descriptors, dtype=np.float64).reshape(n, -1)
+        if f.shape[0] != n or d.shape[1] != self.params.descriptors:
+            raise ValueError(
+                f"fitness/descriptors: got {f.shape[0]} values and {d.shape} descriptors; "
+                f"allowed: {n} values and ({n}, {self.params.descriptors})"
+            )
+        if not np.all(np.isfinite(f)):
+            raise ValueError("fitness: values must be finite")
+        self._pending = None
+        self.evaluations += n
+        n_re = self._reeval.size
+        if n_re:
+            self.archive.rescore(self._reeval, f[n - n_re :])
+        kids = req.genomes[: n - n_re]
+        status, gain = self.archive.insert(kids, f[: n - n_re], d[: n - n_re])
+        if self.started:
+            self._learn(kids, status, gain)
+            self.generation += 1
+        self._reeval = np.zeros(0, np.int64)
+        self.started = True
+        return self.stats()
+
+    def stats(self) -> object:
+        from .base import GenerationStats
+
+        f = self.archive.fitness[self.archive.filled]
+        return GenerationStats(self.generation, self.evaluations, float(f.max()),
+                               float(f.mean()), float(f.std()))  # fmt: skip
+
+    def best(self) -> tuple[np.ndarray, float]:
+        return self.archive.best()
+
+    def elites(self) -> dict[str, np.ndarray]:
+        return self.archive.elites()
+
+    # -- checkpoint -------------------------------------------------------------------------
+    def state(self) -> tuple[dict[str, np.ndarray], dict]:
+        """Plain arrays and JSON-able scalars; only between generations."""
+        if self._pending is not None:
+            raise RuntimeError("state() is only defined between generations")
+        arrays = self.archive.arrays()
+        arrays.update({k: np.array(getattr(self, k)) for k in self.state_arrays})
+        meta = {
+            "algorithm": self.name,
+            "generation": self.generation,
+            "evaluations": self.evaluations,
+            "started": self.started,
+            "rng": self.rng.bit_generator.state,
+        }
+        return arrays, meta
+
+    @classmethod
+    def from_state(cls, layout: object, params: object, arrays: dict[str, np.ndarray],
+                   meta: dict, *, population: int, generations: int) -> ArchiveSearch:  # fmt: skip
+        if meta.get("algorithm") != cls.name:
+            raise ValueError(
+                f"checkpoint is of algorithm {meta.get('algorithm')!r}, not {cls.name!r}"
+            )
+        rng = np.random.Generator(np.random.PCG64())
+        rng.bit_generator.state = meta["rng"]
+        algo = cls(layout, params, population=population, generations=generations, rng=rng)
+        algo.archive.load(arrays)
+        for k in cls.state_arrays:
+            want = np.shape(getattr(algo, k))
+            if np.shape(arrays[k]) != want:
+                raise ValueError(f"checkpoint {k} has shape {np.shape(arrays[k])}, expected {want}")
+            setattr(algo, k, np.array(arrays[k], dtype=np.asarray(getattr(algo, k)).dtype))
+        algo.generation = int(meta["generation"])
+        algo.evaluations = int(meta["evaluations"])
+        algo.started = bool(meta["started"])
+        return algo

@@ -1,0 +1,139 @@
+"""CMA-ME: MAP-Elites whose children come from CMA-ES emitters ranked by archive improvement.
+
+Fontaine, M. C., Togelius, J., Nikolaidis, S. & Hoover, A. K. (2020). Covariance matrix
+adaptation for the rapid illumination of behavior space. GECCO '20.
+Hansen, N. (2016). The CMA evolution strategy: a tutorial. arXiv:1604.00772.
+
+Each of ``emitters`` CMA-ES instances samples its share of the generation's children. They
+are ranked as the improvement emitter ranks them: children that opened a new cell first,
+then children that improved a cell, each group by its gain (fitness over the cell's old
+elite; the fitness itself for a new cell); the top half, log-weighted, move the emitter's
+mean and covariance. An emitter none of whose children entered the archive restarts at a
+random elite with its initial step size. The search runs in the unit box (each gene scaled
+by its bounds), so one step size serves genes of different ranges; children are clipped
+into the box.
+
+The emitters' state (means, step sizes, covariances, evolution paths, counters) is plain
+arrays in the checkpoint, with the archive's, so a run resumes bit for bit. Re-scored elites
+and ``tell(fitness, descriptors)`` are as in :mod:`.map_elites`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..params import Interval, param
+from .archive import NOT_ADDED, ArchiveParams, ArchiveSearch
+
+__all__ = ["CmaMeParams", "CmaMe"]
+
+
+@dataclass(frozen=True)
+class CmaMeParams(ArchiveParams):
+    """The ``[cma_me]`` table."""
+
+    emitters: int = param(4, Interval(int, 1, 64), "CMA-ES improvement emitters")
+    sigma0: float = param(
+        0.1, Interval(float, 0, 1, closed="right"), "initial step size, share of each range"
+    )
+
+
+class CmaMe(ArchiveSearch):
+    """Ask/tell CMA-ME. ``population`` rows per generation (children split evenly between
+    the emitters, plus the re-scored elites)."""
+
+    name = "cma_me"
+    state_arrays = ("mean", "sigma", "cov", "p_sigma", "p_c", "age", "lam")
+
+    def __init__(self, layout: object, params: CmaMeParams, *, population: int,
+                 generations: int, rng: np.random.Generator) -> None:  # fmt: skip
+        super().__init__(layout, params, population=population, generations=generations, rng=rng)
+        E, n = params.emitters, layout.size
+        self.mean = np.full((E, n), 0.5)
+        self.sigma = np.full(E, params.sigma0)
+        self.cov = np.repeat(np.eye(n)[None], E, axis=0)
+        self.p_sigma = np.zeros((E, n))
+        self.p_c = np.zeros((E, n))
+        self.age = np.full(E, -1, np.int64)  # -1: not yet started at an elite
+        self.lam = np.zeros(E, np.int64)  # children each emitter made this generation
+
+    # -- unit box <-> genes -----------------------------------------------------------------
+    def _to_unit(self, g: np.ndarray) -> np.ndarray:
+        lo, hi = self.layout.low, self.layout.high
+        return (g - lo) / (hi - lo)
+
+    def _from_unit(self, u: np.ndarray) -> np.ndarray:
+        lo, hi = self.layout.low, self.layout.high
+        return lo + np.clip(u, 0.0, 1.0) * (hi - lo)
+
+    def _restart(self, e: int) -> None:
+        filled = self.archive.filled
+        start = self.archive.genomes[filled[self.rng.integers(filled.size)]]
+        n = self.layout.size
+        self.mean[e] = self._to_unit(start)
+        self.sigma[e] = self.params.sigma0
+        self.cov[e] = np.eye(n)
+        self.p_sigma[e] = 0.0
+        self.p_c[e] = 0.0
+        self.age[e] = 0
+
+    def _children(self, n: int) -> np.ndarray:
+        E = self.params.emitters
+        self.lam[:] = n // E
+        self.lam[: n % E] += 1
+        out = []
+        for e in range(E):
+            if self.age[e] < 0:
+                self._restart(e)
+            vals, vecs = np.linalg.eigh(self.cov[e])
+            root = vecs * np.sqrt(np.maximum(vals, 0.0))
+            z = self.rng.standard_normal((int(self.lam[e]), self.layout.size))
+            out.append(self._from_unit(self.mean[e] + self.sigma[e] * z @ root.T))
+        return np.vstack(out)
+
+    def _learn(self, children: np.ndarray, status: np.ndarray, gain: np.ndarray) -> None:
+        start = 0
+        for e in range(self.params.emitters):
+            k = int(self.lam[e])
+            sl = slice(start, start + k)
+            start += k
+            st, gn = status[sl], gain[sl]
+            if np.all(st == NOT_ADDED):
+                self.age[e] = -1  # restart at the next ask
+                continue
+            # improvement ranking: new cells first, then improved, each by gain
+            order = np.lexsort((-gn, -st))
+            self._update(e, self._to_unit(children[sl][order]))
+            self.age[e] += 1
+
+    def _update(self, e: int, ranked: np.ndarray) -> None:
+        """One CMA-ES update of emitter ``e`` from its children, best first (Hansen 2016)."""
+        n, lam = self.layout.size, ranked.shape[0]
+        mu = max(1, lam // 2)
+        w = np.log(mu + 0.5) - np.log(np.arange(1, mu + 1))
+        w /= w.sum()
+        mueff = 1.0 / np.sum(w**2)
+        cc = (4 + mueff / n) / (n + 4 + 2 * mueff / n)
+        cs = (mueff + 2) / (n + mueff + 5)
+        c1 = 2 / ((n + 1.3) ** 2 + mueff)
+        cmu = min(1 - c1, 2 * (mueff - 2 + 1 / mueff) / ((n + 2) ** 2 + mueff))
+        damps = 1 + 2 * max(0.0, np.sqrt((mueff - 1) / (n + 1)) - 1) + cs
+        chi_n = np.sqrt(n) * (1 - 1 / (4 * n) + 1 / (21 * n**2))
+        m, sig, C = self.mean[e], self.sigma[e], self.cov[e]
+        y = (ranked[:mu] - m) / sig
+        yw = w @ y
+        vals, vecs = np.linalg.eigh(C)
+        inv_root = (vecs / np.sqrt(np.maximum(vals, 1e-300))) @ vecs.T
+        ps = (1 - cs) * self.p_sigma[e] + np.sqrt(cs * (2 - cs) * mueff) * (inv_root @ yw)
+        g = self.age[e] + 1
+        hsig = np.linalg.norm(ps) / np.sqrt(1 - (1 - cs) ** (2 * g)) / chi_n < 1.4 + 2 / (n + 1)
+        pc = (1 - cc) * self.p_c[e] + hsig * np.sqrt(cc * (2 - cc) * mueff) * yw
+        rank_mu = (y * w[:, None]).T @ y
+        C = (1 - c1 - cmu) * C + c1 * (np.outer(pc, pc) + (1 - hsig) * cc * (2 - cc) * C)
+        C = C + cmu * rank_mu
+        self.cov[e] = (C + C.T) / 2
+        self.mean[e] = m + sig * yw
+        self.sigma[e] = min(sig * np.exp((cs / damps) * (np.linalg.norm(ps) / chi_n - 1)), 1.0)
+        self.p_sigma[e], self.p_c[e] = ps, pc

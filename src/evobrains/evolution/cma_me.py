@@ -23,6 +23,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from ..params import Interval, param
 from .archive import NOT_ADDED, ArchiveParams, ArchiveSearch
@@ -80,6 +81,12 @@ class CmaMe(ArchiveSearch):
         self.age[e] = 0
 
     def _children(self, n: int) -> np.ndarray:
+        # small dense algebra: BLAS threads only fight the kernel's (measured 5.2 s vs
+        # 0.09 s per generation on 2 cores with the rollout running)
+        with threadpool_limits(1):
+            return self._sample(n)
+
+    def _sample(self, n: int) -> np.ndarray:
         E = self.params.emitters
         self.lam[:] = n // E
         self.lam[: n % E] += 1
@@ -94,6 +101,10 @@ class CmaMe(ArchiveSearch):
         return np.vstack(out)
 
     def _learn(self, children: np.ndarray, status: np.ndarray, gain: np.ndarray) -> None:
+        with threadpool_limits(1):
+            self._learn_all(children, status, gain)
+
+    def _learn_all(self, children: np.ndarray, status: np.ndarray, gain: np.ndarray) -> None:
         start = 0
         for e in range(self.params.emitters):
             k = int(self.lam[e])

@@ -30,6 +30,7 @@ __all__ = [
 LANDMARKS = ("food", "water", "nest")  # ids 0, 1, 2
 COLOURS = {"food": (1.0, 0.0, 0.0), "water": (0.0, 0.0, 1.0), "nest": (0.0, 1.0, 0.0)}
 
+DESCRIPTOR_VISITS = 32.0  # in-order visits per episode that fill the descriptor's axis
 _pos = Interval(float, 0, None, closed="neither")
 _nonneg = Interval(float, 0, None)
 
@@ -260,6 +261,20 @@ class ForagingProblem:
         counts = np.zeros((N * K, 4), np.int64)
         fit, _, _ = self._run(packed, s.reshape(-1), "brain", False, stats=counts)
         return fit.reshape(N, K), counts.reshape(N, K, 4)
+
+    descriptor_names = ("nest_alternation", "in_order_visits")
+
+    def evaluate_descriptors(self, genomes: np.ndarray, seeds: np.ndarray) -> tuple:
+        """Fitness (N, K) and behaviour descriptors (N, 2) in [0, 1], pooled over the K
+        episodes, for quality-diversity searches: the nest alternation (alternating
+        departures / departures after the first; 0 with none) and the in-order visits per
+        episode / ``DESCRIPTOR_VISITS`` (clipped). The F-N-W-N sequence is alternation 1
+        at many visits; a reactive loop, alternation 0."""
+        fit, counts = self.evaluate_visits(genomes, seeds)
+        c = counts.sum(axis=1)
+        alt = np.where(c[:, 2] > 0, c[:, 3] / np.maximum(c[:, 2], 1), 0.0)
+        visits = np.minimum(c[:, 0] / fit.shape[1] / DESCRIPTOR_VISITS, 1.0)
+        return fit, np.stack([alt, visits], axis=1)
 
     def evaluate_policy(self, policy: str, seeds: np.ndarray, *,
                         actions: np.ndarray | None = None) -> np.ndarray:  # fmt: skip

@@ -129,3 +129,14 @@ def test_cma_me_resumes_bit_identically_and_climbs():
     start = objective(lay.random(np.random.default_rng(0), 20))[0].max()
     assert full.best()[1] > max(start, -0.1)  # the emitters climb toward the optimum
     assert full.archive.filled.size >= 20
+
+
+def test_sparse_steps_touch_a_share_of_the_genes():
+    lay = GenomeLayout((Segment("x", (200,), -1.0, 1.0),))
+    params = MapElitesParams(bins=2, initial=1, iso_sigma=0.1, line_sigma=0.0, gene_rate=0.05)
+    a = MapElites(lay, params, population=50, generations=1, rng=np.random.default_rng(2))
+    req = a.ask()
+    a.tell(np.zeros(1), np.zeros((1, 2)))
+    kids = a.ask().genomes[:45]  # 45 children of the one elite, then 5 re-scores of it
+    changed = (kids != req.genomes[0]).mean()
+    assert 0.03 < changed < 0.07

@@ -7,7 +7,8 @@ interspecies correlation (Iso+LineDD). GECCO '18.
 The archive is a grid over behaviour descriptors, each in [0, 1]; a cell keeps the fittest
 genome whose descriptors fall in it. A generation asks for ``population`` rows: children
 ``x_i + iso_sigma * range * N(0, I) + line_sigma * (x_j - x_i) * N(0, 1)`` for two elites
-drawn uniformly, clipped to the genome's box, and re-scores of elites. A child enters its
+drawn uniformly, clipped to the genome's box, and re-scores of elites. With ``gene_rate``
+< 1 the isotropic step touches only that share of the genes (a sparse mutation). A child enters its
 cell when the cell is empty or the child is fitter. Stepping stones the objective alone
 would discard (for Capi & Doya's foraging: controllers that alternate at the nest but score
 little) stay in the archive, so the search can climb from them.
@@ -44,6 +45,11 @@ class MapElitesParams(ArchiveParams):
     line_sigma: float = param(
         0.2, Interval(float, 0, None), "sd of the step along the line to another elite"
     )
+    gene_rate: float = param(
+        1.0,
+        Interval(float, 0, 1, closed="right"),
+        "share of genes the isotropic step touches (1: all, as Iso+LineDD; small: sparse)",
+    )
 
 
 class MapElites(ArchiveSearch):
@@ -58,5 +64,7 @@ class MapElites(ArchiveSearch):
         b = self.archive.genomes[filled[rng.integers(filled.size, size=n)]]
         span = self.layout.high - self.layout.low
         iso = rng.standard_normal(a.shape) * (p.iso_sigma * span)
+        if p.gene_rate < 1.0:  # sparse steps keep most of an elite's logic intact
+            iso *= rng.random(a.shape) < p.gene_rate
         line = rng.standard_normal((n, 1)) * p.line_sigma * (b - a)
         return np.clip(a + iso + line, self.layout.low, self.layout.high)

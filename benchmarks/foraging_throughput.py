@@ -5,7 +5,7 @@
 
 import argparse
 
-from evobrains.worlds.foraging_bench import run
+from evobrains.bench.foraging import run
 
 if __name__ == "__main__":
     ap = argparse.ArgumentParser(description=__doc__)

@@ -37,7 +37,7 @@ from evobrains import seeding
 from evobrains.config import load_config
 from evobrains.evaluate.local import LocalEvaluator
 from evobrains.evaluate.ray_backend import RayEvaluator
-from evobrains.experiments.tasks import build_problem
+from evobrains.tasks import build_problem
 
 
 def steps_per_episode(config) -> int:
@@ -148,7 +148,7 @@ def measure_runs(args) -> dict:
     from pathlib import Path
 
     from evobrains.evaluate.ray_backend import connect, import_ray
-    from evobrains.experiments.jobs import run_jobs
+    from evobrains.runs import run_jobs
 
     root = Path(tempfile.mkdtemp(prefix="evobrains-bench-"))
     over = [f"population={args.population}", f"generations={args.generations}"]
@@ -159,7 +159,7 @@ def measure_runs(args) -> dict:
         ]
 
     t0 = time.perf_counter()
-    run_jobs(jobs("local"), backend="local", progress=False, report=False)
+    run_jobs(jobs("local"), backend="local", progress=False)
     local = time.perf_counter() - t0
     ray = import_ray()
     t0 = time.perf_counter()
@@ -167,7 +167,7 @@ def measure_runs(args) -> dict:
     startup = time.perf_counter() - t0
     try:
         t0 = time.perf_counter()
-        run_jobs(jobs("ray"), backend="ray", progress=False, report=False)
+        run_jobs(jobs("ray"), backend="ray", progress=False)
         on_ray = time.perf_counter() - t0
     finally:
         ray.shutdown()

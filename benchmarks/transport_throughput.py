@@ -5,7 +5,7 @@
 
 import sys
 
-from evobrains.worlds.transport_bench import run
+from evobrains.bench.transport import run
 
 if __name__ == "__main__":
     run(json="--json" in sys.argv, quick="--quick" in sys.argv)

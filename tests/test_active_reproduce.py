@@ -2,9 +2,9 @@ import json
 
 import pytest
 
-from evobrains.experiments import zhang_arm
 from evobrains.experiments.claims import read_claims
 from evobrains.experiments.reproduce import reproduce
+from evobrains.experiments.zhang_arm import driver as zhang_arm
 
 
 @pytest.fixture

@@ -1,21 +1,21 @@
-"""Genome layouts, functional-gene masks, decode and packing of ffnn, elman and lrnn."""
+"""Genome layouts, functional-gene masks, decode and packing of ffnn, grnn and lrnn."""
 
 import numpy as np
 import pytest
 
-from evobrains.brains import BRAINS, Packing, elman, ffnn, lrnn
+from evobrains.brains import BRAINS, PACKED_BRAINS, BrainParams, Packing, ffnn, grnn, lrnn
 
-PAPER_LENGTHS = {"ffnn": 46, "elman": 76, "lrnn": 147}  # Capi & Doya 2005, sec. 2.2
+PAPER_LENGTHS = {"ffnn": 46, "grnn": 76, "lrnn": 147}  # Capi & Doya 2005, sec. 2.2
 
 
-@pytest.mark.parametrize("name", list(BRAINS))
+@pytest.mark.parametrize("name", PACKED_BRAINS)
 def test_paper_genome_lengths(name):
     assert BRAINS[name].layout(7, 2).size == PAPER_LENGTHS[name]
 
 
 def test_two_tactile_lengths():
     assert ffnn.layout(6, 2).size == 41
-    assert elman.layout(6, 2).size == 71
+    assert grnn.layout(6, 2).size == 71
     assert lrnn.layout(6, 2).size == 137
 
 
@@ -31,8 +31,8 @@ def test_ffnn_slices():
     }
 
 
-def test_elman_slices():
-    assert _slices(elman.layout()) == {
+def test_grnn_slices():
+    assert _slices(grnn.layout()) == {
         "w_ih": (0, 35, -10, 10),
         "w_ho": (35, 45, -10, 10),
         "w_ch": (45, 70, -10, 10),
@@ -91,15 +91,15 @@ def test_ffnn_mask_and_decode():
     np.testing.assert_array_equal(d["w_ih"], g[:35].reshape(7, 5)[:, :2])
 
 
-def test_elman_mask_and_decode():
-    lay = elman.layout()
+def test_grnn_mask_and_decode():
+    lay = grnn.layout()
     g = np.random.default_rng(0).uniform(lay.low, lay.high)
     g[75] = 3.0
     mask = lay.active_mask(g)[0]
     w_ch = mask[45:70].reshape(5, 5)
     assert w_ch[:3, :3].all() and not w_ch[3:].any() and not w_ch[:, 3:].any()
     assert mask[70:73].all() and not mask[73:75].any()
-    d = elman.decode(g, lay)
+    d = grnn.decode(g, lay)
     assert d["w_ch"].shape == (3, 3) and d["h0"].shape == (3,)
     np.testing.assert_array_equal(d["w_ch"], g[45:70].reshape(5, 5)[:3, :3])
 
@@ -137,7 +137,7 @@ def test_lrnn_decode_memory_matrix():
     assert d["w_mh"].shape == (3, 2) and d["thresh"].shape == (3,)
 
 
-@pytest.mark.parametrize("name", list(BRAINS))
+@pytest.mark.parametrize("name", PACKED_BRAINS)
 def test_pack_agrees_with_decode(name):
     mod = BRAINS[name]
     lay = mod.layout(7, 2)
@@ -150,7 +150,7 @@ def test_pack_agrees_with_decode(name):
         nh, nm = d["n_hidden"], d["n_memory"]
         np.testing.assert_array_equal(u["w_ih"][:, :nh], d["w_ih"])
         assert not u["w_ih"][:, nh:].any() and not u["w_ho"][nh:].any()
-        if name == "elman":
+        if name == "grnn":
             np.testing.assert_array_equal(u["w_ch"][:nh, :nh], d["w_ch"])
             np.testing.assert_array_equal(u["h0"][:nh], d["h0"])
         if name == "lrnn":
@@ -158,3 +158,10 @@ def test_pack_agrees_with_decode(name):
             np.testing.assert_array_equal(u["w_mh"][:nm, :nh], d["w_mh"])
             assert (u["thresh"][nm:] > 1).all()  # absent memory units never fire
             np.testing.assert_array_equal(u["m0"][:nm], d["m0"])
+
+
+def test_registry_holds_every_brain_and_elman_is_an_alias_of_grnn():
+    assert set(BRAINS) == {"ffnn", "grnn", "lrnn", "multinet", "mlp"}
+    assert set(PACKED_BRAINS) <= set(BRAINS)
+    assert BrainParams(name="elman").name == "grnn"
+    assert BrainParams.from_dict({"name": "elman"}).name == "grnn"

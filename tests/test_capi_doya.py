@@ -3,8 +3,9 @@ import json
 import numpy as np
 import pytest
 
-from evobrains.experiments import capi_doya_analysis as an
+from evobrains.experiments.capi_doya_2005 import claims as an
 from evobrains.experiments.reproduce import reproduce
+from evobrains.worlds import foraging as fw
 
 
 def synthetic_trace(goal, visit, memory, fitness=0.0):
@@ -23,7 +24,7 @@ def test_episode_stats_counts_visits_against_the_goal():
         memory=np.zeros((8, 1)),
         fitness=3.0,
     )
-    s = an.episode_stats(tr)
+    s = fw.episode_stats(tr)
     assert s["correct_visits"] == 4 and s["wrong_visits"] == 1
     assert s["in_order_fraction"] == pytest.approx(0.8)
     assert s["cycles"] == 1
@@ -92,16 +93,16 @@ def test_quick_reproduction_writes_everything(tmp_path):
 
 
 def test_nest_alternation():
-    F, W, N = an.FOOD, an.WATER, an.NEST
-    assert an.nest_alternation(np.array([F, N, W, N, F, N, W])) == 1.0  # the sequence
-    assert an.nest_alternation(np.array([F, N, W, F, N, W, F, N, W])) == 0.0  # a loop
-    assert np.isnan(an.nest_alternation(np.array([F, N, W])))
+    F, W, N = fw.FOOD, fw.WATER, fw.NEST
+    assert fw.nest_alternation(np.array([F, N, W, N, F, N, W])) == 1.0  # the sequence
+    assert fw.nest_alternation(np.array([F, N, W, F, N, W, F, N, W])) == 0.0  # a loop
+    assert np.isnan(fw.nest_alternation(np.array([F, N, W])))
     # staying on (re-entering) the nest is one stay
-    assert an.nest_alternation(np.array([F, N, N, W, N, F])) == 1.0
+    assert fw.nest_alternation(np.array([F, N, N, W, N, F])) == 1.0
 
 
 def test_variants_default_is_the_paper():
-    from evobrains.experiments import capi_doya
+    from evobrains.experiments.capi_doya_2005 import driver as capi_doya
     from evobrains.experiments.reproduce import driver, variants
 
     assert capi_doya.VARIANTS["paper"] == ()
@@ -134,7 +135,7 @@ def test_bad_variant_is_one_clear_error(tmp_path, paper, variant, message):
 
 
 def test_cli_variant_is_passed_through(tmp_path, monkeypatch, capsys):
-    import evobrains.experiments.capi_doya as cd
+    import evobrains.experiments.capi_doya_2005 as cd
     from evobrains.cli import main
 
     seen = {}

@@ -82,7 +82,7 @@ def test_bench_json_is_one_object_with_kernel_and_baseline():
     r = cli("bench", "--json", "--quick")
     assert r.returncode == 0, r.stderr
     data = json.loads(r.stdout)  # exactly one JSON object on stdout
-    for brain in ("ffnn", "elman", "lrnn"):
+    for brain in ("ffnn", "grnn", "lrnn"):
         assert data[brain]["agent_steps_per_s"] > 0
         assert data[brain]["baseline_agent_steps_per_s"] > 0
     assert data["multinet"]["robot_steps_per_s"] > 0

@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from evobrains import seeding
-from evobrains.brains import BrainParams
+from evobrains.brains import PACKED_BRAINS, BrainParams
 from evobrains.evolution import GaotGA, GaotParams
-from evobrains.worlds import _fastmath as fm
+from evobrains.kernels import fastmath as fm
 from evobrains.worlds.foraging import ForagingParams, ForagingProblem
 
 TRACE_KEYS = ("pose", "inputs", "hidden", "memory", "outputs", "reward", "goal", "visit")
@@ -57,7 +57,7 @@ def _assert_same(kernel_tr, ref, r):
 
 
 @pytest.mark.parametrize("variant", list(VARIANTS))
-@pytest.mark.parametrize("brain", ["ffnn", "elman", "lrnn"])
+@pytest.mark.parametrize("brain", PACKED_BRAINS)
 def test_kernel_matches_reference(brain, variant):
     pr = _problem(brain, **VARIANTS[variant])
     g, seeds, tb = _active_rows(pr)

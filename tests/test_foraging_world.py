@@ -7,8 +7,8 @@ import pytest
 
 from evobrains.brains import BrainParams
 from evobrains.config import load_config, preset_names
-from evobrains.experiments.tasks import TASKS
 from evobrains.params import ConfigError
+from evobrains.tasks import TASKS
 from evobrains.worlds.foraging import ForagingParams, ForagingProblem
 
 

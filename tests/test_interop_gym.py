@@ -10,7 +10,7 @@ from gymnasium.vector import AutoresetMode  # noqa: E402
 
 import evobrains.interop as interop  # noqa: E402
 from evobrains import seeding  # noqa: E402
-from evobrains.brains import BrainParams  # noqa: E402
+from evobrains.brains import PACKED_BRAINS, BrainParams  # noqa: E402
 from evobrains.interop import BrainPolicy, ForagingEnv, ForagingVectorEnv  # noqa: E402
 from evobrains.params import ConfigError  # noqa: E402
 from evobrains.worlds.foraging import ForagingParams, ForagingProblem  # noqa: E402
@@ -90,7 +90,7 @@ def test_random_actions_match_native_replay():
         assert rs.sum() == tb["fitness"][r]
 
 
-@pytest.mark.parametrize("brain", ["ffnn", "elman", "lrnn"])
+@pytest.mark.parametrize("brain", PACKED_BRAINS)
 def test_evolved_brain_through_the_vector_env_earns_its_fitness(brain):
     """n genomes' brains step n envs at once; each return equals evaluate() bit for bit."""
     pr = _problem(brain)

@@ -10,8 +10,8 @@ import pytest
 import evobrains
 from evobrains import seeding
 from evobrains.config import load_config
-from evobrains.experiments.tasks import build_problem
 from evobrains.interop import _extras, problem_for
+from evobrains.tasks import build_problem
 
 PRESET = "foraging-lrnn-changing"
 ROOT = Path(__file__).resolve().parents[1]

@@ -10,11 +10,10 @@ from pathlib import Path
 import pytest
 
 from evobrains.config import load_config
-from evobrains.evaluate.local import make_evaluator
-from evobrains.experiments.jobs import run_jobs
-from evobrains.experiments.tasks import build_problem
+from evobrains.evaluate import make_evaluator
 from evobrains.params import ConfigError
-from evobrains.runs import RunStopped, run_experiment
+from evobrains.runs import RunStopped, run_experiment, run_jobs
+from evobrains.tasks import build_problem
 
 NOISY = ["generations=4", "function.noise_sd=0.5", "evaluation.episodes=2"]
 
@@ -46,15 +45,13 @@ def test_local_jobs_are_ordinary_runs(tmp_path):
 
 def test_finished_jobs_are_kept_and_stopped_ones_resumed(tmp_path):
     config, path = job(tmp_path, 3)
-    ref = run_experiment(config, tmp_path / "ref", progress="quiet", report=False)
+    ref = run_experiment(config, tmp_path / "ref", progress="quiet")
     with pytest.raises(RunStopped):
-        run_experiment(config, path, progress="quiet", report=False, stop_after=2)
+        run_experiment(config, path, progress="quiet", stop_after=2)
     done_cfg, done_path = job(tmp_path, 4)
-    run_jobs([(done_cfg, done_path)], backend="local", progress=False, report=False)
+    run_jobs([(done_cfg, done_path)], backend="local", progress=False)
     stamp = (done_path / "metrics.csv").stat().st_mtime_ns
-    results = run_jobs(
-        [(config, path), (done_cfg, done_path)], backend="local", progress=False, report=False
-    )
+    results = run_jobs([(config, path), (done_cfg, done_path)], backend="local", progress=False)
     assert metrics_without_wall(results[0].run_dir) == metrics_without_wall(ref.run_dir)
     assert best(results[0].run_dir) == best(ref.run_dir)
     assert (done_path / "metrics.csv").stat().st_mtime_ns == stamp  # not run again
@@ -66,7 +63,7 @@ def test_bad_jobs_are_one_clear_error(tmp_path):
         run_jobs([job(tmp_path, 1)], backend="dask", progress=False)
     with pytest.raises(ConfigError, match="for two jobs"):
         run_jobs([job(tmp_path, 1), job(tmp_path, 2, name="s1")], backend="local", progress=False)
-    run_jobs([job(tmp_path, 1)], backend="local", progress=False, report=False)
+    run_jobs([job(tmp_path, 1)], backend="local", progress=False)
     with pytest.raises(ConfigError, match="another config"):
         run_jobs([job(tmp_path, 9, name="s1")], backend="local", progress=False)
 

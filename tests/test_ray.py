@@ -24,9 +24,12 @@ from evobrains import seeding  # noqa: E402
 from evobrains.config import load_config, preset_names  # noqa: E402
 from evobrains.evaluate.local import LocalEvaluator  # noqa: E402
 from evobrains.evaluate.ray_backend import ClusterLost, RayEvaluator  # noqa: E402
-from evobrains.experiments.jobs import run_jobs  # noqa: E402
-from evobrains.experiments.tasks import build_problem  # noqa: E402
-from evobrains.runs import resume_run, run_experiment  # noqa: E402
+from evobrains.runs import (  # noqa: E402
+    resume_run,
+    run_experiment,
+    run_jobs,  # noqa: E402
+)
+from evobrains.tasks import build_problem  # noqa: E402
 
 pytestmark = [pytest.mark.slow, pytest.mark.ci]
 
@@ -128,12 +131,8 @@ def test_problem_errors_surface_as_themselves(two_workers):
 def test_run_on_ray_equals_local(two_workers, tmp_path, preset, extra):
     if preset not in preset_names():
         pytest.skip(f"{preset} not available yet")
-    local = run_experiment(
-        load_config(preset, extra, seed=5), tmp_path / "local", progress="quiet", report=False
-    )
-    on_ray = run_experiment(
-        ray_config(preset, *extra), tmp_path / "ray", progress="quiet", report=False
-    )
+    local = run_experiment(load_config(preset, extra, seed=5), tmp_path / "local", progress="quiet")
+    on_ray = run_experiment(ray_config(preset, *extra), tmp_path / "ray", progress="quiet")
     same_run(local.run_dir, on_ray.run_dir)
 
 
@@ -145,7 +144,6 @@ def test_node_lost_during_evaluation(two_workers, tmp_path):
         load_config("rastrigin-10", extra, seed=5),
         tmp_path / "local",
         progress="quiet",
-        report=False,
     )
     victim = next(iter(two_workers.worker_nodes))
     seen = {}
@@ -162,7 +160,7 @@ def test_node_lost_during_evaluation(two_workers, tmp_path):
 
     killer = threading.Thread(target=remove_when_running)
     killer.start()
-    on_ray = run_experiment(c, tmp_path / "ray", progress="quiet", report=False)
+    on_ray = run_experiment(c, tmp_path / "ray", progress="quiet")
     killer.join()
     assert seen["rows_at_removal"] < 10, "the node went after the run: nothing was tested"
     same_run(local.run_dir, on_ray.run_dir)
@@ -227,9 +225,9 @@ def test_killed_driver_resumes_to_the_same_result(two_workers, tmp_path):
 
 
 def _resume_and_compare(out, tmp_path, backend):
-    resumed = resume_run(out, progress="quiet", report=False, backend=backend)
+    resumed = resume_run(out, progress="quiet", backend=backend)
     local = load_config("rastrigin-10", [a for a in RESUMABLE if a != "--set"], seed=5)
-    ref = run_experiment(local, tmp_path / "local", progress="quiet", report=False)
+    ref = run_experiment(local, tmp_path / "local", progress="quiet")
     assert resumed.generations == 30
     same_run(ref.run_dir, resumed.run_dir)
 
@@ -314,7 +312,7 @@ def test_run_jobs_on_ray_equals_local(two_workers, tmp_path):
         assert b.run_dir.parent == tmp_path / "ray"
         assert a.best_fitness == b.best_fitness and np.array_equal(a.best_genome, b.best_genome)
         same_run(a.run_dir, b.run_dir)
-        assert (b.run_dir / "report.html").is_file()
+        assert not (b.run_dir / "report.html").exists()  # a job writes numbers, not figures
         assert sorted(p.name for p in a.run_dir.iterdir()) == sorted(
             p.name for p in b.run_dir.iterdir()
         )

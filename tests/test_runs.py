@@ -37,11 +37,11 @@ def cfg(*extra, seed=1):
 
 
 def test_same_seed_same_run(tmp_path):
-    a = run_experiment(cfg(), tmp_path / "a", progress="quiet", report=False)
-    b = run_experiment(cfg(), tmp_path / "b", progress="quiet", report=False)
+    a = run_experiment(cfg(), tmp_path / "a", progress="quiet")
+    b = run_experiment(cfg(), tmp_path / "b", progress="quiet")
     assert metrics_without_wall(a.run_dir) == metrics_without_wall(b.run_dir)
     assert best(a.run_dir) == best(b.run_dir)
-    c = run_experiment(cfg(seed=2), tmp_path / "c", progress="quiet", report=False)
+    c = run_experiment(cfg(seed=2), tmp_path / "c", progress="quiet")
     assert metrics_without_wall(a.run_dir) != metrics_without_wall(c.run_dir)
 
 
@@ -50,26 +50,23 @@ def test_run_directory_contents(tmp_path):
     d = r.run_dir
     header = (d / "metrics.csv").read_text().splitlines()[0]
     assert header == "generation,evaluations,best,mean,std,wall_s"
-    for f in ("config.toml", "best.json", "checkpoint/state.npz", "report.html", "run.json"):
+    for f in ("config.toml", "best.json", "checkpoint/state.npz", "run.json"):
         assert (d / f).is_file(), f
+    assert not (d / "report.html").exists()  # the CLI builds it: evobrains report DIR
     b = best(d)
     assert abs(b["genome"][0] - 7.8567) < 1e-2
     # the resolved config re-runs to the same result
-    again = run_experiment(
-        load_config(d / "config.toml"), tmp_path / "e", progress="quiet", report=False
-    )
+    again = run_experiment(load_config(d / "config.toml"), tmp_path / "e", progress="quiet")
     assert best(again.run_dir)["fitness"] == b["fitness"]
 
 
 @pytest.mark.parametrize("stop", [1, 2, 7, 16, 39])
 def test_resume_after_stop_equals_uninterrupted(tmp_path, stop):
     extra = ["function.noise_sd=0.5", "evaluation.episodes=2"]  # noisy: seeds matter
-    full = run_experiment(cfg(*extra), tmp_path / "full", progress="quiet", report=False)
+    full = run_experiment(cfg(*extra), tmp_path / "full", progress="quiet")
     with pytest.raises(RunStopped):
-        run_experiment(
-            cfg(*extra), tmp_path / "part", progress="quiet", report=False, stop_after=stop
-        )
-    resumed = resume_run(tmp_path / "part", progress="quiet", report=False)
+        run_experiment(cfg(*extra), tmp_path / "part", progress="quiet", stop_after=stop)
+    resumed = resume_run(tmp_path / "part", progress="quiet")
     assert metrics_without_wall(full.run_dir) == metrics_without_wall(resumed.run_dir)
     assert best(full.run_dir) == best(resumed.run_dir)
 
@@ -77,10 +74,10 @@ def test_resume_after_stop_equals_uninterrupted(tmp_path, stop):
 def test_resume_of_steady_state(tmp_path):
     over = ['algorithm="steady_state"', "population=40", "generations=30"]
     c = load_config("rastrigin-10", [*over, "checkpoint_every=4"], seed=3)
-    full = run_experiment(c, tmp_path / "full", progress="quiet", report=False)
+    full = run_experiment(c, tmp_path / "full", progress="quiet")
     with pytest.raises(RunStopped):
-        run_experiment(c, tmp_path / "part", progress="quiet", report=False, stop_after=13)
-    resume_run(tmp_path / "part", progress="quiet", report=False)
+        run_experiment(c, tmp_path / "part", progress="quiet", stop_after=13)
+    resume_run(tmp_path / "part", progress="quiet")
     assert metrics_without_wall(full.run_dir) == metrics_without_wall(tmp_path / "part")
     assert best(full.run_dir) == best(tmp_path / "part")
 
@@ -139,7 +136,7 @@ def test_sigkill_then_resume_equals_uninterrupted(tmp_path):
 @pytest.fixture
 def stopped_run(tmp_path):
     with pytest.raises(RunStopped):
-        run_experiment(cfg(), tmp_path / "r", progress="quiet", report=False, stop_after=6)
+        run_experiment(cfg(), tmp_path / "r", progress="quiet", stop_after=6)
     return tmp_path / "r"
 
 
@@ -148,7 +145,7 @@ def _damage_and_expect(run, damage, message):
     damage(ck)
     before = {p: p.read_bytes() for p in Path(run).rglob("*") if p.is_file()}
     with pytest.raises(CheckpointError, match=message):
-        resume_run(run, progress="quiet", report=False)
+        resume_run(run, progress="quiet")
     after = {p: p.read_bytes() for p in Path(run).rglob("*") if p.is_file()}
     assert before == after  # nothing overwritten
     r = _cli("resume", str(run))
@@ -190,7 +187,7 @@ def test_checkpoint_of_another_seed(stopped_run, tmp_path):
     meta["seed"] = 999
     save_checkpoint(ck, arrays, meta)
     with pytest.raises(CheckpointError, match="seed 999"):
-        resume_run(stopped_run, progress="quiet", report=False)
+        resume_run(stopped_run, progress="quiet")
 
 
 def test_checkpoint_roundtrip_and_version(tmp_path):

@@ -9,7 +9,7 @@ import pytest
 from evobrains.brains.multinet import MultinetParams
 from evobrains.params import ConfigError
 from evobrains.seeding import episode_seeds
-from evobrains.worlds import _transport_kernels as K
+from evobrains.worlds import transport_kernel as K
 from evobrains.worlds.transport import STAT_NAMES, TransportParams, TransportProblem
 
 SMALL_BRAIN = MultinetParams(rings=3, per_ring=8, som_rows=3, som_cols=3, max_iterations=10)
@@ -27,30 +27,30 @@ def test_sectors_follow_move_order():
     assert K.sector(5, 1) == 0 and K.sector(5, 3) == 1 and K.sector(1, 5) == 2
 
 
-def _wi(**kw):
-    return TransportParams(**kw).packed(SMALL_BRAIN)[0]
+def _consts(**kw):
+    return TransportParams(**kw).consts(SMALL_BRAIN)
 
 
 def test_moves_collisions_and_table_block():
-    wi = _wi(width=10, height=20)
+    tc = _consts(width=10, height=20)
     obs = np.array([[4, 4]])  # 2x2 obstacle on (4..5, 4..5)
     pos = np.array([[0, 0], [1, 0], [3, 4], [6, 9]])
     tx, ty = 5, 10  # table (5..8, 10..11)
-    assert K.try_move(0, 4, pos, tx, ty, obs, wi) == (False, True)  # west wall
-    assert K.try_move(0, 0, pos, tx, ty, obs, wi) == (False, True)  # colleague at (1, 0)
-    assert K.try_move(2, 0, pos, tx, ty, obs, wi) == (False, True)  # obstacle
-    assert K.try_move(3, 2, pos, tx, ty, obs, wi) == (False, False)  # table: blocked, no penalty
-    assert K.try_move(0, 8, pos, tx, ty, obs, wi) == (False, False)  # stay
-    assert K.try_move(0, 2, pos, tx, ty, obs, wi) == (True, False)
+    assert K.try_move(0, 4, pos, tx, ty, obs, tc) == (False, True)  # west wall
+    assert K.try_move(0, 0, pos, tx, ty, obs, tc) == (False, True)  # colleague at (1, 0)
+    assert K.try_move(2, 0, pos, tx, ty, obs, tc) == (False, True)  # obstacle
+    assert K.try_move(3, 2, pos, tx, ty, obs, tc) == (False, False)  # table: blocked, no penalty
+    assert K.try_move(0, 8, pos, tx, ty, obs, tc) == (False, False)  # stay
+    assert K.try_move(0, 2, pos, tx, ty, obs, tc) == (True, False)
     assert tuple(pos[0]) == (0, 1)
 
 
 def test_detectors_by_hand():
-    wi = _wi(width=20, height=24, sensor_range=6, sight_range=16)
+    tc = _consts(width=20, height=24, sensor_range=6, sight_range=16)
     pos = np.array([[5, 2], [7, 2]])
     obs = np.array([[5, 5]])
     out = np.zeros(24)
-    K.sense(0, pos, 4, 14, obs, wi, out)
+    K.sense(0, pos, 4, 14, obs, tc, out)
     assert out[2] == pytest.approx((16 + 1 - 12) / 16)  # table straight north, d = 12
     assert out[8 + 0] == pytest.approx((6 + 1 - 2) / 6)  # colleague east, d = 2
     assert out[16 + 2] == pytest.approx((6 + 1 - 3) / 6)  # obstacle north, d = 3
@@ -93,14 +93,14 @@ def test_layout_is_valid(problem):
 
 
 def test_carry_pushing():
-    wi = _wi(carry=True, carry_robots=2, width=12, height=24)
+    tc = _consts(carry=True, carry_robots=2, width=12, height=24)
     pos = np.array([[4, 9], [5, 9], [9, 0]])
     obs = np.zeros((0, 2), dtype=np.int64)
     pushed, moved = np.zeros(3, dtype=np.bool_), np.zeros(3, dtype=np.bool_)
     # one pusher is not enough
-    assert K.push_table(np.array([2, 8, 8]), pos, 4, 10, obs, wi, pushed, moved) == (4, 10)
+    assert K.push_table(np.array([2, 8, 8]), pos, 4, 10, obs, tc, pushed, moved) == (4, 10)
     # two pushing north move the table north, and follow it
-    assert K.push_table(np.array([2, 2, 8]), pos, 4, 10, obs, wi, pushed, moved) == (4, 11)
+    assert K.push_table(np.array([2, 2, 8]), pos, 4, 10, obs, tc, pushed, moved) == (4, 11)
     assert pushed.tolist() == [True, True, False] and moved.tolist() == [True, True, False]
     assert pos[:2].tolist() == [[4, 10], [5, 10]]
 
@@ -147,8 +147,7 @@ def test_impossible_layouts_are_one_line_errors(changes, field):
 
 def test_task_and_presets():
     from evobrains.config import load_config
-    from evobrains.evaluate.problem import Problem
-    from evobrains.experiments.tasks import build_problem
+    from evobrains.tasks import Problem, build_problem
 
     for name in ("transport-paper", "transport-carry"):
         c = load_config(name)

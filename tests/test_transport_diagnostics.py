@@ -7,7 +7,11 @@ import numpy as np
 import pytest
 
 from evobrains.brains.multinet import MultinetParams
-from evobrains.experiments.transport_task import rnn_period, start_out_of_sight, winner_period
+from evobrains.experiments.zhang_transport.claims import (
+    rnn_period,
+    start_out_of_sight,
+    winner_period,
+)
 from evobrains.worlds.transport import TransportParams, TransportProblem
 
 SMALL_BRAIN = MultinetParams(rings=3, per_ring=8, som_rows=3, som_cols=3, max_iterations=10)

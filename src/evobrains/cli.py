@@ -14,14 +14,10 @@ import os
 import sys
 from pathlib import Path
 
+from .bench import BENCHES
 from .params import ConfigError
 
 __all__ = ["main"]
-
-BENCHES = {
-    "foraging": "evobrains.worlds.foraging_bench",
-    "transport": "evobrains.worlds.transport_bench",
-}
 
 
 class _Parser(argparse.ArgumentParser):
@@ -123,6 +119,15 @@ def cmd_presets(args: argparse.Namespace) -> int:
     return 0
 
 
+def _report_run(run_dir: Path) -> None:
+    """The run report, when the run's config asks for it (``traces``)."""
+    from .report import build_run_report
+    from .runs import RunDir, load_run_config
+
+    if load_run_config(RunDir(run_dir)).run.traces:
+        build_run_report(run_dir)
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     from .config import load_config
     from .runs import run_experiment
@@ -131,9 +136,9 @@ def cmd_run(args: argparse.Namespace) -> int:
         args.config, [*args.overrides, *_evaluation_overrides(args)], seed=args.seed
     )
     out = Path(args.out) if args.out else _default_out(args.config, config.run.seed)
-    result = run_experiment(
-        config, out, progress="quiet" if args.quiet else "auto", report=not args.no_report
-    )
+    result = run_experiment(config, out, progress="quiet" if args.quiet else "auto")
+    if not args.no_report:
+        _report_run(result.run_dir)
     if not args.quiet:
         print(
             f"best fitness {result.best_fitness:.6g} after {result.generations} generations, "
@@ -156,6 +161,7 @@ def cmd_resume(args: argparse.Namespace) -> int:
         backend=args.backend,
         overrides=overrides,
     )
+    _report_run(result.run_dir)
     if not args.quiet:
         print(
             f"best fitness {result.best_fitness:.6g} after {result.generations} generations "
@@ -174,7 +180,7 @@ def cmd_report(args: argparse.Namespace) -> int:
         driver(paper).build_report(path)
         out = path / "report.html"
     else:
-        from .report.run_report import build_run_report
+        from .report import build_run_report
 
         out = build_run_report(path)
     print(out)
@@ -184,11 +190,6 @@ def cmd_report(args: argparse.Namespace) -> int:
 def cmd_reproduce(args: argparse.Namespace) -> int:
     from .experiments.reproduce import reproduce
 
-    if args.address or args.workers is not None:
-        if args.address:
-            os.environ["EVOBRAINS_RAY_ADDRESS"] = args.address
-        if args.workers is not None:
-            os.environ["EVOBRAINS_RAY_WORKERS"] = str(args.workers)
     out = Path(args.out) if args.out else Path("runs") / f"{args.paper}"
     if not args.out and out.exists():
         k = 2
@@ -204,6 +205,8 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         backend=args.backend or "local",
         progress=not args.quiet,
         variant=args.variant,
+        address=args.address or "",
+        workers=args.workers or 0,
     )
     held = sum(c.passed for c in claims)
     print(f"{held}/{len(claims)} claims hold -> {out / 'report.html'}")

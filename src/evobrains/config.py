@@ -31,9 +31,9 @@ from typing import Any
 
 import tomli_w
 
-from .evaluate.problem import ProblemSpec
 from .evolution import ALGORITHMS
 from .params import Boolean, ConfigError, Interval, Options, Params, Text, param, suggest
+from .tasks import TASKS, ProblemSpec
 
 __all__ = [
     "Config",
@@ -120,7 +120,7 @@ class Config:
 
 
 def _preset_dir() -> Any:
-    return resources.files("evobrains.experiments") / "presets"
+    return resources.files("evobrains") / "presets"
 
 
 def preset_names() -> list[str]:
@@ -203,8 +203,6 @@ def _apply_overrides(data: dict[str, Any], overrides: Iterable[str]) -> dict[str
 
 def config_from_dict(data: Mapping[str, Any], *, name: str = "") -> Config:
     """Validate a config mapping (already merged); every problem is one ConfigError."""
-    from .experiments.tasks import TASKS  # the task registry sits above config
-
     data = dict(data)
     tables = {k: v for k, v in data.items() if isinstance(v, dict)}
     top = {k: v for k, v in data.items() if not isinstance(v, dict)}
@@ -253,7 +251,6 @@ def load_config(
 
 def reference_markdown() -> str:
     """Every config key of every table, with default, allowed values and help (docs/config.md)."""
-    from .experiments.tasks import TASKS
 
     def table(title: str, cls: type[Params]) -> list[str]:
         rows = [

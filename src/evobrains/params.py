@@ -112,19 +112,27 @@ class Interval(Constraint):
 
 @dataclass(frozen=True)
 class Options(Constraint):
-    """One of a fixed set of values."""
+    """One of a fixed set of values; ``aliases`` ((old, canonical), ...) are accepted too and
+    stored as their canonical value (a renamed option keeps old configs working)."""
 
     values: tuple
+    aliases: tuple[tuple[Any, Any], ...] = ()
 
     def is_valid(self, value: object) -> bool:
         return (
             isinstance(value, (str, int, float))
             and not isinstance(value, bool)
-            and (value in self.values)
+            and (value in self.values or value in dict(self.aliases))
         )
 
+    def coerce(self, value: object) -> object:
+        return dict(self.aliases).get(value, value)
+
     def describe(self) -> str:
-        return "one of " + ", ".join(_fmt(v) for v in self.values)
+        text = "one of " + ", ".join(_fmt(v) for v in self.values)
+        if self.aliases:
+            text += " (" + ", ".join(f"{_fmt(a)} = {_fmt(c)}" for a, c in self.aliases) + ")"
+        return text
 
 
 @dataclass(frozen=True)

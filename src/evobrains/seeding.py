@@ -7,7 +7,10 @@ which threads, chunks or backends happen to compute it (DESIGN.md, invariant 2).
 
 Compiled kernels cannot take a ``Generator``; they take one ``uint64`` seed per (individual,
 episode) from :func:`episode_seeds` and run their own small counter-free generator
-(see :mod:`evobrains.worlds._rng`).
+(see :mod:`evobrains.kernels.rng`).
+
+Held-out test episodes (re-measuring an evolved controller, run reports, claims) use the
+generation number :data:`TEST_GENERATION`, which no run reaches.
 """
 
 from __future__ import annotations
@@ -22,6 +25,8 @@ __all__ = [
     "generator",
     "episode_seeds",
     "world_seed",
+    "TEST_GENERATION",
+    "held_out_seeds",
 ]
 
 # Stream tags: fixed forever, since changing one changes every run's results.
@@ -29,6 +34,7 @@ ALGORITHM = 0x414C47  # the evolutionary algorithm's own draws (selection, opera
 EPISODE = 0x455053  # per (generation, phase, individual, episode) rollout seeds
 WORLD = 0x574C44  # layouts fixed for a whole run (the 'fixed environment')
 ACTIVE = 0x414354  # active-learning loops (example generation, network init)
+TEST_GENERATION = 10**6  # the generation number of held-out test episodes
 
 
 def _check_seed(seed: int) -> int:
@@ -72,3 +78,8 @@ def episode_seeds(
 def world_seed(seed: int, index: int = 0) -> int:
     """A uint64 seed for a layout that stays fixed across a whole run (``index`` selects one)."""
     return int(stream(seed, WORLD, index).generate_state(1, dtype=np.uint64)[0])
+
+
+def held_out_seeds(seed: int, episodes: int, ident: int = 0) -> np.ndarray:
+    """(episodes,) uint64 seeds of held-out test episodes of run ``seed`` for row ``ident``."""
+    return episode_seeds(seed, TEST_GENERATION, np.array([ident]), episodes)[0]

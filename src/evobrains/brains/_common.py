@@ -1,4 +1,4 @@
-"""What the three Capi & Doya brains share: params, the packed form and the compiled step.
+"""What the three Capi & Doya brains share: the packed form and the compiled step.
 
 FFNN, GRNN (Elman) and LRNN are one network with parts switched off (Capi & Doya 2005,
 sec. 2.1, eq. 1-3; all units sigmoid, no biases)::
@@ -22,11 +22,9 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from ..params import Interval, Options, Params, param
-from ..worlds import _fastmath as fm
+from ..kernels import fastmath as fm
 
 __all__ = [
-    "BrainParams",
     "Packing",
     "block_step",
     "fixed_step",
@@ -37,17 +35,6 @@ __all__ = [
 ]
 
 WEIGHT_RANGE = 10.0  # sec. 2.2: input weights in [-10, 10], self [0, 10], lateral [-10, 0]
-BRAIN_NAMES = ("ffnn", "elman", "lrnn")
-
-
-@dataclass(frozen=True)
-class BrainParams(Params):
-    """The ``[brain]`` table."""
-
-    name: str = param("lrnn", Options(BRAIN_NAMES), "ffnn, elman (GRNN) or lrnn")
-    max_hidden: int = param(5, Interval(int, 1, 16), "most hidden units (paper: 5), units")
-    max_memory: int = param(5, Interval(int, 1, 16), "lrnn: most memory units (paper: 5)")
-
 
 # The packed row: (name, shape) in order; sizes use n_in, n_out, H (max hidden), M (max memory)
 _PACKED = ("w_ih", "w_ch", "w_mh", "w_ho", "w_im", "w_mm", "thresh", "h0", "m0")

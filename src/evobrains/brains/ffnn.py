@@ -20,18 +20,16 @@ from ..genome import GenomeLayout, Segment, concat_masks
 from ._common import (
     WEIGHT_RANGE,
     Packing,
-    block_step,
     feedforward_decode,
     feedforward_masks,
     hidden_units,
     unit_mask,
 )
 
-__all__ = ["layout", "decode", "pack", "step", "USES_CONTEXT", "USES_MEMORY"]
+__all__ = ["layout", "decode", "pack", "USES_CONTEXT", "USES_MEMORY"]
 
 USES_CONTEXT = False
 USES_MEMORY = False
-step = block_step  # the compiled step the kernels run, with use_ctx/use_mem off
 
 
 def layout(n_inputs: int = 7, n_outputs: int = 2, *, max_hidden: int = 5,

@@ -32,18 +32,16 @@ from ..genome import GenomeLayout, Segment, concat_masks
 from ._common import (
     WEIGHT_RANGE,
     Packing,
-    block_step,
     feedforward_decode,
     feedforward_masks,
     hidden_units,
     unit_mask,
 )
 
-__all__ = ["layout", "decode", "pack", "step", "USES_CONTEXT", "USES_MEMORY", "lateral_pairs"]
+__all__ = ["layout", "decode", "pack", "USES_CONTEXT", "USES_MEMORY", "lateral_pairs"]
 
 USES_CONTEXT = False
 USES_MEMORY = True
-step = block_step
 
 
 def lateral_pairs(M: int) -> np.ndarray:

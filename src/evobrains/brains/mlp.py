@@ -68,10 +68,6 @@ class MLPWeights(NamedTuple):
     def copy(self) -> MLPWeights:
         return MLPWeights(*(a.copy() for a in self))
 
-    @property
-    def n_params(self) -> int:
-        return sum(a.size for a in self)
-
 
 class FitResult(NamedTuple):
     epochs: int  # epochs run in this call

@@ -4,21 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from .problem import Problem, ProblemSpec
+from ..tasks.problem import Problem
+from .base import Evaluator
 
-__all__ = ["Evaluator", "LocalEvaluator", "make_evaluator"]
-
-
-class Evaluator:
-    """``evaluator(genomes, seeds) -> (N, K) fitness``; same values on every backend."""
-
-    problem: Problem
-
-    def __call__(self, genomes: np.ndarray, seeds: np.ndarray) -> np.ndarray:
-        raise NotImplementedError
-
-    def close(self) -> None:
-        return None
+__all__ = ["LocalEvaluator"]
 
 
 class LocalEvaluator(Evaluator):
@@ -39,13 +28,3 @@ class LocalEvaluator(Evaluator):
             finally:
                 numba.set_num_threads(previous)
         return self.problem.evaluate(genomes, seeds)
-
-
-def make_evaluator(spec: ProblemSpec, evaluation: object, problem: Problem) -> Evaluator:
-    """The evaluator the ``[evaluation]`` table asks for."""
-    backend = getattr(evaluation, "backend", "local")
-    if backend == "ray":
-        from .ray_backend import RayEvaluator  # optional extra
-
-        return RayEvaluator(spec, evaluation, problem)
-    return LocalEvaluator(problem, threads=getattr(evaluation, "threads", 0))

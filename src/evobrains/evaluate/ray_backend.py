@@ -10,7 +10,7 @@ How it keeps the results of the local backend, bit for bit:
   row range of it plus its rows' seeds.
 
 Workers are Ray actors, one per CPU (or ``workers``), each of which builds the problem from
-its :class:`~evobrains.evaluate.problem.ProblemSpec` once and warms its compiled kernels once
+its :class:`~evobrains.tasks.ProblemSpec` once and warms its compiled kernels once
 (numba's on-disk cache makes later workers on the same node cheap). Chunks are handed out from
 a queue, at most two in flight per actor, so a slow or lost worker holds up little.
 
@@ -38,8 +38,8 @@ from typing import Any
 import numpy as np
 
 from ..params import ConfigError
-from .local import Evaluator
-from .problem import Problem, ProblemSpec
+from ..tasks.problem import Problem, ProblemSpec
+from .base import Evaluator
 
 __all__ = [
     "ClusterLost",
@@ -123,7 +123,7 @@ class _Worker:
     """The actor body: one problem, built and warmed once, evaluating row ranges."""
 
     def __init__(self, spec: ProblemSpec, threads: int) -> None:
-        from ..experiments.tasks import build_problem
+        from ..tasks import build_problem
 
         self.threads = threads
         self._set_threads()

@@ -2,20 +2,33 @@
 
 ``claims.json`` is a list of objects with keys ``id``, ``claim``, ``measured``, ``passed``
 (and ``note``). Statistics: a one-sided Mann-Whitney U test for "A > B" across seeds, and a
-bootstrap interval for a mean or a difference of means.
+bootstrap interval for a mean or a difference of means. ``ALPHA`` is every study's one-sided
+significance level.
 """
 
 from __future__ import annotations
 
 import json
 from collections.abc import Iterable, Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-__all__ = ["Claim", "write_claims", "read_claims", "mann_whitney_greater", "bootstrap_ci"]
+from ..runs.atomic import atomic_write_json
+
+__all__ = [
+    "ALPHA",
+    "Claim",
+    "write_claims",
+    "read_claims",
+    "mann_whitney_greater",
+    "bootstrap_ci",
+    "nanmean",
+]
+
+ALPHA = 0.05  # one-sided significance level of every comparison across seeds
 
 
 @dataclass(frozen=True)
@@ -25,18 +38,14 @@ class Claim:
     measured: dict[str, Any]
     passed: bool
     note: str = ""
-    extra: dict[str, Any] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
         d = asdict(self)
-        d.pop("extra")
         d["passed"] = bool(d["passed"])
         return d
 
 
 def write_claims(path: str | Path, claims: Iterable[Claim]) -> Path:
-    from ..runs.atomic import atomic_write_json
-
     return atomic_write_json(path, [c.to_dict() for c in claims])
 
 
@@ -93,3 +102,9 @@ def bootstrap_ci(
         boots = boots - b[ib].mean(axis=1)
     lo, hi = np.quantile(boots, [(1 - level) / 2, 1 - (1 - level) / 2])
     return {"estimate": float(est), "low": float(lo), "high": float(hi)}
+
+
+def nanmean(values: Sequence[float] | np.ndarray) -> float | None:
+    """Mean of the defined values; None (JSON null) when none is defined."""
+    v = np.asarray(values, dtype=np.float64)
+    return float(v[~np.isnan(v)].mean()) if np.any(~np.isnan(v)) else None

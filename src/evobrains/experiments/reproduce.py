@@ -1,8 +1,11 @@
-"""The ``reproduce`` registry: a paper name -> the driver module that reproduces it.
+"""The ``reproduce`` registry: a paper name -> the package that reproduces it.
 
-A driver module has ``reproduce(out_dir, *, seeds, seed_base, quick, backend, progress)
--> list[Claim]`` and writes its run directories, figures, ``claims.json`` and
-``report.html`` under ``out_dir``. Seeds default per driver (``DEFAULT_SEEDS``).
+A paper's package (``experiments/<paper>/``: ``driver``, ``claims``, ``figures``, ``explain``)
+exports ``reproduce(out_dir, *, seeds, seed_base, quick, backend, progress, address, workers)
+-> list[Claim]``, which writes its run directories, figures, ``claims.json`` and
+``report.html`` under ``out_dir``, and ``build_report(out_dir)``, which rebuilds them from the
+runs. Seeds default per paper (``DEFAULT_SEEDS``, ``QUICK_SEEDS``). ``address`` and
+``workers`` are the Ray cluster's, for ``backend="ray"``.
 
 A driver may also offer named variants: a ``VARIANTS`` mapping (name -> overrides) and a
 ``variant`` keyword on its ``reproduce``. ``variant`` is passed on only to such drivers; for
@@ -21,7 +24,7 @@ from ..params import ConfigError, suggest
 __all__ = ["REPRODUCERS", "reproduce", "variants"]
 
 REPRODUCERS = {
-    "capi-doya-2005": "evobrains.experiments.capi_doya",
+    "capi-doya-2005": "evobrains.experiments.capi_doya_2005",
     "zhang-arm": "evobrains.experiments.zhang_arm",
     "zhang-transport": "evobrains.experiments.zhang_transport",
 }
@@ -51,7 +54,14 @@ def reproduce(
     backend: str = "local",
     progress: bool = True,
     variant: str | None = None,
+    address: str = "",
+    workers: int = 0,
 ) -> list:
+    """Reproduce ``paper`` into the new or empty directory ``out_dir``; its claims.
+
+    ``backend``: 'local' or 'ray' (whole runs side by side on the Ray cluster at ``address``,
+    'auto' or HOST:PORT, '' = a local Ray instance with ``workers`` CPUs, 0 = all).
+    """
     mod = driver(paper)
     extra = {} if variant is None else {"variant": check_variant(mod, paper, variant)}
     if seeds is None:
@@ -71,6 +81,8 @@ def reproduce(
         quick=quick,
         backend=backend,
         progress=progress,
+        address=address,
+        workers=workers,
         **extra,
     )
 

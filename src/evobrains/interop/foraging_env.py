@@ -136,7 +136,7 @@ class ForagingEnv(gym.Env):
                  **world: Any) -> None:  # fmt: skip
         self.world, self.landmarks, self.consts = _world(run_seed, world)
         self.run_seed = run_seed
-        n_in = 4 + self.world.tactile_units
+        n_in = self.world.n_inputs
         self.observation_space = spaces.Box(0.0, 1.0, (n_in,), np.float64)
         self.action_space = spaces.Box(0.0, 1.0, (2,), np.float64)
         self.metadata = {**self.metadata, "render_fps": round(1.0 / self.world.control_period)}
@@ -264,7 +264,7 @@ class ForagingVectorEnv(VectorEnv):
             raise ValueError(f"num_envs: got {num_envs!r}; allowed: an integer >= 1")
         self.world, self.landmarks, self.consts = _world(run_seed, world)
         self.run_seed, self.num_envs = run_seed, int(num_envs)
-        n_in = 4 + self.world.tactile_units
+        n_in = self.world.n_inputs
         self.single_observation_space = spaces.Box(0.0, 1.0, (n_in,), np.float64)
         self.single_action_space = spaces.Box(0.0, 1.0, (2,), np.float64)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)

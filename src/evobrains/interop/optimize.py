@@ -26,9 +26,8 @@ from pathlib import Path
 import numpy as np
 
 from ..config import Config, load_config
-from ..evaluate.problem import Problem, ProblemSpec
-from ..experiments.tasks import build_problem
 from ..seeding import episode_seeds
+from ..tasks import Problem, ProblemSpec, build_problem
 
 __all__ = ["evaluate_genomes", "genome_bounds", "problem_for"]
 
@@ -53,7 +52,7 @@ def _problem(task: str, sections_json: str, seed: int) -> Problem:
 
 
 def problem_for(preset_or_config: str | Path | Config, *, seed: int = 0) -> Problem:
-    """The :class:`~evobrains.evaluate.Problem` a run of this config with run seed ``seed``
+    """The :class:`~evobrains.tasks.Problem` a run of this config with run seed ``seed``
     evaluates (built once per config and seed, then cached)."""
     spec = _config(preset_or_config).problem_spec()
     return _problem(spec.task, json.dumps(spec.sections, sort_keys=True), int(seed))

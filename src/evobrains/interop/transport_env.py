@@ -1,6 +1,6 @@
 """PettingZoo environment of the transport world, stepped by its compiled kernel.
 
-:class:`TransportEnv` runs :func:`evobrains.worlds._transport_kernels.team_step`, built from
+:class:`TransportEnv` runs :func:`evobrains.worlds.transport_kernel.team_step`, built from
 the functions the native team rollout calls (``move_team``, ``robot_penalty``,
 ``robot_fitness``, ``sense``), so the grid physics is written once.
 """
@@ -18,7 +18,7 @@ pz = require("pettingzoo", "evobrains.interop.TransportEnv")
 from gymnasium import spaces  # noqa: E402
 
 from ..brains.multinet import MultinetParams  # noqa: E402
-from ..worlds import _transport_kernels as K  # noqa: E402
+from ..worlds import transport_kernel as K  # noqa: E402
 from ..worlds.transport import TransportParams  # noqa: E402
 from . import render as R  # noqa: E402
 
@@ -74,7 +74,7 @@ class TransportEnv(pz.ParallelEnv):
 
     def __init__(self, render_mode: str | None = None, **world: Any) -> None:
         self.world = TransportParams.from_dict(world)
-        self._wi, self._wf = self.world.packed(MultinetParams())
+        self._consts = self.world.consts(MultinetParams())
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode: got {render_mode!r}; allowed: None, 'rgb_array'")
         self.render_mode = render_mode
@@ -121,8 +121,8 @@ class TransportEnv(pz.ParallelEnv):
                 self._rng = np.random.default_rng()
             s = int(self._rng.integers(2**64, dtype=np.uint64))
         self.episode_seed = s
-        K.team_reset(np.uint64(s), self._wi, self._pos, self._obs, self._table)
-        K.team_sense(self._pos, self._table, self._obs, self._wi, self._sense)
+        K.team_reset(np.uint64(s), self._consts, self._pos, self._obs, self._table)
+        K.team_sense(self._pos, self._table, self._obs, self._consts, self._sense)
         self._acc[:] = 0.0
         self._fit[:] = 0.0
         self.t = 0
@@ -139,7 +139,7 @@ class TransportEnv(pz.ParallelEnv):
                 raise ValueError(f"actions[{a!r}]: got {act!r}; allowed: 0..8")
             moves[r] = int(act)
         before = self._fit.copy()
-        K.team_step(moves, self._pos, self._table, self._obs, self._wi, self._wf, self._flags,
+        K.team_step(moves, self._pos, self._table, self._obs, self._consts, self._flags,
                     self._pen, self._acc, self._fit, self._sense)  # fmt: skip
         self.t += 1
         done = self.t >= self.world.steps

@@ -1,26 +1,34 @@
 """The report of one run directory: fitness curves, the task's own figures, the config.
 
-``evobrains report DIR`` calls :func:`build_run_report`; it reads only the run directory,
-so it rebuilds a report without re-running anything.
+``evobrains run`` (at the end of a run) and ``evobrains report DIR`` call
+:func:`build_run_report`; it reads only the run directory, so it rebuilds a report without
+re-running anything. ``RUN_FIGURES`` maps a task to the figures of its world for the best
+individual (``(problem=, config=, genome=) -> [(name, figure, caption), ...]``).
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 
+from ..runs import RunDir, load_run_config
+from ..tasks import build_problem
+from . import foraging, transport
 from .figures import plt, save_figure
 from .html import write_html_report
 
-__all__ = ["build_run_report"]
+__all__ = ["build_run_report", "RUN_FIGURES"]
+
+RUN_FIGURES: dict[str, Callable[..., list]] = {
+    "foraging": foraging.run_figures,
+    "transport": transport.run_figures,
+}
 
 
-def build_run_report(run_dir: str | Path, *, quiet: bool = True) -> Path:
-    from ..experiments.tasks import TASKS, build_problem
-    from ..runs.rundir import RunDir
-    from ..runs.runner import load_run_config
-
+def build_run_report(run_dir: str | Path) -> Path:
+    """Figures and ``report.html`` of one run directory; returns the page's path."""
     rd = RunDir(run_dir).require()
     config = load_run_config(rd)
     m = rd.metrics()
@@ -61,13 +69,11 @@ def build_run_report(run_dir: str | Path, *, quiet: bool = True) -> Path:
                 ],
             ),
         ]
-        task = TASKS[config.run.task]
-        if task.figures is not None:
+        figures = RUN_FIGURES.get(config.run.task)
+        if figures is not None:
             problem = build_problem(config.problem_spec())
             genome = np.array(best["genome"], dtype=np.float64)
-            for name, fig, caption in task.figures(
-                problem=problem, config=config, genome=genome, run_dir=rd.path
-            ):
+            for name, fig, caption in figures(problem=problem, config=config, genome=genome):
                 paths = save_figure(fig, rd.figures_dir, name)
                 blocks.append(("figure", paths["png"], caption))
     blocks += [("heading", "Configuration"), ("config", rd.config_path.read_text())]

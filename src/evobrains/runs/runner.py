@@ -6,6 +6,10 @@ The loop is the data flow of DESIGN.md: ``algorithm.ask()`` -> genomes -> episod
 ``checkpoint_every`` generations. Everything that decides a result is in the checkpoint
 (population, stored fitness, generator state, counters) or derived from the config, so a
 resumed run is bit-identical to one never interrupted.
+
+A run writes numbers, not figures: the run report (:func:`evobrains.report.build_run_report`)
+is built by whoever asks for it (``evobrains run`` does, unless ``--no-report`` or
+``traces = false``), from the run directory alone.
 """
 
 from __future__ import annotations
@@ -21,12 +25,11 @@ import numpy as np
 
 from .. import __version__, seeding
 from ..config import Config, config_from_dict
-from ..evaluate.local import Evaluator, make_evaluator
-from ..evaluate.problem import Problem
+from ..evaluate import Evaluator, make_evaluator
 from ..evaluate.ray_backend import ClusterLost
 from ..evolution import ALGORITHMS
-from ..experiments.tasks import build_problem
 from ..params import ConfigError
+from ..tasks import Problem, build_problem
 from .checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from .progress import Progress
 from .rundir import RunDir
@@ -75,7 +78,6 @@ def run_experiment(
     out_dir: str | Path,
     *,
     progress: str = "auto",
-    report: bool = True,
     stop_after: int | None = None,
 ) -> RunResult:
     """Run ``config`` into a new directory ``out_dir``.
@@ -96,7 +98,6 @@ def run_experiment(
             evaluator,
             algo,
             progress=progress,
-            report=report,
             stop_after=stop_after,
             wall_before=0.0,
         )
@@ -108,7 +109,6 @@ def resume_run(
     out_dir: str | Path,
     *,
     progress: str = "auto",
-    report: bool = True,
     stop_after: int | None = None,
     backend: str | None = None,
     overrides: dict[str, Any] | None = None,
@@ -170,7 +170,6 @@ def resume_run(
             evaluator,
             algo,
             progress=progress,
-            report=report,
             stop_after=stop_after,
             wall_before=wall_before,
         )
@@ -186,7 +185,6 @@ def _loop(
     algo: Any,
     *,
     progress: str,
-    report: bool,
     stop_after: int | None,
     wall_before: float,
 ) -> RunResult:
@@ -260,10 +258,6 @@ def _loop(
         }
     )
     rd.write_info({**_info(config, status="finished"), "wall_s": wall})
-    if report and run.traces:
-        from ..report.run_report import build_run_report
-
-        build_run_report(rd.path, quiet=progress == "quiet")
     return RunResult(rd.path, genome, fitness, algo.generation, algo.evaluations, wall)
 
 

@@ -118,47 +118,47 @@ def _ungray(g: np.ndarray, bits: int) -> np.ndarray:
 class Arm:
     """An RV-M1-like arm with four joints, a 3-D grid of targets and binary codes.
 
-    Description
-        Waist (theta1) turns the arm about the vertical base axis; shoulder (theta2), elbow
-        (theta3) and wrist pitch (theta4) move it in the vertical plane. The shoulder axis is
-        ``shoulder_height`` above the base; links ``upper_arm``, ``forearm`` and ``hand`` follow.
-        The hand keeps the absolute pitch ``hand_pitch`` (theta2 + theta3 + theta4, -90 deg:
-        pointing straight down) and the elbow is up, so every target has one posture.
-        Targets are the ``grid_n**3`` points ``x_min + i * grid_step`` (likewise y, z), 1000 by
-        default, all reachable.
+    ## Description
+    Waist (theta1) turns the arm about the vertical base axis; shoulder (theta2), elbow
+    (theta3) and wrist pitch (theta4) move it in the vertical plane. The shoulder axis is
+    ``shoulder_height`` above the base; links ``upper_arm``, ``forearm`` and ``hand`` follow.
+    The hand keeps the absolute pitch ``hand_pitch`` (theta2 + theta3 + theta4, -90 deg:
+    pointing straight down) and the elbow is up, so every target has one posture.
+    Targets are the ``grid_n**3`` points ``x_min + i * grid_step`` (likewise y, z), 1000 by
+    default, all reachable.
 
-    Angles (degrees)
-        ========  ============  ==============================================
-        index     name          meaning
-        ========  ============  ==============================================
-        0         waist         atan2(y, x), about the vertical axis
-        1         shoulder      upper arm above the horizontal
-        2         elbow         forearm relative to upper arm (< 0: bent down)
-        3         wrist_pitch   hand relative to forearm
-        ========  ============  ==============================================
+    ## Angles (degrees)
+    ========  ============  ==============================================
+    index     name          meaning
+    ========  ============  ==============================================
+    0         waist         atan2(y, x), about the vertical axis
+    1         shoulder      upper arm above the horizontal
+    2         elbow         forearm relative to upper arm (< 0: bent down)
+    3         wrist_pitch   hand relative to forearm
+    ========  ============  ==============================================
 
-    Input code (``3 * grid_n`` bits, 30 by default)
-        ========  ========  ============================================
-        bits      name      meaning
-        ========  ========  ============================================
-        0..9      x         one-hot: bit ``i`` set when x = x_min + 20 i
-        10..19    y         one-hot: bit ``10 + j`` for y = y_min + 20 j
-        20..29    z         one-hot: bit ``20 + k`` for z = z_min + 20 k
-        ========  ========  ============================================
+    ## Observations: the input code (``3 * grid_n`` bits, 30 by default)
+    ========  ========  ============================================
+    bits      name      meaning
+    ========  ========  ============================================
+    0..9      x         one-hot: bit ``i`` set when x = x_min + 20 i
+    10..19    y         one-hot: bit ``10 + j`` for y = y_min + 20 j
+    20..29    z         one-hot: bit ``20 + k`` for z = z_min + 20 k
+    ========  ========  ============================================
 
-    Output code (``4 * angle_bits`` bits, 24 by default)
-        Joint ``j`` occupies bits ``j * angle_bits ...``, most significant first. Its angle is
-        quantised to ``2**angle_bits`` levels spanning exactly that joint's range over the grid
-        (:attr:`angle_low` .. :attr:`angle_high`), then written in plain binary or Gray code
-        (``angle_code``). Decoding thresholds each output at 0.5 and maps the level back to the
-        angle; :meth:`code_resolution` gives the error the code alone leaves.
+    ## Actions: the output code (``4 * angle_bits`` bits, 24 by default)
+    Joint ``j`` occupies bits ``j * angle_bits ...``, most significant first. Its angle is
+    quantised to ``2**angle_bits`` levels spanning exactly that joint's range over the grid
+    (:attr:`angle_low` .. :attr:`angle_high`), then written in plain binary or Gray code
+    (``angle_code``). Decoding thresholds each output at 0.5 and maps the level back to the
+    angle; :meth:`code_resolution` gives the error the code alone leaves.
 
-    Teacher
-        :class:`Teacher` labels a target by inverse kinematics (closed form), the simulation of
-        leading the arm there and reading its joint angles; it counts its distinct queries.
+    ## Teacher
+    :class:`Teacher` labels a target by inverse kinematics (closed form), the simulation of
+    leading the arm there and reading its joint angles; it counts its distinct queries.
 
-    Arguments
-        ``params``: an :class:`ArmParams` (see its fields for units and bounds).
+    ## Arguments
+    ``params``: an :class:`ArmParams` (see its fields for units and bounds).
     """
 
     def __init__(self, params: ArmParams | None = None) -> None:

@@ -25,6 +25,11 @@ __all__ = [
     "place_landmarks",
     "LANDMARKS",
     "COLOURS",
+    "episode_stats",
+    "nest_alternation",
+    "FOOD",
+    "WATER",
+    "NEST",
 ]
 
 LANDMARKS = ("food", "water", "nest")  # ids 0, 1, 2
@@ -64,6 +69,11 @@ class ForagingParams(Params):
     max_speed: float = param(0.5, _pos, "forward speed with both outputs at 1, m/s")
     track_width: float = param(0.1, _pos, "distance between the wheels, m")
     layout_index: int = param(0, Interval(int, 0, None), "which of the run's fixed layouts")
+
+    @property
+    def n_inputs(self) -> int:
+        """Sensor inputs: angle, R, G, B, then one tactile unit per landmark sensed."""
+        return 4 + self.tactile_units
 
     @property
     def steps(self) -> int:
@@ -193,7 +203,7 @@ class ForagingProblem:
                  block_size: int = 128) -> None:  # fmt: skip
         self.world, self.brain_params, self.seed = world, brain, seed
         self.brain = BRAINS[brain.name]
-        self.n_inputs, self.n_outputs = 4 + world.tactile_units, 2
+        self.n_inputs, self.n_outputs = world.n_inputs, 2
         self.layout = self.brain.layout(
             self.n_inputs, 2, max_hidden=brain.max_hidden, max_memory=brain.max_memory
         )
@@ -324,4 +334,33 @@ class ForagingProblem:
         return out
 
 
-__all__ += ["FOOD", "WATER", "NEST"]
+# -- statistics of a traced episode ---------------------------------------------------------
+def nest_alternation(visited: np.ndarray) -> float:
+    """Share of successive departures from the nest whose destinations differ (F then W, or
+    W then F). The sequence needs 1.0: which way to leave the nest depends on where the
+    agent came from, the task's non-Markovian step. A loop through the three landmarks
+    always leaves the nest the same way: 0.0. NaN with fewer than two departures."""
+    v = np.asarray(visited)
+    v = v[np.r_[True, v[1:] != v[:-1]]] if v.size else v  # re-entering the same: one stay
+    dest = v[1:][v[:-1] == NEST]
+    if dest.size < 2:
+        return float("nan")
+    return float(np.mean(dest[1:] != dest[:-1]))
+
+
+def episode_stats(trace: dict[str, Any]) -> dict[str, float]:
+    """Visits of one episode (:meth:`ForagingProblem.trace`): in order, out of order,
+    completed F-N-W-N cycles, and how often the destination after the nest alternates
+    (:func:`nest_alternation`)."""
+    visit, goal = trace["visit"], trace["goal"]
+    at = np.flatnonzero(visit >= 0)
+    correct = visit[at] == goal[at]
+    n_ok, n_bad = int(correct.sum()), int((~correct).sum())
+    return {
+        "fitness": float(trace["fitness"]),
+        "correct_visits": n_ok,
+        "wrong_visits": n_bad,
+        "in_order_fraction": n_ok / max(n_ok + n_bad, 1),
+        "cycles": n_ok // 4,
+        "nest_alternation": nest_alternation(visit[at]),
+    }

@@ -34,8 +34,8 @@ import numpy as np
 from numba import njit, prange
 
 from ..brains._common import fixed_step, sizes_tag, tag_size
-from . import _fastmath as fm
-from . import _rng
+from ..kernels import fastmath as fm
+from ..kernels import rng
 
 __all__ = [
     "WorldConsts",
@@ -126,10 +126,10 @@ def start_agent(a: int, seed: np.uint64, lm: np.ndarray, w: WorldConsts, px: np.
                 r2: np.ndarray, r3: np.ndarray, inside: np.ndarray) -> None:  # fmt: skip
     """Start of an episode (sec. 3.2): the generator from ``seed``, a uniform position and
     heading; starting inside a landmark's reach is not a visit."""
-    s0, s1, s2, s3 = _rng.seed_state(seed)
-    u0, s0, s1, s2, s3 = _rng.uniform(s0, s1, s2, s3)
-    u1, s0, s1, s2, s3 = _rng.uniform(s0, s1, s2, s3)
-    u2, s0, s1, s2, s3 = _rng.uniform(s0, s1, s2, s3)
+    s0, s1, s2, s3 = rng.seed_state(seed)
+    u0, s0, s1, s2, s3 = rng.uniform(s0, s1, s2, s3)
+    u1, s0, s1, s2, s3 = rng.uniform(s0, s1, s2, s3)
+    u2, s0, s1, s2, s3 = rng.uniform(s0, s1, s2, s3)
     r0[a], r1[a], r2[a], r3[a] = s0, s1, s2, s3
     px[a] = u0 * w.arena
     py[a] = u1 * w.arena
@@ -143,10 +143,10 @@ def start_agent(a: int, seed: np.uint64, lm: np.ndarray, w: WorldConsts, px: np.
 def draw_noise(a: int, r0: np.ndarray, r1: np.ndarray, r2: np.ndarray, r3: np.ndarray,
                z: np.ndarray, spare: np.ndarray) -> None:  # fmt: skip
     """A Box-Muller pair on even steps: ``z[a]`` now, ``spare[a]`` for the odd step after."""
-    u1, s0, s1, s2, s3 = _rng.uniform(r0[a], r1[a], r2[a], r3[a])
-    u2, s0, s1, s2, s3 = _rng.uniform(s0, s1, s2, s3)
+    u1, s0, s1, s2, s3 = rng.uniform(r0[a], r1[a], r2[a], r3[a])
+    u2, s0, s1, s2, s3 = rng.uniform(s0, s1, s2, s3)
     r0[a], r1[a], r2[a], r3[a] = s0, s1, s2, s3
-    z[a], spare[a] = _rng.normal_pair(u1, u2)
+    z[a], spare[a] = rng.normal_pair(u1, u2)
 
 
 @njit(cache=True, inline="always", error_model="numpy")

@@ -13,8 +13,8 @@ from typing import Any
 
 import numpy as np
 
-from . import _fastmath as fm
-from . import _rng
+from ..kernels import fastmath as fm
+from ..kernels import rng
 from .foraging_kernel import FOOD, NEST, WATER, WorldConsts, clip, steer_to, target_landmark
 
 
@@ -29,16 +29,16 @@ def _sig_sum(terms: list[tuple[np.ndarray, list[float]]], unit: int) -> float:
 
 def _uniform(state: list) -> tuple[float, list]:
     """One draw; numba returns uint64 state as Python ints, so re-type them."""
-    u, *state = _rng.uniform(*(np.uint64(v) for v in state))
+    u, *state = rng.uniform(*(np.uint64(v) for v in state))
     return u, state
 
 
 def brain_step(net: dict[str, Any], x: list[float], h: list[float],
                m: list[float]) -> tuple[list[float], list[float], list[float]]:  # fmt: skip
     """One step of the decoded network (eq. 1-3): (outputs, hidden, memory)."""
-    kind = net["brain"]
     nh, nm = net["n_hidden"], net["n_memory"]
-    if kind == "lrnn":  # memory first; binary by threshold (eq. 3)
+    memory, context = "w_im" in net, "w_ch" in net  # the parts the decoded brain has
+    if memory:  # memory first; binary by threshold (eq. 3)
         m = [
             1.0
             if fm.sigmoid(_sig_sum([(net["w_im"], x), (net["w_mm"], m)], i)) >= net["thresh"][i]
@@ -46,9 +46,9 @@ def brain_step(net: dict[str, Any], x: list[float], h: list[float],
             for i in range(nm)
         ]
     terms = [(net["w_ih"], x)]
-    if kind == "elman":
+    if context:
         terms.append((net["w_ch"], h))
-    if kind == "lrnn":
+    if memory:
         terms.append((net["w_mh"], m))
     h = [fm.sigmoid(_sig_sum(terms, k)) for k in range(nh)]
     y = [fm.sigmoid(_sig_sum([(net["w_ho"], h)], o)) for o in range(net["w_ho"].shape[1])]
@@ -61,7 +61,7 @@ def episode(net: dict[str, Any] | None, seed: int, lm: np.ndarray, w: WorldConst
     Returns fitness and per-step lists: pose, inputs, hidden, memory, outputs, reward,
     visit (landmark entered, -1 none) and goal (the landmark the sequence expects).
     """
-    s = list(_rng.seed_state(np.uint64(seed)))
+    s = list(rng.seed_state(np.uint64(seed)))
     u0, s = _uniform(s)
     u1, s = _uniform(s)
     u2, s = _uniform(s)
@@ -73,8 +73,8 @@ def episode(net: dict[str, Any] | None, seed: int, lm: np.ndarray, w: WorldConst
     ]
     tact = [0.0, 0.0, 0.0]
     target, fitness, spare = w.start, 0.0, 0.0
-    h = list(net["h0"]) if net is not None and net["brain"] == "elman" else [0.0] * 16
-    m = list(net["m0"]) if net is not None and net["brain"] == "lrnn" else []
+    h = list(net["h0"]) if net is not None and "w_ch" in net else [0.0] * 16
+    m = list(net["m0"]) if net is not None and "w_im" in net else []
     out = {k: [] for k in ("pose", "inputs", "hidden", "memory", "outputs", "reward")}
     out.update(visit=[], goal=[])
     for t in range(w.steps):
@@ -82,7 +82,7 @@ def episode(net: dict[str, Any] | None, seed: int, lm: np.ndarray, w: WorldConst
         if t % 2 == 0:
             u1, s = _uniform(s)
             u2, s = _uniform(s)
-            z, spare = _rng.normal_pair(u1, u2)
+            z, spare = rng.normal_pair(u1, u2)
         else:
             z = spare
         # sensing: the nearest landmark inside the view cone

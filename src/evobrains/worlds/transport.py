@@ -1,46 +1,6 @@
 """Collective table transport (Zhang et al., sec. 3-4): a team of multinet robots.
 
-Spec
-----
-
-**Description.** A team of ``n_robots`` robots on a ``width x height`` grid starts in a
-``start_width x start_rows`` box at the bottom; a ``table_width x table_height`` table stands
-``table_gap`` rows above it; ``n_obstacles`` square obstacles of side ``obstacle_size`` are
-placed at random in the rows strictly between, in the columns spanned by the start box and
-the table (Fig. 8). The team is homogeneous: one genome's multinet brain is cloned into every
-robot and each clone learns on its own during the episode (sec. 4). With ``carry = true``
-(off in the paper's preset) a carrying phase is added: the table moves one cell when at least
-``carry_robots`` robots push it the same way, toward a goal ``goal_distance`` rows beyond it.
-
-**Observations** (per robot, 24 values in [0, 1]; sector s = 0..7 is E, NE, N, NW, W, SW,
-S, SE, 45 degrees each; d = Chebyshev distance in cells, 1 = adjacent):
-
-| index | name | min | max |
-| --- | --- | --- | --- |
-| 0-7 | table detector, sector s: (sight_range + 1 - d) / sight_range | 0 | 1 |
-| 8-15 | colleague detector, sector s: (sensor_range + 1 - d) / sensor_range | 0 | 1 |
-| 16-23 | obstacle detector, sector s: (sensor_range + 1 - d) / sensor_range | 0 | 1 |
-
-**Actions.** 9: move to one of the 8 neighbouring cells (E, NE, N, NW, W, SW, S, SE) or
-stay (sec. 4). All robots sense the same snapshot; then they move one after another in index
-order. A move into a wall, an obstacle or a colleague is a collision: the robot stays. A move
-into the table is blocked without a penalty (in carry mode it is a push).
-
-**Rewards.** Each robot starts with ``bucket`` points. After each move it loses
-``k_coll`` per collision, ``k_away`` when its nearest colleague is farther than ``away_range``
-and ``k_sight`` when the table is farther than ``sight_range`` (out of sight): A, eq. 7.
-S = ``k_s`` x steps moved (eq. 8); D = ``k_d`` x final distance to the table (eq. 9);
-F = (bucket - A) x S - D (eq. 10); in carry mode also - ``k_goal`` x the table's distance to
-its goal. An individual's fitness is the mean F of its team's robots. The output layer's
-reinforcement s = (previous penalty - present penalty) / (k_coll + k_away + k_sight).
-
-**Start.** Start box column, robot cells (distinct), table column and obstacles are drawn from
-the episode's uint64 seed (splitmix64, :mod:`._transport_rng`).
-
-**End.** After ``steps`` moves; nothing ends an episode early.
-
-**Arguments.** :class:`TransportParams` (table ``[world]``) and
-:class:`~evobrains.brains.multinet.MultinetParams` (table ``[brain]``).
+The spec sheet is :class:`TransportProblem`'s docstring.
 """
 
 from __future__ import annotations
@@ -59,11 +19,14 @@ from ..brains.multinet import (
 )
 from ..genome import check_genomes
 from ..params import Boolean, Interval, Params, param
-from . import _transport_kernels as K
+from . import transport_kernel as K
+from . import transport_ref
+from .transport_kernel import STAT_NAMES, TransportConsts
+from .transport_rollout import evaluate_kernel, rollout
 
 __all__ = ["TransportParams", "TransportProblem", "STAT_NAMES"]
 
-STAT_NAMES = K.STAT_NAMES
+
 _POS = Interval(float, 0, None)
 
 
@@ -135,57 +98,77 @@ class TransportParams(Params):
                 "carry_robots", self.carry_robots, f"an integer <= n_robots ({self.n_robots})"
             )
 
-    def packed(self, brain: MultinetParams) -> tuple[np.ndarray, np.ndarray]:
-        """The int64 and float64 arrays the kernels read (indices in _transport_kernels)."""
-        wi = np.zeros(K.N_WI, dtype=np.int64)
-        wi[K.I_W], wi[K.I_H], wi[K.I_R], wi[K.I_T] = (
-            self.width,
-            self.height,
-            self.n_robots,
-            self.steps,
+    def consts(self, brain: MultinetParams) -> TransportConsts:
+        """The constants the compiled kernels read (:class:`TransportConsts`)."""
+        fields = {k: getattr(self, k) for k in TransportConsts._fields if hasattr(self, k)}
+        fields.update(
+            carry=int(self.carry),
+            max_iterations=brain.max_iterations,
+            settle_iterations=brain.settle_iterations,
         )
-        wi[K.I_START_ROWS], wi[K.I_START_W] = self.start_rows, self.start_width
-        wi[K.I_TAB_W], wi[K.I_TAB_H], wi[K.I_GAP] = (
-            self.table_width,
-            self.table_height,
-            self.table_gap,
-        )
-        wi[K.I_NOBS], wi[K.I_OBS] = self.n_obstacles, self.obstacle_size
-        wi[K.I_SENSE], wi[K.I_SIGHT], wi[K.I_AWAY] = (
-            self.sensor_range,
-            self.sight_range,
-            self.away_range,
-        )
-        wi[K.I_CARRY], wi[K.I_CARRY_N], wi[K.I_GOAL] = (
-            int(self.carry),
-            self.carry_robots,
-            self.goal_distance,
-        )
-        wi[K.I_MAXIT], wi[K.I_SETTLE] = brain.max_iterations, brain.settle_iterations
-        wf = np.zeros(K.N_WF)
-        wf[K.F_BUCKET], wf[K.F_KCOLL], wf[K.F_KAWAY], wf[K.F_KSIGHT] = (
-            self.bucket,
-            self.k_coll,
-            self.k_away,
-            self.k_sight,
-        )
-        wf[K.F_KS], wf[K.F_KD], wf[K.F_KGOAL] = self.k_s, self.k_d, self.k_goal
-        return wi, wf
+        return TransportConsts(**fields)
 
 
 class TransportProblem:
-    """The transport world with a multinet team, as a :class:`~evobrains.evaluate.Problem`.
+    """Collective table transport: a cloned team of multinet robots gathers at a table.
 
     ``evaluate(genomes (N, G), seeds (N, K) uint64) -> (N, K)`` mean team F per episode;
     ``episode_stats`` gives all of :data:`STAT_NAMES`; ``trace(genome, seed)`` records one
-    episode.
+    episode and ``reference_trace`` runs the same episode in the pure-Python twin.
+
+    ## Description
+    A team of ``n_robots`` robots on a ``width x height`` grid starts in a
+    ``start_width x start_rows`` box at the bottom; a ``table_width x table_height`` table stands
+    ``table_gap`` rows above it; ``n_obstacles`` square obstacles of side ``obstacle_size`` are
+    placed at random in the rows strictly between, in the columns spanned by the start box and
+    the table (Fig. 8). The team is homogeneous: one genome's multinet brain is cloned into every
+    robot and each clone learns on its own during the episode (sec. 4). With ``carry = true``
+    (off in the paper's preset) a carrying phase is added: the table moves one cell when at least
+    ``carry_robots`` robots push it the same way, toward a goal ``goal_distance`` rows beyond it.
+
+    ## Observations
+    Per robot, 24 values in [0, 1]; sector s = 0..7 is E, NE, N, NW, W, SW,
+    S, SE, 45 degrees each; d = Chebyshev distance in cells, 1 = adjacent.
+
+    | index | name | min | max |
+    | --- | --- | --- | --- |
+    | 0-7 | table detector, sector s: (sight_range + 1 - d) / sight_range | 0 | 1 |
+    | 8-15 | colleague detector, sector s: (sensor_range + 1 - d) / sensor_range | 0 | 1 |
+    | 16-23 | obstacle detector, sector s: (sensor_range + 1 - d) / sensor_range | 0 | 1 |
+
+    ## Actions
+    9: move to one of the 8 neighbouring cells (E, NE, N, NW, W, SW, S, SE) or
+    stay (sec. 4). All robots sense the same snapshot; then they move one after another in index
+    order. A move into a wall, an obstacle or a colleague is a collision: the robot stays. A move
+    into the table is blocked without a penalty (in carry mode it is a push).
+
+    ## Rewards
+    Each robot starts with ``bucket`` points. After each move it loses
+    ``k_coll`` per collision, ``k_away`` when its nearest colleague is farther than ``away_range``
+    and ``k_sight`` when the table is farther than ``sight_range`` (out of sight): A, eq. 7.
+    S = ``k_s`` x steps moved (eq. 8); D = ``k_d`` x final distance to the table (eq. 9);
+    F = (bucket - A) x S - D (eq. 10); in carry mode also - ``k_goal`` x the table's distance to
+    its goal. An individual's fitness is the mean F of its team's robots. The output layer's
+    reinforcement s = (previous penalty - present penalty) / (k_coll + k_away + k_sight).
+
+    ## Start
+    Start box column, robot cells (distinct), table column and obstacles are drawn from
+    the episode's uint64 seed (splitmix64, :mod:`evobrains.kernels.rng`).
+
+    ## End
+    After ``steps`` moves; nothing ends an episode early.
+
+    ## Arguments
+    :class:`TransportParams` (table ``[world]``) and
+    :class:`~evobrains.brains.multinet.MultinetParams` (table ``[brain]``).
+    ``TransportProblem(world: TransportParams, brain: MultinetParams)``.
     """
 
     def __init__(self, world: TransportParams, brain: MultinetParams) -> None:
         self.world, self.brain = world, brain
         self.layout = multinet_layout(brain)
         self.topology = build_topology(brain, K.N_SENSORS)
-        self._wi, self._wf = world.packed(brain)
+        self.consts = world.consts(brain)
 
     def _topo_args(self) -> tuple:
         t = self.topology
@@ -196,18 +179,16 @@ class TransportProblem:
         g = check_genomes(genomes, self.layout)
         s = np.ascontiguousarray(np.asarray(seeds, dtype=np.uint64).reshape(g.shape[0], -1))
         scal, u0 = decode_genomes(g, self.brain, self.layout)
-        return K.evaluate_kernel(scal, u0, s, self._wi, self._wf, *self._topo_args())
+        return evaluate_kernel(scal, u0, s, self.consts, *self._topo_args())
 
     def evaluate(self, genomes: np.ndarray, seeds: np.ndarray) -> np.ndarray:
         return self.episode_stats(genomes, seeds)[:, :, K.ST_FITNESS]
 
-    def trace(self, genome: np.ndarray, seed: int, *, reference: bool = False) -> dict[str, Any]:
+    def trace(self, genome: np.ndarray, seed: int) -> dict[str, Any]:
         """One episode, recorded: positions (T+1, R, 2), table (T+1, 2), obstacles (n, 2),
         penalties (T, R, 3) as (collision, away, out of sight), moves, SOM winners and RNN
         iterations (T, R), RNN state of robot 0 (T, n), its SOM winner per RNN iteration
         (T, max_iterations; -1 after settling), per-robot F (R,), and the stats.
-
-        ``reference=True`` runs the uncompiled Python of the same kernel (slow; for tests).
         """
         g = check_genomes(genome, self.layout)
         scal, u0 = decode_genomes(g, self.brain, self.layout)
@@ -225,13 +206,11 @@ class TransportProblem:
             "obstacles": np.zeros((w.n_obstacles, 2), dtype=np.int64),
         }
         stats = np.zeros(K.N_STATS)
-        fn = K.rollout.py_func if reference else K.rollout
-        fn(
+        rollout(
             scal[0],
             u0[0],
             np.uint64(seed),
-            self._wi,
-            self._wf,
+            self.consts,
             *self._topo_args(),
             stats,
             *rec.values(),
@@ -241,6 +220,12 @@ class TransportProblem:
         rec["obstacle_size"] = w.obstacle_size
         rec["grid"] = (w.width, w.height)
         return rec
+
+    def reference_trace(self, genome: np.ndarray, seed: int) -> dict[str, Any]:
+        """The same episode by the pure-Python twin (slow; for tests): positions (T+1, R, 2),
+        per-robot F (R,) and robot 0's signed recurrent weights at the end (E,)."""
+        g = check_genomes(genome, self.layout)[0]
+        return transport_ref.episode(self, g, int(seed))
 
     def initial_weights(self, genome: np.ndarray) -> np.ndarray:
         """(E,) signed recurrent weights a brain starts with: the topology's patterns scaled

@@ -13,7 +13,7 @@ import numpy as np
 
 from ..genome import GenomeLayout
 
-__all__ = ["Problem"]
+__all__ = ["Problem", "ProblemSpec"]
 
 
 @runtime_checkable
@@ -36,7 +36,7 @@ class Problem(Protocol):
 
 @dataclass(frozen=True)
 class ProblemSpec:
-    """Plain data that rebuilds a problem anywhere: ``build_problem(spec)``."""
+    """Plain data that rebuilds a problem anywhere: :func:`evobrains.tasks.build_problem`."""
 
     task: str
     sections: dict[str, dict[str, Any]]

@@ -2,7 +2,7 @@
 
 The issue asks that where a claim fails the report says what was measured and what may
 explain it. Each paragraph is computed from the claim's numbers and from three diagnostics
-of the re-measured best controllers (``capi_doya_analysis.collect``):
+of the re-measured best controllers (:func:`.claims.collect`):
 
 - luck kept by lazy evaluation: the best fitness stored by evolution (one episode, never
   re-sampled) against the same controller's mean over fresh episodes, and the
@@ -18,9 +18,10 @@ from typing import Any
 
 import numpy as np
 
+from .claims import BRAINS
+
 __all__ = ["explain", "arm_diagnostics"]
 
-BRAINS = ("ffnn", "grnn", "lrnn")
 LABEL = {"ffnn": "FFNN", "grnn": "GRNN", "lrnn": "LRNN"}
 
 

@@ -1,12 +1,20 @@
-"""A small deterministic generator for compiled kernels: splitmix64 seeding, xoshiro256**.
+"""Random streams for compiled kernels: one splitmix64, two streams built on it.
 
-Each (individual, episode) gets one uint64 seed from :func:`evobrains.seeding.episode_seeds`;
-the kernel expands it with splitmix64 into a xoshiro256** state (Blackman & Vigna 2018) and
-draws from that stream alone, so an agent's draws never depend on the batch, the block or
-the thread it runs in. Everything here is integer arithmetic on uint64 (exact, vectorisable
-with AVX-512) or IEEE-exact float operations, and the Gaussian is Box-Muller on the
-branch-free math of :mod:`evobrains.worlds._fastmath`, so the pure-Python reference draws
-the same numbers.
+Kernels cannot take a ``numpy.random.Generator``; each (individual, episode) gets one uint64
+seed from :func:`evobrains.seeding.episode_seeds` and draws from that stream alone, so an
+agent's draws never depend on the batch, the block or the thread it runs in.
+
+* **xoshiro256**, seeded by splitmix64** (Blackman & Vigna 2018): :func:`seed_state`,
+  :func:`next_u64`, :func:`uniform`, :func:`normal_pair`. State in four uint64 scalars, so a
+  loop over agents keeps it in vector registers (the foraging world).
+* **splitmix64 itself** (Steele, Lea & Flood 2014) as a counter-based stream:
+  :func:`splitmix_state`, :func:`splitmix_next`, :func:`splitmix_uniform`,
+  :func:`splitmix_randint`. State in a one-element uint64 array, so a draw is a pure function
+  of (seed, draw count) and the functions can be passed the state (the transport world).
+
+Everything is integer arithmetic on uint64 (exact, vectorisable with AVX-512) or IEEE-exact
+float operations, and the Gaussian is Box-Muller on the branch-free math of
+:mod:`evobrains.kernels.fastmath`, so the pure-Python references draw the same numbers.
 """
 
 from __future__ import annotations
@@ -14,9 +22,20 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from . import _fastmath as fm
+from . import fastmath as fm
 
-__all__ = ["splitmix64", "seed_state", "next_u64", "uniform", "normal_pair"]
+__all__ = [
+    "splitmix64",
+    "seed_state",
+    "next_u64",
+    "to_unit",
+    "uniform",
+    "normal_pair",
+    "splitmix_state",
+    "splitmix_next",
+    "splitmix_uniform",
+    "splitmix_randint",
+]
 
 _U = np.uint64
 _GOLDEN = np.uint64(0x9E3779B97F4A7C15)
@@ -91,3 +110,32 @@ def normal_pair(u1: float, u2: float) -> tuple[float, float]:
     r = np.sqrt(-2.0 * fm.log(1.0 - u1))
     s, c = fm.sincos(_TWO_PI * u2)
     return r * c, r * s
+
+
+# -- splitmix64 as the stream: state in a one-element array -----------------------------------
+@njit(cache=True)
+def splitmix_state(seed: np.uint64) -> np.ndarray:
+    """The stream's state for one uint64 seed."""
+    s = np.empty(1, dtype=np.uint64)
+    s[0] = np.uint64(seed)
+    return s
+
+
+@njit(cache=True)
+def splitmix_next(state: np.ndarray) -> np.uint64:
+    """The next uint64 of the stream (advances ``state``)."""
+    x, out = splitmix64(state[0])
+    state[0] = x
+    return out
+
+
+@njit(cache=True)
+def splitmix_uniform(state: np.ndarray) -> float:
+    """A double in [0, 1) from the top 53 bits."""
+    return to_unit(splitmix_next(state))
+
+
+@njit(cache=True)
+def splitmix_randint(state: np.ndarray, n: int) -> int:
+    """An integer in [0, n) (n >= 1); floor of uniform * n, bias below 2**-53 * n."""
+    return int(splitmix_uniform(state) * n)

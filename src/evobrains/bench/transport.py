@@ -1,11 +1,11 @@
 """Throughput of the transport team kernel: robot-steps per second.
 
 ``run()`` times, in one process and one run, (a) the production kernel
-(:func:`_transport_kernels.evaluate_kernel`: sparse CSR recurrent weights, preallocated
-state, ``prange`` over (team, episode) pairs) and (b) a plain numba baseline of the same
-work: the same rollout with the recurrent weights as a dense masked 84 x 84 matrix updated by
-array expressions, on one thread. Both do the same episodes; report the ratio, since other
-users share the CPUs.
+(:func:`evobrains.worlds.transport_rollout.evaluate_kernel`: sparse CSR recurrent
+weights, preallocated state, ``prange`` over (team, episode) pairs) and (b) a plain numba
+baseline of the same work: the same rollout with the recurrent weights as a dense masked
+84 x 84 matrix updated by array expressions, on one thread. Both do the same episodes;
+report the ratio, since other users share the CPUs.
 """
 
 from __future__ import annotations
@@ -19,8 +19,9 @@ import numba as nb
 import numpy as np
 
 from ..brains.multinet import MultinetParams
-from . import _transport_kernels as K
-from .transport import TransportParams, TransportProblem
+from ..kernels.rng import splitmix_state
+from ..worlds import transport_kernel as K
+from ..worlds.transport import TransportParams, TransportProblem
 
 __all__ = ["run"]
 
@@ -50,12 +51,12 @@ def _dense_think(inp, v, wmat, mask, sgn, xi, eta, zeta, x, som, hmat, scal, max
 
 
 @nb.njit(cache=True)
-def _dense_rollout(scal, u0, seed, wi, wf, wmat0, mask, sgn, v, som0, hmat):  # noqa: ANN001, ANN201
-    R, T = wi[K.I_R], wi[K.I_T]
-    st = K.rng_state(seed)
+def _dense_rollout(scal, u0, seed, tc, wmat0, mask, sgn, v, som0, hmat):  # noqa: ANN001, ANN201
+    R, T = tc.n_robots, tc.steps
+    st = splitmix_state(seed)
     pos = np.empty((R, 2), dtype=np.int64)
-    obs = np.empty((wi[K.I_NOBS], 2), dtype=np.int64)
-    tx, ty = K.make_layout(st, wi, pos, obs)
+    obs = np.empty((tc.n_obstacles, 2), dtype=np.int64)
+    tx, ty = K.make_layout(st, tc, pos, obs)
     n = v.shape[0]
     w = [wmat0.copy() for _ in range(R)]
     soms = [som0.copy() for _ in range(R)]
@@ -66,7 +67,7 @@ def _dense_rollout(scal, u0, seed, wi, wf, wmat0, mask, sgn, v, som0, hmat):  # 
     fit = 0.0
     for _ in range(T):
         for r in range(R):
-            K.sense(r, pos, tx, ty, obs, wi, inp)
+            K.sense(r, pos, tx, ty, obs, tc, inp)
             c, a, it = _dense_think(
                 inp,
                 v,
@@ -80,22 +81,22 @@ def _dense_rollout(scal, u0, seed, wi, wf, wmat0, mask, sgn, v, som0, hmat):  # 
                 soms[r],
                 hmat,
                 scal,
-                wi[K.I_MAXIT],
-                wi[K.I_SETTLE],
+                tc.max_iterations,
+                tc.settle_iterations,
             )
             moves[r] = int(np.argmax(us[r][c]))
         for r in range(R):
-            m, coll = K.try_move(r, moves[r], pos, tx, ty, obs, wi)
+            m, coll = K.try_move(r, moves[r], pos, tx, ty, obs, tc)
             fit += m - coll
     return fit
 
 
-def _dense_batch(scal, u0, seeds, wi, wf, wmat0, mask, sgn, v, som0, hmat):  # noqa: ANN001, ANN202
+def _dense_batch(scal, u0, seeds, tc, wmat0, mask, sgn, v, som0, hmat):  # noqa: ANN001, ANN202
     out = np.zeros(seeds.shape)
     for i in range(seeds.shape[0]):
         for k in range(seeds.shape[1]):
             out[i, k] = _dense_rollout(
-                scal[i], u0[i], seeds[i, k], wi, wf, wmat0, mask, sgn, v, som0, hmat
+                scal[i], u0[i], seeds[i, k], tc, wmat0, mask, sgn, v, som0, hmat
             )
     return out
 
@@ -130,8 +131,7 @@ def run(json: bool = False, quick: bool = False) -> dict[str, Any]:
                 scal[i : i + 1],
                 u0[i : i + 1],
                 seeds[i : i + 1],
-                p._wi,
-                p._wf,
+                p.consts,
                 wm,
                 mask,
                 sgn,

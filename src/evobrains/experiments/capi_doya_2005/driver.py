@@ -27,10 +27,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ..config import load_config
-from ..params import ConfigError
-from ..runs.atomic import atomic_write_json
-from .claims import Claim, write_claims
+from ...config import load_config
+from ...params import ConfigError
+from ...runs import run_jobs
+from ...runs.atomic import atomic_write_json
+from ..claims import Claim, write_claims
 
 __all__ = ["ARMS", "DEFAULT_SEEDS", "QUICK_SEEDS", "VARIANTS", "reproduce", "build_report"]
 
@@ -107,11 +108,10 @@ ARMS = (
         "foraging-lrnn-changing-2tactile",
         "grnn",
         "2tactile",
-        ('brain.name="elman"',),
+        ('brain.name="grnn"',),
     ),
     Arm("2tactile-lrnn", "foraging-lrnn-changing-2tactile", "lrnn", "2tactile"),
 )
-BRAIN_COLORS = {"ffnn": "tab:orange", "grnn": "tab:blue", "lrnn": "tab:green"}
 
 
 def run_dir_of(out_dir: Path, arm: Arm, seed: int) -> Path:
@@ -133,9 +133,11 @@ def reproduce(
     backend: str = "local",
     progress: bool = True,
     variant: str = DEFAULT_VARIANT,
+    address: str = "",
+    workers: int = 0,
 ) -> list[Claim]:
-    from .jobs import run_jobs
-
+    """Evolve every arm for every seed (``backend`` 'ray': side by side on the cluster at
+    ``address`` with ``workers`` CPUs), then measure and report (:func:`build_report`)."""
     if variant not in VARIANTS:
         raise ConfigError(f"--variant: got {variant!r}; allowed: {', '.join(VARIANTS)}")
     t0 = time.perf_counter()
@@ -160,7 +162,7 @@ def reproduce(
             "overrides": list(overrides),
         },
     )
-    run_jobs(jobs, backend=backend, progress=progress, report=False)
+    run_jobs(jobs, backend=backend, progress=progress, address=address, workers=workers)
     evolve_s = time.perf_counter() - t0
     return build_report(out_dir, evolve_s=evolve_s, progress=progress)
 
@@ -169,20 +171,19 @@ def build_report(
     out_dir: Path, *, evolve_s: float | None = None, progress: bool = False
 ) -> list[Claim]:
     """Re-measure, draw, check the claims and write report.html from the run directories."""
-    from . import capi_doya_analysis as analysis
-    from . import capi_doya_explain as explain
-    from . import capi_doya_figures as figures
+    from . import claims as measure
+    from . import explain, figures
 
     out_dir = Path(out_dir)
     info = arm_seeds(out_dir)
     t0 = time.perf_counter()
-    data = analysis.collect(
+    data = measure.collect(
         out_dir,
         ARMS,
         info["seeds"],
         episodes=QUICK_EVAL_EPISODES if info["quick"] else EVAL_EPISODES,
     )
-    claims = analysis.check_claims(data)
+    claims = measure.check_claims(data)
     write_claims(out_dir / "claims.json", claims)
     why = explain.explain(claims, data)
     atomic_write_json(out_dir / "explanations.json", why)

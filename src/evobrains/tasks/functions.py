@@ -1,4 +1,4 @@
-"""Test functions as problems, so that the GA runs before any world exists.
+"""The ``function`` task: test functions as problems, so that the GA runs without a world.
 
 ``gaot_demo`` is GAOT's 1-D demo: maximise f(x) = x + 10 sin(5x) + 7 cos(4x) on [0, 9]
 (maximum 24.8554 at x = 7.8567). ``rastrigin`` and ``sphere`` are negated so that higher is
@@ -15,8 +15,9 @@ import numpy as np
 
 from ..genome import GenomeLayout, Segment, check_genomes
 from ..params import Interval, Options, Params, param
+from .base import Task
 
-__all__ = ["FunctionParams", "FunctionProblem", "FUNCTIONS"]
+__all__ = ["FunctionParams", "FunctionProblem", "FUNCTIONS", "TASK"]
 
 FUNCTIONS = {
     # name: (low, high, default dim)
@@ -73,3 +74,11 @@ class FunctionProblem:
             "x": x.tolist(),
             "value": float(_value(self.params.name, x[None, :])[0]),
         }
+
+
+TASK = Task(
+    name="function",
+    summary="test functions (GAOT demo, Rastrigin, sphere)",
+    sections={"function": FunctionParams},
+    build=lambda sections, seed: FunctionProblem(sections["function"]),
+)

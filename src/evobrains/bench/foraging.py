@@ -20,10 +20,10 @@ import numba
 import numpy as np
 from numba import njit, prange
 
-from ..brains import BrainParams
-from . import _rng
-from .foraging import ForagingParams, ForagingProblem
-from .foraging_kernel import WorldConsts
+from ..brains import PACKED_BRAINS, BrainParams
+from ..kernels import rng
+from ..worlds.foraging import ForagingParams, ForagingProblem
+from ..worlds.foraging_kernel import WorldConsts
 
 __all__ = ["run", "baseline_rollout"]
 
@@ -50,10 +50,10 @@ def baseline_rollout(
     fit = np.zeros(R)
     for a in prange(R):
         p = packed[a]
-        s0, s1, s2, s3 = _rng.seed_state(seeds[a])
-        u0, s0, s1, s2, s3 = _rng.uniform(s0, s1, s2, s3)
-        u1, s0, s1, s2, s3 = _rng.uniform(s0, s1, s2, s3)
-        u2, s0, s1, s2, s3 = _rng.uniform(s0, s1, s2, s3)
+        s0, s1, s2, s3 = rng.seed_state(seeds[a])
+        u0, s0, s1, s2, s3 = rng.uniform(s0, s1, s2, s3)
+        u1, s0, s1, s2, s3 = rng.uniform(s0, s1, s2, s3)
+        u2, s0, s1, s2, s3 = rng.uniform(s0, s1, s2, s3)
         px, py, th = u0 * w.arena, u1 * w.arena, 2 * np.pi * u2
         c, s = math.cos(th), math.sin(th)  # heading as a unit vector, as in the kernel
         inside = np.zeros(3)
@@ -66,8 +66,8 @@ def baseline_rollout(
         for t in range(w.steps):
             ph = (t >= w.t_change1) + (t >= w.t_change2)
             if t % 2 == 0:
-                v1, s0, s1, s2, s3 = _rng.uniform(s0, s1, s2, s3)
-                v2, s0, s1, s2, s3 = _rng.uniform(s0, s1, s2, s3)
+                v1, s0, s1, s2, s3 = rng.uniform(s0, s1, s2, s3)
+                v2, s0, s1, s2, s3 = rng.uniform(s0, s1, s2, s3)
                 r = math.sqrt(-2.0 * math.log(1.0 - v1))
                 z, z1 = r * math.cos(2 * np.pi * v2), r * math.sin(2 * np.pi * v2)
             else:
@@ -159,7 +159,7 @@ def run(json: bool = False, quick: bool = False) -> dict[str, Any]:
         "brains": {},
     }
     try:
-        for name in ("ffnn", "elman", "lrnn"):
+        for name in PACKED_BRAINS:
             pr = ForagingProblem(world, BrainParams(name=name), 0)
             g = pr.layout.random(np.random.default_rng(0), n_agents)
             seeds = np.arange(n_agents, dtype=np.uint64)[:, None]

@@ -1,8 +1,9 @@
-"""Measurements behind the Capi & Doya claims: re-measured controllers, visits, memory codes.
+"""The Capi & Doya claims, measured: re-measured controllers, visits, memory codes, and the
+six checks built on them.
 
 Everything here is computed from the run directories and fresh, deterministic episodes
-(episode seeds at generation ``TEST_GENERATION``, never seen by evolution), so a report can
-be rebuilt without re-running evolution and always gives the same numbers.
+(episode seeds at generation ``seeding.TEST_GENERATION``, never seen by evolution), so a
+report can be rebuilt without re-running evolution and always gives the same numbers.
 """
 
 from __future__ import annotations
@@ -13,53 +14,17 @@ from typing import Any
 
 import numpy as np
 
-from .. import seeding
-from ..config import Config, config_from_dict
-from ..runs.rundir import RunDir
-from ..runs.runner import load_run_config
-from .claims import Claim, mann_whitney_greater
-from .tasks import build_problem
+from ...config import Config, config_from_dict
+from ...runs import RunDir, load_run_config
+from ...seeding import held_out_seeds
+from ...tasks import build_problem
+from ...worlds.foraging import FOOD, WATER, episode_stats
+from ..claims import ALPHA, Claim, mann_whitney_greater, nanmean
 
-__all__ = ["collect", "check_claims", "episode_stats", "memory_code_accuracy", "t_rise"]
+__all__ = ["BRAINS", "collect", "check_claims", "memory_code_accuracy", "t_rise"]
 
-TEST_GENERATION = 10**6
+BRAINS = ("ffnn", "grnn", "lrnn")  # the paper's three brains, in its order
 HARDWARE_PERIOD = 0.09  # s, the Cyber Rodent's sensing-to-motor period (sec. 5)
-ALPHA = 0.05
-FOOD, WATER, NEST = 0, 1, 2
-
-
-def test_seeds(run_seed: int, episodes: int) -> np.ndarray:
-    return seeding.episode_seeds(run_seed, TEST_GENERATION, np.array([0]), episodes)[0]
-
-
-def nest_alternation(visited: np.ndarray) -> float:
-    """Share of successive departures from the nest whose destinations differ (F then W, or
-    W then F). The sequence needs 1.0: which way to leave the nest depends on where the
-    agent came from, the task's non-Markovian step. A loop through the three landmarks
-    always leaves the nest the same way: 0.0. NaN with fewer than two departures."""
-    v = np.asarray(visited)
-    v = v[np.r_[True, v[1:] != v[:-1]]] if v.size else v  # re-entering the same: one stay
-    dest = v[1:][v[:-1] == NEST]
-    if dest.size < 2:
-        return float("nan")
-    return float(np.mean(dest[1:] != dest[:-1]))
-
-
-def episode_stats(trace: dict[str, Any]) -> dict[str, float]:
-    """Visits of one episode: in order, out of order, completed F-N-W-N cycles, and how
-    often the destination after the nest alternates (:func:`nest_alternation`)."""
-    visit, goal = trace["visit"], trace["goal"]
-    at = np.flatnonzero(visit >= 0)
-    correct = visit[at] == goal[at]
-    n_ok, n_bad = int(correct.sum()), int((~correct).sum())
-    return {
-        "fitness": float(trace["fitness"]),
-        "correct_visits": n_ok,
-        "wrong_visits": n_bad,
-        "in_order_fraction": n_ok / max(n_ok + n_bad, 1),
-        "cycles": n_ok // 4,
-        "nest_alternation": nest_alternation(visit[at]),
-    }
 
 
 def _mean_stats(rows: list[dict[str, float]]) -> dict[str, float]:
@@ -156,7 +121,7 @@ def collect(out_dir: Path, arms: tuple, seeds: list[int], *, episodes: int) -> d
             problem = build_problem(config.problem_spec())
             best = rd.best()
             genome = np.array(best["genome"], dtype=np.float64)
-            ts = test_seeds(s, episodes)
+            ts = held_out_seeds(s, episodes)
             traces = [problem.trace(genome, int(k)) for k in ts]
             for tr in traces:
                 tr["seq_pos"] = _seq_pos(tr)
@@ -196,9 +161,9 @@ def check_claims(data: dict[str, Any]) -> list[Claim]:
     out: list[Claim] = []
 
     # 1. changing environment: final average fitness LRNN > GRNN > FFNN (Fig. 6)
-    f, g, lr = (_final(R[f"changing-{b}"]) for b in ("ffnn", "grnn", "lrnn"))
+    f, g, lr = (_final(R[f"changing-{b}"]) for b in BRAINS)
     lg, gf = mann_whitney_greater(lr, g), mann_whitney_greater(g, f)
-    re_f, re_g, re_l = (_stat(R[f"changing-{b}"], "fitness") for b in ("ffnn", "grnn", "lrnn"))
+    re_f, re_g, re_l = (_stat(R[f"changing-{b}"], "fitness") for b in BRAINS)
     out.append(
         Claim(
             "changing-order",
@@ -223,11 +188,11 @@ def check_claims(data: dict[str, Any]) -> list[Claim]:
     #    the GA converges after about 80 generations
     t90 = {
         b: [t_rise(r["metrics"]["mean"], r["metrics"]["generation"]) for r in R[f"changing-{b}"]]
-        for b in ("ffnn", "grnn", "lrnn")
+        for b in BRAINS
     }
     med = {b: float(np.median(v)) for b, v in t90.items()}
     late = []
-    for b in ("ffnn", "grnn", "lrnn"):
+    for b in BRAINS:
         for r in R[f"changing-{b}"]:
             m, gen = r["metrics"]["mean"], r["metrics"]["generation"]
             rise = max(m[-1] - m[0], 1e-9)
@@ -259,13 +224,13 @@ def check_claims(data: dict[str, Any]) -> list[Claim]:
     )
 
     # 3. fixed environment: FFNN fairly well; GRNN and LRNN follow the sequence
-    fx = {b: R[f"fixed-{b}"] for b in ("ffnn", "grnn", "lrnn")}
+    fx = {b: R[f"fixed-{b}"] for b in BRAINS}
     meas = {
         b: {
             "fitness": float(_stat(v, "fitness").mean()),
             "correct_visits": float(_stat(v, "correct_visits").mean()),
             "in_order_fraction": float(_stat(v, "in_order_fraction").mean()),
-            "nest_alternation": _nanmean(_stat(v, "nest_alternation")),
+            "nest_alternation": nanmean(_stat(v, "nest_alternation")),
             "seeds_in_order_ge_0.8": int(np.sum(_stat(v, "in_order_fraction") >= 0.8)),
         }
         for b, v in fx.items()
@@ -316,7 +281,7 @@ def check_claims(data: dict[str, Any]) -> list[Claim]:
     )
 
     # 5. 2 tactile units, no nest reward: LRNN still completes the sequence; FFNN, GRNN don't
-    t = {b: R[f"2tactile-{b}"] for b in ("ffnn", "grnn", "lrnn")}
+    t = {b: R[f"2tactile-{b}"] for b in BRAINS}
     cycles = {b: float(np.median(_stat(v, "cycles"))) for b, v in t.items()}
     in_order = {b: float(_stat(v, "in_order_fraction").mean()) for b, v in t.items()}
     fin = {b: _stat(v, "fitness") for b, v in t.items()}
@@ -353,7 +318,7 @@ def check_claims(data: dict[str, Any]) -> list[Claim]:
 
     # 6. controllers evolved at 50 ms still perform at the hardware's 90 ms
     rows = {}
-    for b in ("ffnn", "grnn", "lrnn"):
+    for b in BRAINS:
         v = R[f"changing-{b}"]
         rows[b] = {
             "correct_visits_50ms": float(_stat(v, "correct_visits").mean()),
@@ -379,12 +344,6 @@ def check_claims(data: dict[str, Any]) -> list[Claim]:
         )
     )
     return out
-
-
-def _nanmean(v: np.ndarray) -> float | None:
-    """Mean of the defined values; None (JSON null) when none is defined."""
-    v = np.asarray(v, dtype=np.float64)
-    return float(v[~np.isnan(v)].mean()) if np.any(~np.isnan(v)) else None
 
 
 def _last_gen(R: dict[str, list[dict[str, Any]]]) -> float:

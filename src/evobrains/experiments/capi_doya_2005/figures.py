@@ -1,4 +1,9 @@
-"""The figures of Capi & Doya (2005), Figs. 4-10, an animation, and the report page."""
+"""The figures of Capi & Doya (2005), Figs. 4-10, an animation, and the report page.
+
+The world's drawing (paths, activations, Hinton diagrams, animation) is
+:mod:`evobrains.report.foraging`; this module picks the runs, lays out the paper's figures
+and writes the page.
+"""
 
 from __future__ import annotations
 
@@ -7,14 +12,14 @@ from typing import Any
 
 import numpy as np
 
-from ..report import save_figure, write_html_report
-from ..report.figures import plot_fitness_curves, plt
+from ...report import save_figure, write_html_report
+from ...report.figures import plot_fitness_curves, plt
+from ...report.foraging import activations_figure, animate, hinton, plot_trajectory, visit_legend
+from ..claims import nanmean
+from .claims import BRAINS
 
-__all__ = ["draw_all", "write_report", "plot_trajectory", "hinton", "activations_figure"]
+__all__ = ["draw_all", "write_report", "best_run"]
 
-COLOURS = ("tab:red", "tab:blue", "tab:green")  # food, water, nest (sec. 3.1)
-NAMES = ("food", "water", "nest")
-BRAINS = ("ffnn", "grnn", "lrnn")
 BRAIN_COLOURS = {"ffnn": "tab:orange", "grnn": "tab:purple", "lrnn": "tab:green"}
 LABEL = {"ffnn": "FFNN", "grnn": "GRNN (Elman)", "lrnn": "LRNN"}
 
@@ -22,126 +27,6 @@ LABEL = {"ffnn": "FFNN", "grnn": "GRNN (Elman)", "lrnn": "LRNN"}
 def best_run(runs: list[dict[str, Any]]) -> dict[str, Any]:
     """The seed whose best controller scores highest on the fresh test episodes."""
     return max(runs, key=lambda r: (r["stats"]["fitness"], -r["seed"]))
-
-
-def _arena(ax: Any, size: float, landmarks: np.ndarray, title: str) -> None:
-    ax.set_xlim(0, size)
-    ax.set_ylim(0, size)
-    ax.set_aspect("equal")
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("y (m)")
-    ax.set_title(title, fontsize=9)
-    for j in range(3):
-        x, y = landmarks[j]
-        ax.scatter(
-            [x], [y], s=140, marker="s", color=COLOURS[j], edgecolor="k", zorder=3, label=NAMES[j]
-        )
-        ax.add_patch(plt.Circle((x, y), 0.15, fill=False, color=COLOURS[j], lw=0.6, ls=":"))
-
-
-def _label_side(p: np.ndarray, centre: np.ndarray, size: float) -> tuple[int, int]:
-    """Which side of a landmark its visit numbers go: away from the other landmarks, but
-    never off the arena."""
-    side = []
-    for k in range(2):
-        s = 1 if p[k] >= centre[k] else -1
-        if p[k] > size - 1.2:
-            s = -1
-        elif p[k] < 1.2:
-            s = 1
-        side.append(s)
-    return side[0], side[1]
-
-
-def plot_trajectory(
-    ax: Any,
-    trace: dict[str, Any],
-    *,
-    size: float = 5.0,
-    t0: int = 0,
-    t1: int | None = None,
-    title: str = "",
-    number: bool = True,
-    per_row: int = 4,
-) -> None:
-    """Path from step t0 to t1, landmarks of step t0, and the visits numbered in the order
-    they happen (green: in sequence, red: out of sequence). The numbers of each landmark
-    are set out in rows of ``per_row`` beside it, on the side away from the others, so
-    that they never overlap."""
-    import matplotlib.patheffects as pe
-
-    t1 = trace["pose"].shape[0] if t1 is None else t1
-    pose = trace["pose"][t0:t1]
-    lms = trace["landmarks"][t0]
-    visit, goal = trace["visit"][t0:t1], trace["goal"][t0:t1]
-    at = np.flatnonzero(visit >= 0)
-    n_ok = int(np.sum(visit[at] == goal[at]))
-    if number and title:
-        title = f"{title}\n{n_ok} in order, {at.size - n_ok} wrong"
-    _arena(ax, size, lms, title)
-    ax.plot(pose[:, 0], pose[:, 1], color="0.35", lw=0.8, zorder=2)
-    ax.scatter([pose[0, 0]], [pose[0, 1]], marker="^", s=50, color="k", zorder=4, label="start")
-    if not number:
-        return
-    centre = lms.mean(axis=0)
-    count = [0, 0, 0]
-    ncols = [min(per_row, max(1, int(np.sum(visit[at] == j)))) for j in range(3)]
-    halo = [pe.withStroke(linewidth=2, foreground="white")]
-    for k, t in enumerate(at, start=1):
-        j = int(visit[t])
-        sx, sy = _label_side(lms[j], centre, size)
-        col, row = count[j] % per_row, count[j] // per_row
-        count[j] += 1
-        dx = 10 + 12 * col if sx > 0 else -10 - 12 * (ncols[j] - 1 - col)
-        dy = sy * (7 + 9 * row)
-        ax.annotate(
-            str(k),
-            lms[j],
-            xytext=(dx, dy),
-            textcoords="offset points",
-            ha="center",
-            va="center",
-            fontsize=6.5,
-            color="darkgreen" if visit[t] == goal[t] else "crimson",
-            weight="bold",
-            zorder=5,
-            path_effects=halo,
-            annotation_clip=False,
-        )
-
-
-def _visit_legend(ax: Any) -> None:
-    from matplotlib.lines import Line2D
-
-    handles, _ = ax.get_legend_handles_labels()
-    handles += [
-        Line2D([], [], ls="", marker="$n$", color="darkgreen", label="n-th visit, in order"),
-        Line2D([], [], ls="", marker="$n$", color="crimson", label="n-th visit, wrong"),
-    ]
-    ax.figure.legend(handles=handles, loc="outside lower center", ncol=6, fontsize=8)
-
-
-def hinton(ax: Any, matrix: np.ndarray, row_labels: list[str], col_labels: list[str]) -> None:
-    """Hinton diagram: square area ~ |w|, white positive, black negative."""
-    m = np.asarray(matrix, dtype=np.float64)
-    ax.set_facecolor("0.55")
-    scale = np.abs(m).max() or 1.0
-    for (i, j), w in np.ndenumerate(m):
-        side = np.sqrt(abs(w) / scale) * 0.9
-        ax.add_patch(
-            plt.Rectangle(
-                (j - side / 2, i - side / 2),
-                side,
-                side,
-                facecolor="white" if w > 0 else "black",
-                edgecolor="none",
-            )
-        )
-    ax.set_xlim(-0.5, m.shape[1] - 0.5)
-    ax.set_ylim(m.shape[0] - 0.5, -0.5)
-    ax.set_xticks(range(m.shape[1]), col_labels)
-    ax.set_yticks(range(m.shape[0]), row_labels)
-    ax.set_aspect("equal")
 
 
 def _phases(T: int) -> list[tuple[int, int]]:
@@ -159,7 +44,7 @@ def _fig_fixed(data: dict[str, Any]) -> tuple[Any, str]:
             title=f"Fig. {fig_no}: {LABEL[b]}, fixed environment\n"
             f"seed {r['seed']}, fitness {tr['fitness']:.0f} in this 100 s episode",
         )
-    _visit_legend(axes[0])
+    visit_legend(axes[0])
     return fig, (
         "Figs. 4-5: one 100 s test episode of the best FFNN and GRNN (the seeds whose best "
         "controllers score highest on fresh episodes) in the fixed environment. Visits are "
@@ -244,7 +129,7 @@ def _fig_changing(
                 title=f"{b.upper()} (seed {r['seed']}): environment {col + 1}, "
                 f"{t0 * dt:.0f}-{t1 * dt:.0f} s",
             )
-    _visit_legend(axes[0, 0])
+    visit_legend(axes[0, 0])
     return fig, (
         f"Fig. {fig_no}: one 100 s test episode of the best controller of each brain (the "
         "seed whose best scores highest on fresh episodes), cut into the three phases of "
@@ -263,45 +148,6 @@ def _fig_activations(data: dict[str, Any]) -> tuple[Any, str]:
         "water, green nest); the grey band is the middle third, when food and water are "
         "swapped."
     )
-
-
-def activations_figure(tr: dict[str, Any], *, changing: bool = True) -> Any:
-    """Inputs, memory units and outputs of one episode's trace over time, visits marked."""
-    t = tr["t"]
-    nm = tr["memory"].shape[1]
-    fig, axes = plt.subplots(
-        5 + nm, 1, figsize=(10, 1.0 * (5 + nm) + 1), sharex=True, layout="constrained"
-    )
-    goal_y = {0: 0, 2: 1, 1: 2}  # food, nest, water from the bottom
-    axes[0].step(t, [goal_y[int(v)] for v in tr["goal"]], where="post", color="k", lw=0.9)
-    axes[0].set_yticks([0, 1, 2], ["F", "N", "W"])
-    axes[0].set_ylim(-0.4, 2.4)
-    axes[0].set_ylabel("next goal", rotation=0, ha="right")
-    axes[1].plot(t, tr["inputs"][:, 0], lw=0.6, color="k")
-    axes[1].set_ylabel("angle\n(0: 45° right,\n1: 45° left)", rotation=0, ha="right")
-    for j, c in enumerate(("tab:red", "tab:green", "tab:blue")):
-        axes[2].plot(t, tr["inputs"][:, 1 + j], lw=0.8, color=c)
-    axes[2].set_ylabel("colour\nR G B", rotation=0, ha="right")
-    n_tact = tr["inputs"].shape[1] - 4
-    for j in range(n_tact):
-        axes[3].plot(t, tr["inputs"][:, 4 + j], lw=0.9, color=COLOURS[j])
-    axes[3].set_ylabel("tactile\n" + " ".join("FWN"[:n_tact]), rotation=0, ha="right")
-    for j in range(nm):
-        axes[4 + j].step(t, tr["memory"][:, j], lw=0.9, color="tab:purple", where="post")
-        axes[4 + j].set_ylabel(f"memory M{j + 1}", rotation=0, ha="right")
-        axes[4 + j].set_ylim(-0.2, 1.2)
-    axes[-1].plot(t, tr["outputs"][:, 0], lw=0.8, color="tab:blue", label="left")
-    axes[-1].plot(t, tr["outputs"][:, 1], lw=0.6, color="tab:orange", ls="--", label="right")
-    axes[-1].set_ylabel("wheels\n(1: 0.5 m/s)", rotation=0, ha="right")
-    axes[-1].legend(loc="upper right", fontsize=7, ncol=2)
-    axes[-1].set_xlabel("time (s)")
-    for ts in np.flatnonzero(tr["visit"] >= 0):
-        for ax in axes:
-            ax.axvline(t[ts], color=COLOURS[tr["visit"][ts]], lw=0.6, alpha=0.6)
-    if changing:
-        for ax in axes:
-            ax.axvspan(t[len(t) // 3], t[2 * len(t) // 3], color="0.9", zorder=0)
-    return fig
 
 
 def _fig_hinton(data: dict[str, Any]) -> tuple[Any, str]:
@@ -344,37 +190,6 @@ def _fig_hardware(data: dict[str, Any]) -> tuple[Any, str]:
     )
 
 
-def animate(trace: dict[str, Any], path: Path, *, every: int = 20, size: float = 5.0) -> Path:
-    """A GIF of one episode: the robot, its trail, and the landmarks as they move."""
-    from matplotlib.animation import FuncAnimation, PillowWriter
-
-    fig, ax = plt.subplots(figsize=(4, 4), layout="constrained")
-    pose, T = trace["pose"], trace["pose"].shape[0]
-    frames = list(range(0, T, every))
-
-    def draw(t: int) -> None:
-        ax.clear()
-        _arena(ax, size, trace["landmarks"][t], f"LRNN, t = {trace['t'][t]:.1f} s")
-        ax.plot(
-            pose[max(0, t - 200) : t + 1, 0], pose[max(0, t - 200) : t + 1, 1], color="0.5", lw=0.8
-        )
-        h = pose[t, 2]
-        ax.scatter([pose[t, 0]], [pose[t, 1]], s=60, color="k", zorder=5)
-        ax.plot(
-            [pose[t, 0], pose[t, 0] + 0.25 * np.cos(h)],
-            [pose[t, 1], pose[t, 1] + 0.25 * np.sin(h)],
-            color="k",
-            lw=1.5,
-        )
-
-    anim = FuncAnimation(fig, draw, frames=frames)
-    tmp = path.with_name(f".tmp-{path.name}")
-    anim.save(tmp, writer=PillowWriter(fps=12), dpi=60)
-    tmp.replace(path)
-    plt.close(fig)
-    return path
-
-
 def draw_all(out_dir: Path, data: dict[str, Any]) -> list[tuple[str, Path, str]]:
     """Every figure as PNG + SVG under out_dir/figures; returns (name, png, caption)."""
     fdir = Path(out_dir) / "figures"
@@ -405,11 +220,6 @@ def draw_all(out_dir: Path, data: dict[str, Any]) -> list[tuple[str, Path, str]]
     return made
 
 
-def _nanmean(values: list[float]) -> float | None:
-    v = np.asarray(values, dtype=np.float64)
-    return float(v[~np.isnan(v)].mean()) if np.any(~np.isnan(v)) else None
-
-
 def _arm_table(data: dict[str, Any]) -> list[dict[str, Any]]:
     rows = []
     for arm_id, runs in data["runs"].items():
@@ -427,7 +237,7 @@ def _arm_table(data: dict[str, Any]) -> list[dict[str, Any]]:
                 "in-order visits": float(np.mean([r["stats"]["correct_visits"] for r in runs])),
                 "wrong visits": float(np.mean([r["stats"]["wrong_visits"] for r in runs])),
                 "cycles": float(np.mean([r["stats"]["cycles"] for r in runs])),
-                "nest alternation": _nanmean([r["stats"]["nest_alternation"] for r in runs]),
+                "nest alternation": nanmean([r["stats"]["nest_alternation"] for r in runs]),
                 "hidden units": float(
                     np.mean([d0.describe(r["genome"])["n_hidden"] for r in runs])
                 ),

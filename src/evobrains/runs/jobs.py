@@ -20,7 +20,6 @@ stopped one is resumed, so a reproduce that lost its cluster can be continued.
 from __future__ import annotations
 
 import json
-import os
 import shutil
 import sys
 import tempfile
@@ -33,10 +32,10 @@ import numpy as np
 
 from ..config import Config, config_from_dict
 from ..params import ConfigError
-from ..runs import RunResult, resume_run, run_experiment
-from ..runs.atomic import atomic_write_bytes
-from ..runs.progress import Progress
-from ..runs.rundir import RunDir
+from .atomic import atomic_write_bytes
+from .progress import Progress
+from .rundir import RunDir
+from .runner import RunResult, load_run_config, resume_run, run_experiment
 
 __all__ = ["run_jobs"]
 
@@ -62,8 +61,6 @@ def _existing(config: Config, path: Path) -> str:
     rd = RunDir(path)
     if not rd.is_run():
         raise ConfigError(f"run directory: got {str(path)!r}; allowed: a new or empty directory")
-    from ..runs.runner import load_run_config
-
     if _without_evaluation(load_run_config(rd).to_dict()) != _without_evaluation(config.to_dict()):
         raise ConfigError(
             f"run directory: got {str(path)!r}, which holds a run of another config; "
@@ -88,13 +85,13 @@ def _finished(path: Path) -> RunResult:
     return RunResult(path, genome, float(b["fitness"]), b["generation"], b["evaluations"], wall)
 
 
-def _run_here(config: Config, path: Path, *, progress: str, report: bool) -> RunResult:
+def _run_here(config: Config, path: Path, *, progress: str) -> RunResult:
     state = _existing(config, path)
     if state == "new":
-        return run_experiment(config, path, progress=progress, report=report)
+        return run_experiment(config, path, progress=progress)
     if state == "finished":
         return _finished(path)
-    return resume_run(path, progress=progress, report=report, backend="local")
+    return resume_run(path, progress=progress, backend="local")
 
 
 def _read_files(root: Path) -> dict[str, bytes]:
@@ -106,7 +103,7 @@ def _read_files(root: Path) -> dict[str, bytes]:
 
 
 def _job_task(
-    config_toml: str, name: str, run_name: str, files: dict[str, bytes], report: bool
+    config_toml: str, name: str, run_name: str, files: dict[str, bytes]
 ) -> dict[str, Any]:
     """The body of one Ray task: a whole run in a scratch folder, returned as files."""
     import numba
@@ -120,7 +117,7 @@ def _job_task(
         path = scratch / run_name
         for rel, data in files.items():
             atomic_write_bytes(path / rel, data)
-        result = _run_here(config, path, progress="quiet", report=report)
+        result = _run_here(config, path, progress="quiet")
         return {
             "files": _read_files(path),
             "best_genome": np.asarray(result.best_genome, dtype=np.float64),
@@ -154,7 +151,6 @@ def _run_on_ray(
     jobs: list[tuple[Config, Path]],
     *,
     bar: Progress,
-    report: bool,
     address: str,
     workers: int,
 ) -> list[RunResult]:
@@ -169,12 +165,12 @@ def _run_on_ray(
         for i, (config, path) in enumerate(jobs):
             state = _existing(config, path)
             if state == "finished":
-                results[i] = _run_here(config, path, progress="quiet", report=report)
+                results[i] = _run_here(config, path, progress="quiet")
                 bar.update(1, done=path.name)
                 continue
             files = _read_files(path) if state == "partial" else {}
             ref = task.options(max_retries=config.evaluation.max_retries).remote(
-                config.to_toml(), config.name, path.name, files, report
+                config.to_toml(), config.name, path.name, files
             )
             refs[ref] = i
         last_check = time.monotonic()
@@ -214,16 +210,15 @@ def run_jobs(
     *,
     backend: str = "local",
     progress: bool = True,
-    report: bool = True,
-    address: str | None = None,
-    workers: int | None = None,
+    address: str = "",
+    workers: int = 0,
 ) -> list[RunResult]:
     """Run whole runs, in the order given; one RunResult per job, in that order.
 
     ``backend``: 'local' (one after another here) or 'ray' (concurrent Ray tasks, one CPU
-    each). ``address``/``workers`` default to ``EVOBRAINS_RAY_ADDRESS`` and
-    ``EVOBRAINS_RAY_WORKERS`` (set by ``evobrains reproduce --address/--workers``); with no
-    address a local Ray instance with ``workers`` CPUs (0 = all) is started and stopped.
+    each). ``address``: a Ray cluster ('auto' or HOST:PORT); with none ('') a local Ray
+    instance with ``workers`` CPUs (0 = all) is started and stopped. Each job's run directory
+    holds numbers only; build reports with :func:`evobrains.report.build_run_report`.
     ``progress`` shows which runs are done and an ETA over the runs.
     """
     if backend not in ("local", "ray"):
@@ -233,22 +228,16 @@ def run_jobs(
     if len(set(paths)) != len(paths):
         dup = next(str(p) for p in paths if paths.count(p) > 1)
         raise ConfigError(f"run directory: got {dup!r} for two jobs; allowed: one per job")
-    if address is None:
-        address = os.environ.get("EVOBRAINS_RAY_ADDRESS", "")
-    if workers is None:
-        raw = os.environ.get("EVOBRAINS_RAY_WORKERS", "0")
-        try:
-            workers = int(raw)
-        except ValueError:
-            raise ConfigError(f"EVOBRAINS_RAY_WORKERS: got {raw!r}; allowed: an integer") from None
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 0:
+        raise ConfigError(f"workers: got {workers!r}; allowed: an integer >= 0")
     mode = ("lines" if not sys.stderr.isatty() else "bar") if progress else "quiet"
     with Progress(len(jobs), "runs", mode=mode, every_s=0.0) as bar:
         if backend == "ray":
-            return _run_on_ray(jobs, bar=bar, report=report, address=address, workers=workers)
+            return _run_on_ray(jobs, bar=bar, address=address or "", workers=workers)
         results = []
         for config, path in jobs:
             # one run at a time: its own progress bar when there is a terminal to show it
             inner = "bar" if mode == "bar" else "quiet"
-            results.append(_run_here(config, path, progress=inner, report=report))
+            results.append(_run_here(config, path, progress=inner))
             bar.update(1, done=path.name)
         return results

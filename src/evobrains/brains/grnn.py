@@ -23,18 +23,16 @@ from ..genome import GenomeLayout, Segment, concat_masks
 from ._common import (
     WEIGHT_RANGE,
     Packing,
-    block_step,
     feedforward_decode,
     feedforward_masks,
     hidden_units,
     unit_mask,
 )
 
-__all__ = ["layout", "decode", "pack", "step", "USES_CONTEXT", "USES_MEMORY"]
+__all__ = ["layout", "decode", "pack", "USES_CONTEXT", "USES_MEMORY"]
 
 USES_CONTEXT = True
 USES_MEMORY = False
-step = block_step
 
 
 def layout(n_inputs: int = 7, n_outputs: int = 2, *, max_hidden: int = 5,
@@ -47,7 +45,7 @@ def layout(n_inputs: int = 7, n_outputs: int = 2, *, max_hidden: int = 5,
         Segment("h0", (H,), 0.0, 1.0, help="initial context values"),
         Segment("n_hidden", (1,), 0.0, float(H), int_range=(1, H), help="hidden units"),
     )
-    return GenomeLayout(segs, active=_active, name="elman")
+    return GenomeLayout(segs, active=_active, name="grnn")
 
 
 def _active(lay: GenomeLayout, g: np.ndarray) -> np.ndarray:
@@ -65,7 +63,7 @@ def decode(genome: np.ndarray, lay: GenomeLayout) -> dict[str, Any]:
     g = np.asarray(genome, dtype=np.float64).reshape(1, -1)
     nh = int(lay.decode_int(g, "n_hidden")[0, 0])
     return {
-        "brain": "elman",
+        "brain": "grnn",
         "n_hidden": nh,
         "n_memory": 0,
         **feedforward_decode(lay, g, nh),

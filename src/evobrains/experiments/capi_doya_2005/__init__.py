@@ -1,0 +1,17 @@
+"""Capi & Doya (2005): evolution of neural architecture fitting environmental dynamics.
+
+``driver`` (the arms, the variants, evolve and build the report), ``claims`` (re-measured
+controllers and the six claims), ``figures`` (Figs. 4-10, the animation, the report page),
+``explain`` (what may explain a failing claim).
+"""
+
+from .driver import (
+    ARMS,
+    DEFAULT_SEEDS,
+    QUICK_SEEDS,
+    VARIANTS,
+    build_report,
+    reproduce,
+)
+
+__all__ = ["ARMS", "DEFAULT_SEEDS", "QUICK_SEEDS", "VARIANTS", "reproduce", "build_report"]

@@ -1,0 +1,34 @@
+"""The task registry: what a config's ``task`` can name, and how its Problem is built.
+
+A task (:class:`Task`) says which config tables it reads (name -> params class), how to build
+its :class:`Problem` from those params and the run seed, and any cross-section check.
+``TASKS`` lists every task, one module each; the CLI, the runner, the backends (local and
+Ray workers), the outside-optimizer API and the docs generator all reach problems through
+it, never through a paper's module. Adding a task is a module here and a line in ``TASKS``.
+
+The arm of Zhang et al. (sec. 2) has no task: its learner is not a genome evaluated on
+episodes but an MLP trained on examples that :mod:`evobrains.active` generates.
+"""
+
+from __future__ import annotations
+
+from . import foraging, functions, transport
+from .base import Task
+from .problem import Problem, ProblemSpec
+
+__all__ = ["Task", "TASKS", "Problem", "ProblemSpec", "build_problem"]
+
+TASKS: dict[str, Task] = {
+    "function": functions.TASK,
+    "foraging": foraging.TASK,
+    "transport": transport.TASK,
+}
+
+
+def build_problem(spec: ProblemSpec) -> Problem:
+    """Rebuild a problem from plain data (used locally and on Ray workers alike)."""
+    task = TASKS[spec.task]
+    sections = {
+        k: cls.from_dict(spec.sections.get(k), prefix=f"{k}.") for k, cls in task.sections.items()
+    }
+    return task.build(sections, spec.seed)

@@ -1,0 +1,32 @@
+"""What a task is: the config tables it reads and how it builds its Problem from them."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+from ..params import Params
+from .problem import Problem
+
+__all__ = ["Task"]
+
+
+def _no_check(config: Any) -> None:
+    return None
+
+
+@dataclass(frozen=True)
+class Task:
+    """A task of the registry (:data:`evobrains.tasks.TASKS`).
+
+    ``sections``: config table name -> params class; ``build(sections, seed) -> Problem``
+    from the validated tables and the run seed; ``check(config)``: cross-section rules,
+    run before anything is compiled or written (a ConfigError).
+    """
+
+    name: str
+    summary: str
+    sections: dict[str, type[Params]]
+    build: Callable[[dict[str, Params], int], Problem]
+    check: Callable[[Any], None] = _no_check

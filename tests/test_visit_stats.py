@@ -2,8 +2,8 @@
 
 import numpy as np
 
-from evobrains.experiments.capi_doya_analysis import episode_stats, nest_alternation
 from evobrains.interop import problem_for
+from evobrains.worlds.foraging import episode_stats, nest_alternation
 
 
 def test_visit_counts_match_traces():
@@ -11,7 +11,7 @@ def test_visit_counts_match_traces():
     rng = np.random.default_rng(0)
     g = pr.layout.random(rng, 40)
     # a certificate-like genome visits a lot; random ones give the no-visit edge cases
-    from evobrains.experiments.capi_doya_certificates import lrnn_certificate
+    from evobrains.experiments.capi_doya_2005.certificates import lrnn_certificate
 
     g = np.vstack([g, np.repeat(lrnn_certificate()[None], 8, axis=0)])
     seeds = rng.integers(0, 2**63, size=(g.shape[0], 2), dtype=np.uint64)

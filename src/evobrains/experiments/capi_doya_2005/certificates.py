@@ -1,0 +1,218 @@
+"""Capacity certificates: hand-built genomes that show what each Capi & Doya brain can do.
+
+A negative verdict ("the GA's LRNN does not follow F-N-W-N") means something only next to
+what the brain can represent (DESIGN.md, invariant 8). These builders write, gene by gene in
+the paper's layouts (Fig. 2), controllers whose logic can be read off their weights. Every
+gene stays inside its bounds, so any search over the same layout could find them.
+
+The inputs are ``angle, R, G, B, T_food, T_water, T_nest`` (``ForagingProblem``); the
+network has no biases (eq. 1-3), and sigmoid(0) = 0.5 is the only free constant.
+
+**LRNN** (147 genes): four memory units and five hidden units.
+
+* ``bias1``, ``bias2``: memory units with no inputs, unconnected, threshold 0: sigmoid(x) >= 0
+  always holds, so they are always 1 and serve as the biases eq. 2 lacks (two, because one
+  weight cannot exceed 10 and a three-way conjunction needs -15).
+* ``to_nest``: a flip-flop set by ``T_food`` or ``T_water`` (an in-order food or water
+  visit), reset by ``T_nest``, held by its self weight (5 keeps sigmoid >= 0.7 = threshold,
+  no input gives 0.5 < 0.7, so it stays off).
+* ``last_food``: set by ``T_food``, reset by ``T_water``: which way to leave the nest, the
+  task's non-Markovian bit.
+* The goal is then nest (``to_nest``), water (``last_food`` and not ``to_nest``) or food.
+  Hidden units 0-2 fire when the colour in view is the goal's (G and nest, B and water, R and
+  food): each a conjunction of 10-weights against a -15 or -5 bias. Hidden 3 reads the angle
+  (sigmoid(10 angle - 5): 0.5 dead ahead); hidden 4 is a constant 1.
+* Outputs: the constant drives a saturated pivot (left wheel on, right off) that the angle
+  cannot reverse; a matched goal brings both wheels into their linear range, where the
+  angle steers toward it. These are the six ``MotorGains``.
+
+**GRNN** (76 genes): no biases and no binary units, so a constant hidden unit (self context
+weight 10 on an initial context of 1) stands in for the bias, and two flip-flops against it
+hold ``last_food`` and ``to_nest``. Matching the colour in view to the goal takes three
+conjunctions that no single unit computes (one-hot colour against one-hot goal is XOR-like)
+and only two units are left, so the match is split over the context (one unit reads
+another's previous value) and the output sigmoids; with no unit left for the angle, the
+robot pivots one way while searching, a direction set by the state (sec. 4.1's "turn a
+particular way", made a function of the state), and steers only through the saturating
+match units. :func:`grnn_certificate` gives the unit-by-unit reasoning.
+
+**FFNN**: no memory, so no certificate: which way to leave the nest depends on where the
+robot came from, which only its heading can carry (sec. 4.1); the scripted policy is the
+ceiling the report shows instead.
+
+The scores the report shows are measured (``certificate_scores``); the thresholds the tests
+hold them to are in ``tests/test_certificates.py``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ...brains import grnn, lrnn
+
+__all__ = ["MotorGains", "lrnn_certificate", "grnn_certificate", "CERTIFICATES"]
+
+LEFT, RIGHT = 0, 1  # outputs (wheels)
+G_CONST, G_LAST_FOOD, G_TO_NEST, NEST_OR_WATER, FOOD_WATER = 0, 1, 2, 3, 4  # GRNN hidden
+X = {"angle": 0, "R": 1, "G": 2, "B": 3, "T_food": 4, "T_water": 5, "T_nest": 6}
+BIAS1, BIAS2, TO_NEST, LAST_FOOD = 0, 1, 2, 3  # LRNN memory units
+NEST_MATCH, WATER_MATCH, FOOD_MATCH, ANGLE, CONST = 0, 1, 2, 3, 4  # LRNN hidden units
+
+
+@dataclass(frozen=True)
+class MotorGains:
+    """Hidden -> output weights: ``match`` (each colour-match unit), ``angle``, ``const``
+    for the left and the right wheel. The defaults keep the pivot saturated whatever the
+    angle (const_l + const_r > 2 |angle|) and drive straight at a centred goal."""
+
+    match_l: float = -2.0
+    angle_l: float = -6.0
+    const_l: float = 7.0
+    match_r: float = 6.0
+    angle_r: float = 6.0
+    const_r: float = -7.0
+
+
+def _set(lay: object, g: np.ndarray, name: str, index: tuple, value: float) -> None:
+    seg = lay.segment(name)
+    flat = np.ravel_multi_index(index, seg.shape)
+    g[lay.slice(name).start + flat] = value
+
+
+def lrnn_certificate(n_inputs: int = 7, gains: MotorGains | None = None) -> np.ndarray:
+    """The LRNN genome (147 genes for 7 inputs) of the module docstring."""
+    k = gains or MotorGains()
+    lay = lrnn.layout(n_inputs, 2)
+    g = np.zeros(lay.size)
+    g[lay.slice("mem_lateral")] = 0.0  # no inhibition: the flip-flops are independent
+    for unit in (BIAS1, BIAS2):  # thresh 0, no inputs, unconnected: always 1
+        _set(lay, g, "thresh", (unit,), 0.0)
+        _set(lay, g, "connect", (unit,), 0.0)
+    for unit, on, off in ((TO_NEST, ("T_food", "T_water"), ("T_nest",)),
+                          (LAST_FOOD, ("T_food",), ("T_water",))):  # fmt: skip
+        for name in on:
+            _set(lay, g, "w_im", (X[name], unit), 10.0)
+        for name in off:
+            _set(lay, g, "w_im", (X[name], unit), -10.0)
+        _set(lay, g, "mem_self", (unit,), 5.0)
+        _set(lay, g, "thresh", (unit,), 0.7)
+        _set(lay, g, "connect", (unit,), 1.0)
+        _set(lay, g, "m0", (unit,), 0.0)
+    # colour-match units: 10 colour + 10 per condition against the bias units
+    w_mh = {
+        NEST_MATCH: {TO_NEST: 10.0, BIAS1: -10.0, BIAS2: -5.0},
+        WATER_MATCH: {LAST_FOOD: 10.0, TO_NEST: -10.0, BIAS1: -10.0, BIAS2: -5.0},
+        FOOD_MATCH: {LAST_FOOD: -10.0, TO_NEST: -10.0, BIAS2: -5.0},
+        ANGLE: {BIAS2: -5.0},
+        CONST: {BIAS1: 10.0},
+    }
+    for h, row in w_mh.items():
+        for m, w in row.items():
+            _set(lay, g, "w_mh", (m, h), w)
+    for h, colour in ((NEST_MATCH, "G"), (WATER_MATCH, "B"), (FOOD_MATCH, "R")):
+        _set(lay, g, "w_ih", (X[colour], h), 10.0)
+    _set(lay, g, "w_ih", (X["angle"], ANGLE), 10.0)
+    for h in (NEST_MATCH, WATER_MATCH, FOOD_MATCH):
+        _set(lay, g, "w_ho", (h, 0), k.match_l)
+        _set(lay, g, "w_ho", (h, 1), k.match_r)
+    _set(lay, g, "w_ho", (ANGLE, 0), k.angle_l)
+    _set(lay, g, "w_ho", (ANGLE, 1), k.angle_r)
+    _set(lay, g, "w_ho", (CONST, 0), k.const_l)
+    _set(lay, g, "w_ho", (CONST, 1), k.const_r)
+    g[lay.slice("n_hidden")] = 4.5  # ceil -> 5
+    g[lay.slice("n_memory")] = 3.5  # ceil -> 4
+    return np.clip(g, lay.low, lay.high)
+
+
+def grnn_certificate(n_inputs: int = 7) -> np.ndarray:
+    """The GRNN genome (76 genes): three state units, two colour-match units and a
+    phase-dependent pivot.
+
+    The network has no biases and no binary units (h_t = sigmoid(W_ih' x_t + W_ch' h_{t-1}),
+    y = sigmoid(W_ho' h_t)). Each weight below is (from -> to). Flip-flop values are
+    ~0.993 (on) and ~0.007 (off).
+
+    State (three units; the context weights make them memories):
+
+    * ``G_CONST`` (0): self weight 10, initial context 1: stays at sigmoid(10) ~ 1. It stands
+      in for the bias the network lacks.
+    * ``G_LAST_FOOD`` a (1): flip-flop, +10 ``T_food`` (set), -10 ``T_water`` (reset), self +10,
+      ``G_CONST`` -5. Held states are sigmoid(+-5), and one tactile pulse overrides the hold
+      (+-10 > 5). Initial context 0. It says which way to leave the nest.
+    * ``G_TO_NEST`` b (2): the same flip-flop, set by ``T_food`` or ``T_water``, reset by
+      ``T_nest``. Together, a and b give the goal: nest if b, otherwise water if a, food if not.
+
+    Matching the goal colour takes three colour-and-state conjunctions. No single sigmoid
+    unit can compute them (a one-hot colour matched to a one-hot goal is XOR-like), and only
+    two units are left. So the job is split by phase, and two more "layers" are used: the
+    context (a unit reads another's value from the previous step) and the output sigmoids.
+
+    * ``NEST_OR_WATER`` v (3): G +10, R -10, B +3.3, a +3.4, b -3.4, ``G_CONST`` -4.1, angle
+      -0.8 (a small tilt toward landmarks on the right). When b is on (goal nest) it fires
+      (~0.85-0.99) only for G. When b is off it fires for B when a is on ("water seen while
+      water is the goal"), which is a helper for u, and also for G (don't-care: u vetoes G).
+      A linear programme on the 16 (colour x a x b) cases puts the widest possible margin
+      at 1.67 logits for these weights (bounded by 10).
+    * ``FOOD_WATER`` u (4): the match when b is off. R +10, G -10, B +5, a -3.5, b -10,
+      ``G_CONST`` -9.4, v (context) +10, angle +3. It is on for (R, not a) and for (B, a, via
+      v from the previous step) and off otherwise: the XOR is split over v -> u. b -10
+      switches it off while the goal is the nest. The angle weight (+3, on top of a margin
+      of ~1.7) makes u, and so the right wheel, stronger when the matched landmark is to
+      the left, and weaker when it is to the right: the only proportional steering.
+
+    Outputs (sec. 4.1's "turn a particular way", made a function of the state). While the
+    goal is not in view the robot pivots, one wheel on and the other off: right (clockwise)
+    while b is off, left while b is on. The goal colour switches the stopped wheel on:
+
+    * left wheel: ``G_CONST`` +4.2, a +3.6, b -10, v +9.5, u +1. With b off it is always on
+      (4.2 or more). With b on it is on only when v sees G, so it is the nest gate. a +3.6
+      gives the left wheel a little forward speed in the nest search after food.
+    * right wheel: ``G_CONST`` -5, b +10, u +9.3, v +5.6. With b on it is always on. With b
+      off it is on for a food or water match (u). v +5.6 adds a gentle forward curve when
+      the nest is in view on the way to food or water, and a margin for the water match.
+
+    The motor weights (the ten output weights and the angle and ``G_CONST`` weights of u and
+    v) were tuned from a hand-set start by a (1+1) search on episodes of run seeds 11-15
+    (``seeding.episode_seeds(s, 5, ...)``), not on the test episodes, then rounded. The
+    hand-set start (the same logic, with a flat pivot/straight motor layer) scored ~9 fixed
+    and ~7 changing. The logic weights are the linear programme's.
+
+    Limits: there is no spare unit for the angle, so the robot steers only through the
+    saturating match units. It tracks a goal seen on the side it pivots toward, but a goal
+    seen on the other side drifts out of view and costs a near full turn. Pivoting next to
+    a landmark it has just visited can re-enter it, a wrong visit (mostly the nest). The
+    1.7-logit margins leave the match units at 0.85 rather than 0.99.
+    """
+    lay = grnn.layout(n_inputs, 2)
+    g = np.zeros(lay.size)
+    _set(lay, g, "w_ch", (G_CONST, G_CONST), 10.0)
+    _set(lay, g, "h0", (G_CONST,), 1.0)
+    for unit, on, off in ((G_LAST_FOOD, ("T_food",), ("T_water",)),
+                          (G_TO_NEST, ("T_food", "T_water"), ("T_nest",))):  # fmt: skip
+        for name in on:
+            _set(lay, g, "w_ih", (X[name], unit), 10.0)
+        for name in off:
+            _set(lay, g, "w_ih", (X[name], unit), -10.0)
+        _set(lay, g, "w_ch", (unit, unit), 10.0)
+        _set(lay, g, "w_ch", (G_CONST, unit), -5.0)
+        _set(lay, g, "h0", (unit,), 0.0)
+    v, u = NEST_OR_WATER, FOOD_WATER
+    for name, w in (("R", -10.0), ("G", 10.0), ("B", 3.3), ("angle", -0.8)):
+        _set(lay, g, "w_ih", (X[name], v), w)
+    for unit, w in ((G_LAST_FOOD, 3.4), (G_TO_NEST, -3.4), (G_CONST, -4.1)):
+        _set(lay, g, "w_ch", (unit, v), w)
+    for name, w in (("R", 10.0), ("G", -10.0), ("B", 5.0), ("angle", 3.0)):
+        _set(lay, g, "w_ih", (X[name], u), w)
+    for unit, w in ((G_LAST_FOOD, -3.5), (G_TO_NEST, -10.0), (G_CONST, -9.4), (v, 10.0)):
+        _set(lay, g, "w_ch", (unit, u), w)
+    for unit, w in ((G_CONST, 4.2), (G_LAST_FOOD, 3.6), (G_TO_NEST, -10.0), (v, 9.5), (u, 1.0)):
+        _set(lay, g, "w_ho", (unit, LEFT), w)
+    for unit, w in ((G_CONST, -5.0), (G_TO_NEST, 10.0), (v, 5.6), (u, 9.3)):
+        _set(lay, g, "w_ho", (unit, RIGHT), w)
+    g[lay.slice("n_hidden")] = 4.5  # ceil -> 5
+    return np.clip(g, lay.low, lay.high)
+
+
+CERTIFICATES = {"lrnn": lrnn_certificate, "grnn": grnn_certificate}

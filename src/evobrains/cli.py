@@ -68,7 +68,14 @@ def _parser() -> argparse.ArgumentParser:
     rp.add_argument(
         "--variant",
         default=None,
-        help="a named variant of the driver (capi-doya-2005: paper (default), robust, solve)",
+        help="a named variant of the driver (capi-doya-2005: paper (default), robust, solve, "
+        "strong)",
+    )
+    rp.add_argument(
+        "--arms",
+        default=None,
+        help="capi-doya-2005: a comma-separated subset of the arms "
+        "(changing-lrnn, fixed-ffnn, ...)",
     )
     _backend_args(rp)
     rp.add_argument("--quiet", action="store_true")
@@ -205,6 +212,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         backend=args.backend or "local",
         progress=not args.quiet,
         variant=args.variant,
+        arms=None if args.arms is None else tuple(a.strip() for a in args.arms.split(",")),
         address=args.address or "",
         workers=args.workers or 0,
     )

@@ -75,6 +75,15 @@ class EvaluationParams(Params):
         "ray: seconds before a chunk is retried elsewhere",
     )
     max_retries: int = param(3, Interval(int, 0, 100), "ray: retries of a lost chunk")
+    select_top: int = param(
+        0,
+        Interval(int, 0, 100_000),
+        "archive algorithms: re-score the k fittest elites on held-out selection episodes "
+        "and report the best of them (0: the algorithm's own best)",
+    )
+    select_episodes: int = param(
+        20, Interval(int, 1, 10_000), "episodes of that selection (never the test episodes)"
+    )
 
 
 _TOP = RunSettings.field_names()
@@ -166,8 +175,17 @@ def _resolve_extends(data: dict[str, Any], what: str, depth: int = 0) -> dict[st
         raise ConfigError(f"extends: got {parent!r}; allowed: a preset name")
     if depth > 8:
         raise ConfigError(f"extends: chain too deep at {parent!r} (a cycle?)")
-    base = _read_toml(preset_path(parent), f"preset {parent}")
-    return _merge(_resolve_extends(base, parent, depth + 1), data)
+    base = _resolve_extends(_read_toml(preset_path(parent), f"preset {parent}"), parent, depth + 1)
+    if "algorithm" in data and data["algorithm"] != base.get("algorithm", "gaot"):
+        base = _drop_other_algorithms(base, data["algorithm"])
+    return _merge(base, data)
+
+
+def _drop_other_algorithms(data: dict[str, Any], algorithm: Any) -> dict[str, Any]:
+    """The tables of other algorithms go when a child file or ``--set algorithm=`` picks a new
+    one: the parent's ``[gaot]`` settings mean nothing to ``map_elites``. A table of another
+    algorithm written beside the choice itself is still an error (config_from_dict)."""
+    return {k: v for k, v in data.items() if k not in ALGORITHMS or k == algorithm}
 
 
 def parse_override(text: str) -> tuple[list[str], Any]:
@@ -243,6 +261,10 @@ def load_config(
     else:
         data, name = _read_toml(preset_path(str(source)), f"preset {source}"), str(source)
     data = _resolve_extends(data, name)
+    overrides = list(overrides)
+    picked = [parse_override(o)[1] for o in overrides if parse_override(o)[0] == ["algorithm"]]
+    if picked and picked[-1] != data.get("algorithm", "gaot"):
+        data = _drop_other_algorithms(data, picked[-1])
     data = _apply_overrides(data, overrides)
     if seed is not None:
         data["seed"] = seed

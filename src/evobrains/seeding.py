@@ -27,6 +27,7 @@ __all__ = [
     "world_seed",
     "TEST_GENERATION",
     "held_out_seeds",
+    "selection_seeds",
 ]
 
 # Stream tags: fixed forever, since changing one changes every run's results.
@@ -83,3 +84,10 @@ def world_seed(seed: int, index: int = 0) -> int:
 def held_out_seeds(seed: int, episodes: int, ident: int = 0) -> np.ndarray:
     """(episodes,) uint64 seeds of held-out test episodes of run ``seed`` for row ``ident``."""
     return episode_seeds(seed, TEST_GENERATION, np.array([ident]), episodes)[0]
+
+
+def selection_seeds(seed: int, episodes: int) -> np.ndarray:
+    """(episodes,) uint64 seeds on which a run chooses the genome it reports (the same
+    episodes for every candidate): held out from evolution and distinct from the test
+    episodes of :func:`held_out_seeds` (phase 1 of ``TEST_GENERATION``)."""
+    return episode_seeds(seed, TEST_GENERATION, np.array([0]), episodes, phase=1)[0]

@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from ..tasks.problem import Problem
-from .base import Evaluator
+from .base import Evaluator, descriptor_count, evaluate_columns, split_columns
 
 __all__ = ["LocalEvaluator"]
 
@@ -15,16 +17,21 @@ class LocalEvaluator(Evaluator):
         self.problem = problem
         self.threads = threads
 
-    def __call__(self, genomes: np.ndarray, seeds: np.ndarray) -> np.ndarray:
+    def __call__(self, genomes: np.ndarray, seeds: np.ndarray, *,
+                 descriptors: bool = False) -> Any:  # fmt: skip
+        K = np.shape(seeds)[1] if np.ndim(seeds) == 2 else 1
         if len(genomes) == 0:
-            return np.zeros((0, np.shape(seeds)[1] if np.ndim(seeds) == 2 else 1))
+            return split_columns(np.zeros((0, K + descriptors * descriptor_count(self.problem))),
+                                 K, descriptors)  # fmt: skip
         if self.threads:
             import numba
 
             previous = numba.get_num_threads()
             numba.set_num_threads(min(self.threads, numba.config.NUMBA_NUM_THREADS))
             try:
-                return self.problem.evaluate(genomes, seeds)
+                out = evaluate_columns(self.problem, genomes, seeds, descriptors)
             finally:
                 numba.set_num_threads(previous)
-        return self.problem.evaluate(genomes, seeds)
+        else:
+            out = evaluate_columns(self.problem, genomes, seeds, descriptors)
+        return split_columns(out, K, descriptors)

@@ -39,7 +39,7 @@ import numpy as np
 
 from ..params import ConfigError
 from ..tasks.problem import Problem, ProblemSpec
-from .base import Evaluator
+from .base import Evaluator, descriptor_count, evaluate_columns, split_columns
 
 __all__ = [
     "ClusterLost",
@@ -146,13 +146,13 @@ class _Worker:
 
         return ray.get_runtime_context().get_node_id(), os.getpid()
 
-    def evaluate(self, genomes: np.ndarray, start: int, stop: int, seeds: np.ndarray) -> Any:
+    def evaluate(self, genomes: np.ndarray, start: int, stop: int, seeds: np.ndarray,
+                 descriptors: bool = False) -> Any:  # fmt: skip
         # Arrays from the object store are read-only; a private copy keeps the kernels'
         # signatures (and numba's cache) the same as the local backend's.
         self._set_threads()
         rows = np.array(genomes[start:stop], dtype=np.float64, order="C")
-        out = self.problem.evaluate(rows, np.array(seeds, dtype=np.uint64))
-        return np.asarray(out, dtype=np.float64)
+        return evaluate_columns(self.problem, rows, np.array(seeds, dtype=np.uint64), descriptors)
 
 
 @dataclass
@@ -258,16 +258,19 @@ class RayEvaluator(Evaluator):
             return self.chunk_size
         return max(1, math.ceil(n / (self.workers * _CHUNKS_PER_WORKER)))
 
-    def __call__(self, genomes: np.ndarray, seeds: np.ndarray) -> np.ndarray:
+    def __call__(self, genomes: np.ndarray, seeds: np.ndarray, *,
+                 descriptors: bool = False) -> Any:  # fmt: skip
         if self._closed:
             raise RuntimeError("RayEvaluator is closed")
         genomes = np.ascontiguousarray(genomes, dtype=np.float64)
         n = len(genomes)
         seeds = np.asarray(seeds, dtype=np.uint64)
+        K = seeds.shape[1] if seeds.ndim == 2 else 1
+        width = K + (descriptor_count(self.problem) if descriptors else 0)
         if n == 0:  # as the local backend: (0, K)
-            return np.zeros((0, seeds.shape[1] if seeds.ndim == 2 else 1))
+            return split_columns(np.zeros((0, width)), K, descriptors)
         seeds = seeds.reshape(n, -1)
-        out = np.empty((n, seeds.shape[1]), dtype=np.float64)
+        out = np.empty((n, width), dtype=np.float64)
         ray = self.ray
         step = self._rows_per_chunk(n)
         self._chunks = [(a, min(a + step, n)) for a in range(0, n, step)]
@@ -291,7 +294,7 @@ class RayEvaluator(Evaluator):
                 while pending and len(actor.inflight) < _DEPTH:
                     ci = pending.popleft()
                     a, b = self._chunks[ci]
-                    ref = actor.handle.evaluate.remote(gref, a, b, seeds[a:b])
+                    ref = actor.handle.evaluate.remote(gref, a, b, seeds[a:b], descriptors)
                     if not actor.inflight:
                         actor.head_since = now
                     actor.inflight.append((ref, ci))
@@ -332,7 +335,7 @@ class RayEvaluator(Evaluator):
                 if now - actor.head_since > self.timeout_s:  # hung: kill it, retry elsewhere
                     self._drop_refs(actor, by_ref)
                     self._lose(actor, pending)
-        return out
+        return split_columns(out, K, descriptors)
 
     @staticmethod
     def _drop_refs(actor: _Actor, by_ref: dict[Any, _Actor]) -> None:

@@ -3,8 +3,11 @@
 ``ALGORITHMS`` maps a config's ``algorithm`` name to its (params class, algorithm class).
 """
 
+from .archive import ArchiveParams, ArchiveSearch, GridArchive
 from .base import EvalRequest, GenerationStats, population_stats
+from .cma_me import CmaMe, CmaMeParams
 from .gaot import GaotGA, GaotParams
+from .map_elites import MapElites, MapElitesParams
 from .operators import (
     arith_xover,
     boundary_mutation,
@@ -21,10 +24,19 @@ from .steady_state import SteadyStateEA, SteadyStateParams
 ALGORITHMS = {
     "gaot": (GaotParams, GaotGA),
     "steady_state": (SteadyStateParams, SteadyStateEA),
+    "map_elites": (MapElitesParams, MapElites),
+    "cma_me": (CmaMeParams, CmaMe),
 }
 
 __all__ = [
     "ALGORITHMS",
+    "ArchiveParams",
+    "ArchiveSearch",
+    "CmaMe",
+    "CmaMeParams",
+    "GridArchive",
+    "MapElites",
+    "MapElitesParams",
     "EvalRequest",
     "GaotGA",
     "GaotParams",

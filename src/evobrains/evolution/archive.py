@@ -117,6 +117,7 @@ class ArchiveSearch:
     (``state_arrays``)."""
 
     name = "archive"
+    first_generation = 0
     wants_descriptors = True
     state_arrays: tuple[str, ...] = ()
 
@@ -204,6 +205,13 @@ class ArchiveSearch:
 
     def elites(self) -> dict[str, np.ndarray]:
         return self.archive.elites()
+
+    def candidates(self, k: int) -> np.ndarray:
+        """The ``k`` fittest elites (by their mean score), fittest first: what a run
+        re-scores on held-out episodes to choose the genome it reports."""
+        f = self.archive.filled
+        top = f[np.argsort(-self.archive.fitness[f], kind="stable")[:k]]
+        return self.archive.genomes[top].copy()
 
     # -- checkpoint -------------------------------------------------------------------------
     def state(self) -> tuple[dict[str, np.ndarray], dict]:

@@ -93,6 +93,7 @@ class GaotGA(PopulationCheckpoint):
     """
 
     name = "gaot"
+    first_generation = 1  # GAOT counts the initial population as generation 1
 
     def __init__(
         self,

@@ -52,6 +52,7 @@ class SteadyStateEA(PopulationCheckpoint):
     """Ask/tell steady-state EA. Maximises fitness."""
 
     name = "steady_state"
+    first_generation = 0  # the initial population is generation 0
 
     def __init__(
         self,

@@ -54,6 +54,7 @@ def reproduce(
     backend: str = "local",
     progress: bool = True,
     variant: str | None = None,
+    arms: tuple[str, ...] | None = None,
     address: str = "",
     workers: int = 0,
 ) -> list:
@@ -64,6 +65,12 @@ def reproduce(
     """
     mod = driver(paper)
     extra = {} if variant is None else {"variant": check_variant(mod, paper, variant)}
+    if arms is not None:
+        if "arms" not in inspect.signature(mod.reproduce).parameters:
+            raise ConfigError(
+                f"--arms: got {','.join(arms)!r}; allowed: none ({paper} has no arms)"
+            )
+        extra["arms"] = tuple(arms)
     if seeds is None:
         seeds = getattr(mod, "QUICK_SEEDS", 2) if quick else getattr(mod, "DEFAULT_SEEDS", 3)
     if seeds < 1:

@@ -26,6 +26,7 @@ import numpy as np
 from .. import __version__, seeding
 from ..config import Config, config_from_dict
 from ..evaluate import Evaluator, make_evaluator
+from ..evaluate.base import descriptor_count
 from ..evaluate.ray_backend import ClusterLost
 from ..evolution import ALGORITHMS
 from ..params import ConfigError
@@ -51,7 +52,26 @@ class RunResult:
     wall_s: float
 
 
+def _check_descriptors(config: Config, problem: Problem) -> None:
+    """An algorithm that needs behaviour descriptors needs a problem that gives them."""
+    cls = ALGORITHMS[config.run.algorithm][1]
+    if not getattr(cls, "wants_descriptors", False):
+        return
+    have, want = descriptor_count(problem), config.algorithm.descriptors
+    if have == 0:
+        raise ConfigError(
+            f"algorithm: got {config.run.algorithm!r}; allowed: a task with behaviour "
+            f"descriptors for it (task {config.run.task!r} has none)"
+        )
+    if have != want:
+        raise ConfigError(
+            f"{config.run.algorithm}.descriptors: got {want}; allowed: {have} "
+            f"(task {config.run.task!r} gives {', '.join(problem.descriptor_names)})"
+        )
+
+
 def _make_algorithm(config: Config, problem: Problem) -> Any:
+    _check_descriptors(config, problem)
     cls = ALGORITHMS[config.run.algorithm][1]
     rng = seeding.generator(config.run.seed, seeding.ALGORITHM)
     return cls(
@@ -86,6 +106,7 @@ def run_experiment(
     but without losing work: used by tests and by schedulers with time slots.
     """
     problem = build_problem(config.problem_spec())  # fails before anything is written
+    _check_descriptors(config, problem)
     evaluator = make_evaluator(config.problem_spec(), config.evaluation, problem)
     try:
         rd = RunDir.create(out_dir, config.to_toml())
@@ -191,7 +212,8 @@ def _loop(
     run = config.run
     episodes = config.evaluation.episodes
     t0 = time.perf_counter()
-    first = 0 if run.algorithm == "steady_state" else 1
+    first = ALGORITHMS[run.algorithm][1].first_generation
+    wants = getattr(algo, "wants_descriptors", False)
     done_before = (algo.generation - first + 1) if algo.started else 0
     total = run.generations - first + 1
     last_state: tuple | None = None
@@ -207,9 +229,13 @@ def _loop(
                 seeds = seeding.episode_seeds(
                     run.seed, req.generation, req.ids, episodes, phase=req.phase
                 )
-                fit = evaluator(req.genomes, seeds)
-                fit = np.asarray(fit, dtype=np.float64).reshape(len(req.ids), episodes)
-                stats = algo.tell(fit.mean(axis=1))
+                if wants:
+                    fit, desc = evaluator(req.genomes, seeds, descriptors=True)
+                    stats = algo.tell(np.asarray(fit, dtype=np.float64).mean(axis=1), desc)
+                else:
+                    fit = evaluator(req.genomes, seeds)
+                    fit = np.asarray(fit, dtype=np.float64).reshape(len(req.ids), episodes)
+                    stats = algo.tell(fit.mean(axis=1))
                 if stats is None:
                     continue
                 wall = wall_before + time.perf_counter() - t0
@@ -245,10 +271,16 @@ def _loop(
                     f"Continue with: evobrains resume {rd.path} [--backend local]"
                 ) from None
             raise
-    wall = wall_before + time.perf_counter() - t0
     genome, fitness = algo.best()
+    extra: dict[str, Any] = {}
+    chosen = _select(config, evaluator, algo)
+    if chosen is not None:  # the reported genome and its fitness are the selection's
+        genome, fitness, extra = chosen
+        extra["archive_best_fitness"] = algo.best()[1]
+    wall = wall_before + time.perf_counter() - t0
     rd.write_best(
         {
+            **extra,
             "fitness": fitness,
             "generation": algo.generation,
             "evaluations": algo.evaluations,
@@ -259,6 +291,24 @@ def _loop(
     )
     rd.write_info({**_info(config, status="finished"), "wall_s": wall})
     return RunResult(rd.path, genome, fitness, algo.generation, algo.evaluations, wall)
+
+
+def _select(config: Config, evaluator: Evaluator, algo: Any) -> tuple | None:
+    """With ``evaluation.select_top = k`` and an algorithm that offers candidates: re-score
+    its k best on ``select_episodes`` held-out selection episodes (the same for each, never
+    the test episodes) and keep the best mean. A lucky score on a few episodes is how
+    archives mislead; choosing the reported genome is part of the search."""
+    ev = config.evaluation
+    if ev.select_top < 1 or not hasattr(algo, "candidates"):
+        return None
+    cands = algo.candidates(ev.select_top)
+    seeds = np.repeat(seeding.selection_seeds(config.run.seed, ev.select_episodes)[None],
+                      cands.shape[0], axis=0)  # fmt: skip
+    scores = np.asarray(evaluator(cands, seeds), dtype=np.float64).mean(axis=1)
+    k = int(np.argmax(scores))
+    info = {"candidates": int(cands.shape[0]), "episodes": ev.select_episodes, "rank": k,
+            "scores": [float(v) for v in scores]}  # fmt: skip
+    return cands[k], float(scores[k]), {"selection": info}
 
 
 def _info(config: Config, *, status: str) -> dict[str, Any]:

@@ -380,7 +380,10 @@ def nest_alternation(visited: np.ndarray) -> float:
 def episode_stats(trace: dict[str, Any]) -> dict[str, float]:
     """Visits of one episode (:meth:`ForagingProblem.trace`): in order, out of order,
     completed F-N-W-N cycles, and how often the destination after the nest alternates
-    (:func:`nest_alternation`)."""
+    (:func:`nest_alternation`). ``in_order_fraction`` is this episode's in-order visits /
+    all its visits, 0 for an episode without visits; averaged over episodes it weighs every
+    episode alike (the pooled fraction, all episodes' visits together, is reported beside
+    it)."""
     visit, goal = trace["visit"], trace["goal"]
     at = np.flatnonzero(visit >= 0)
     correct = visit[at] == goal[at]

@@ -41,6 +41,22 @@ QUICK_SEEDS = 2
 QUICK_OVERRIDES = ("population=60", "generations=12")
 EVAL_EPISODES = 20
 QUICK_EVAL_EPISODES = 4
+STRONG_PRESET = "foraging-lrnn-changing-strong"
+# the strong preset's search settings (tests/test_capi_doya.py checks they agree)
+STRONG_OVERRIDES = (
+    'algorithm="map_elites"',
+    "population=500",
+    "generations=3000",
+    "map_elites.bins=20",
+    "map_elites.initial=1000",
+    "map_elites.iso_sigma=0.1",
+    "map_elites.gene_rate=0.05",
+    "map_elites.line_sigma=0.0",
+    "map_elites.reevaluate=0.1",
+    "evaluation.episodes=3",
+    "evaluation.select_top=30",
+    "evaluation.select_episodes=20",
+)
 # named variants: overrides for every arm; "paper" is the faithful configuration
 VARIANTS: dict[str, tuple[str, ...]] = {
     "paper": (),
@@ -65,6 +81,10 @@ VARIANTS: dict[str, tuple[str, ...]] = {
         "gaot.nonunif_mutation=[40, 3.0]",
         "gaot.unif_mutation=40",
     ),
+    # beyond the paper: the strong search (preset foraging-lrnn-changing-strong): MAP-Elites
+    # over nest alternation x in-order visits with sparse mutations, elites re-scored, the
+    # reported genome chosen on held-out selection episodes; 4.5 M episodes per run
+    "strong": STRONG_OVERRIDES,
 }
 VARIANT_NOTES = {
     "paper": "the paper's configuration (GAOT lazy evaluation, 1 episode per evaluation)",
@@ -75,6 +95,11 @@ VARIANT_NOTES = {
     "solve": (
         "beyond the paper: robust, plus 10x the operator calls per generation and 1000 "
         "generations (about 10x robust's compute)"
+    ),
+    "strong": (
+        "beyond the paper: MAP-Elites over nest alternation x in-order visits, sparse "
+        "mutations, re-scored elites, the reported genome chosen on 20 held-out selection "
+        "episodes; 4.5 M episodes per run (about 850x the paper)"
     ),
 }
 DEFAULT_VARIANT = "paper"
@@ -114,6 +139,20 @@ ARMS = (
 )
 
 
+def select_arms(names: tuple[str, ...] | None) -> tuple[Arm, ...]:
+    """The arms named (in the report's order), or all; an unknown name is one clear error."""
+    if names is None:
+        return ARMS
+    known = {a.id: a for a in ARMS}
+    for n in names:
+        if n not in known:
+            raise ConfigError(f"--arms: got {n!r}; allowed: a comma-separated subset of "
+                              f"{', '.join(known)}")  # fmt: skip
+    if not names:
+        raise ConfigError("--arms: got ''; allowed: at least one arm")
+    return tuple(a for a in ARMS if a.id in set(names))
+
+
 def run_dir_of(out_dir: Path, arm: Arm, seed: int) -> Path:
     return out_dir / "runs" / f"{arm.id}-seed{seed}"
 
@@ -133,19 +172,22 @@ def reproduce(
     backend: str = "local",
     progress: bool = True,
     variant: str = DEFAULT_VARIANT,
+    arms: tuple[str, ...] | None = None,
     address: str = "",
     workers: int = 0,
 ) -> list[Claim]:
-    """Evolve every arm for every seed (``backend`` 'ray': side by side on the cluster at
-    ``address`` with ``workers`` CPUs), then measure and report (:func:`build_report`)."""
+    """Evolve every arm (or the ``arms`` named) for every seed (``backend`` 'ray': side by
+    side on the cluster at ``address`` with ``workers`` CPUs), then measure and report
+    (:func:`build_report`)."""
     if variant not in VARIANTS:
         raise ConfigError(f"--variant: got {variant!r}; allowed: {', '.join(VARIANTS)}")
+    chosen = select_arms(arms)
     t0 = time.perf_counter()
     # the quick budget comes last, so that it wins over a variant's budget
     overrides = (*VARIANTS[variant], *(QUICK_OVERRIDES if quick else ()))
     seed_list = [seed_base + k for k in range(seeds)]
     jobs = []
-    for arm in ARMS:
+    for arm in chosen:
         for s in seed_list:
             config = load_config(arm.preset, [*arm.overrides, *overrides], seed=s)
             jobs.append((config, run_dir_of(out_dir, arm, s)))
@@ -156,7 +198,7 @@ def reproduce(
             "seeds": seed_list,
             "quick": quick,
             "backend": backend,
-            "arms": [a.id for a in ARMS],
+            "arms": [a.id for a in chosen],
             "variant": variant,
             "variant_note": VARIANT_NOTES[variant],
             "overrides": list(overrides),
@@ -179,12 +221,13 @@ def build_report(
     t0 = time.perf_counter()
     data = measure.collect(
         out_dir,
-        ARMS,
+        select_arms(tuple(info.get("arms", [a.id for a in ARMS]))),
         info["seeds"],
         episodes=QUICK_EVAL_EPISODES if info["quick"] else EVAL_EPISODES,
     )
     claims = measure.check_claims(data)
     write_claims(out_dir / "claims.json", claims)
+    atomic_write_json(out_dir / "remeasured.json", measure.remeasured(data))
     why = explain.explain(claims, data)
     atomic_write_json(out_dir / "explanations.json", why)
     figs = figures.draw_all(out_dir, data)

@@ -194,29 +194,32 @@ def draw_all(out_dir: Path, data: dict[str, Any]) -> list[tuple[str, Path, str]]
     """Every figure as PNG + SVG under out_dir/figures; returns (name, png, caption)."""
     fdir = Path(out_dir) / "figures"
     made = []
-    specs = [
-        ("fig4_5_fixed_trajectories", lambda: _fig_fixed(data)),
-        ("fig6_fitness_changing", lambda: _fig_curves(data, "changing")),
-        ("fig6_fitness_fixed", lambda: _fig_curves(data, "fixed")),
-        ("fig7_changing_trajectories", lambda: _fig_changing(data, "changing", BRAINS, "7")),
-        ("fig8_lrnn_activations", lambda: _fig_activations(data)),
-        ("fig9_lrnn_memory_hinton", lambda: _fig_hinton(data)),
-        ("fig10_two_tactile", lambda: _fig_changing(data, "2tactile", ("lrnn",), "10")),
-        ("fig6_fitness_two_tactile", lambda: _fig_curves(data, "2tactile")),
-        ("hardware_90ms", lambda: _fig_hardware(data)),
-    ]
-    for name, make in specs:
+    every = {env: tuple(f"{env}-{b}" for b in BRAINS) for env in ("fixed", "changing", "2tactile")}
+    specs = [  # (name, arms it needs, drawing)
+        ("fig4_5_fixed_trajectories", every["fixed"], lambda: _fig_fixed(data)),
+        ("fig6_fitness_changing", every["changing"], lambda: _fig_curves(data, "changing")),
+        ("fig6_fitness_fixed", every["fixed"], lambda: _fig_curves(data, "fixed")),
+        ("fig7_changing_trajectories", every["changing"],
+         lambda: _fig_changing(data, "changing", BRAINS, "7")),
+        ("fig8_lrnn_activations", ("changing-lrnn",), lambda: _fig_activations(data)),
+        ("fig9_lrnn_memory_hinton", ("changing-lrnn",), lambda: _fig_hinton(data)),
+        ("fig10_two_tactile", ("2tactile-lrnn",),
+         lambda: _fig_changing(data, "2tactile", ("lrnn",), "10")),
+        ("fig6_fitness_two_tactile", every["2tactile"], lambda: _fig_curves(data, "2tactile")),
+        ("hardware_90ms", every["changing"], lambda: _fig_hardware(data)),
+    ]  # fmt: skip
+    ran = {a for a, runs in data["runs"].items() if runs}
+    for name, needs, make in specs:
+        if not set(needs) <= ran:  # an arm left out with --arms
+            continue
         fig, caption = make()
         paths = save_figure(fig, fdir, name)
         made.append((name, paths["png"], caption))
-    gif = animate(best_run(data["runs"]["changing-lrnn"])["traces"][0], fdir / "lrnn_changing.gif")
-    made.append(
-        (
-            "lrnn_changing_animation",
-            gif,
-            "Animation: the best LRNN over one episode of the changing environment.",
-        )
-    )
+    if "changing-lrnn" in ran:
+        trace = best_run(data["runs"]["changing-lrnn"])["traces"][0]
+        gif = animate(trace, fdir / "lrnn_changing.gif")
+        caption = "Animation: the best LRNN over one episode of the changing environment."
+        made.append(("lrnn_changing_animation", gif, caption))
     return made
 
 
@@ -292,7 +295,7 @@ def write_report(
             "heading",
             "Configuration (LRNN, changing environment; other arms differ only in brain and world)",
         ),
-        ("config", next(iter(data["runs"]["changing-lrnn"] or [first]))["config"].to_dict()),
+        ("config", next(iter(data["runs"].get("changing-lrnn") or [first]))["config"].to_dict()),
         (
             "table",
             [

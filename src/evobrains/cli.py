@@ -77,6 +77,12 @@ def _parser() -> argparse.ArgumentParser:
         help="capi-doya-2005: a comma-separated subset of the arms "
         "(changing-lrnn, fixed-ffnn, ...)",
     )
+    rp.add_argument(
+        "--compare",
+        default=None,
+        help="capi-doya-2005: another reproduction directory whose searches the report "
+        "shows beside this one's (e.g. the paper variant beside --variant strong)",
+    )
     _backend_args(rp)
     rp.add_argument("--quiet", action="store_true")
 
@@ -213,6 +219,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         progress=not args.quiet,
         variant=args.variant,
         arms=None if args.arms is None else tuple(a.strip() for a in args.arms.split(",")),
+        compare=args.compare,
         address=args.address or "",
         workers=args.workers or 0,
     )

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import json
 from collections.abc import Iterable, Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -38,10 +38,14 @@ class Claim:
     measured: dict[str, Any]
     passed: bool
     note: str = ""
+    #: the one or two numbers that decide the verdict (shown first in reports)
+    deciding: dict[str, Any] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
         d = asdict(self)
         d["passed"] = bool(d["passed"])
+        if not d["deciding"]:
+            del d["deciding"]  # claims.json of studies that name none stays as it was
         return d
 
 
@@ -52,7 +56,14 @@ def write_claims(path: str | Path, claims: Iterable[Claim]) -> Path:
 def read_claims(path: str | Path) -> list[Claim]:
     data = json.loads(Path(path).read_text(encoding="utf-8"))
     return [
-        Claim(d["id"], d["claim"], d["measured"], bool(d["passed"]), d.get("note", ""))
+        Claim(
+            d["id"],
+            d["claim"],
+            d["measured"],
+            bool(d["passed"]),
+            d.get("note", ""),
+            d.get("deciding", {}),
+        )  # fmt: skip
         for d in data
     ]
 

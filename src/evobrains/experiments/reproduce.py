@@ -55,6 +55,7 @@ def reproduce(
     progress: bool = True,
     variant: str | None = None,
     arms: tuple[str, ...] | None = None,
+    compare: str | None = None,
     address: str = "",
     workers: int = 0,
 ) -> list:
@@ -71,6 +72,10 @@ def reproduce(
                 f"--arms: got {','.join(arms)!r}; allowed: none ({paper} has no arms)"
             )
         extra["arms"] = tuple(arms)
+    if compare is not None:
+        if "compare" not in inspect.signature(mod.reproduce).parameters:
+            raise ConfigError(f"--compare: got {compare!r}; allowed: none ({paper} compares none)")
+        extra["compare"] = compare
     if seeds is None:
         seeds = getattr(mod, "QUICK_SEEDS", 2) if quick else getattr(mod, "DEFAULT_SEEDS", 3)
     if seeds < 1:

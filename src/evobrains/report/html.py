@@ -128,20 +128,26 @@ def compact(obj: Any, indent: int = 0) -> str:
 
 
 def _claims(claims: Iterable[Any]) -> str:
+    """Per claim: what the paper says, the numbers that decide it, the rule, the verdict;
+    every measurement in a collapsed <details> under the numbers."""
     rows = []
     for c in claims:
         cls = "pass" if c.passed else "fail"
-        measured = html.escape(compact(c.measured))
-        note = f"<br><small>{html.escape(c.note)}</small>" if getattr(c, "note", "") else ""
+        deciding = getattr(c, "deciding", {}) or {}
+        key = html.escape(compact(deciding)) if deciding else ""
+        full = html.escape(compact(c.measured))
+        numbers = (f"<pre>{key}</pre>" if key else "") + (
+            f"<details><summary>all measurements</summary><pre>{full}</pre></details>"
+        )
+        rule = html.escape(getattr(c, "note", "") or "")
         rows.append(
-            f"<tr><td>{html.escape(c.id)}</td><td>{html.escape(c.claim)}{note}</td>"
-            f"<td><pre>{measured}</pre></td>"
+            f"<tr><td><b>{html.escape(c.id)}</b><br>{html.escape(c.claim)}</td>"
+            f"<td>{numbers}</td><td><small>{rule}</small></td>"
             f"<td class={cls}>{'holds' if c.passed else 'does not hold'}</td></tr>"
         )
     return (
-        "<table><tr><th>id</th><th>claim</th><th>measured</th><th>verdict</th></tr>"
-        + "".join(rows)
-        + "</table>"
+        "<table class=claims><tr><th>the paper says</th><th>deciding numbers</th>"
+        "<th>rule</th><th>verdict</th></tr>" + "".join(rows) + "</table>"
     )
 
 

@@ -9,6 +9,7 @@ report can be rebuilt without re-running evolution and always gives the same num
 from __future__ import annotations
 
 from collections import Counter
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -419,7 +420,34 @@ def check_claims(data: dict[str, Any]) -> list[Claim]:
     else:
         data["not_measured"].append("hardware-90ms")
 
-    return out
+    return [replace(c, deciding=DECIDING[c.id](c.measured)) for c in out]
+
+
+def _p(d: dict[str, Any]) -> float:
+    return d["p_greater"]
+
+
+#: claim id -> the numbers that decide it, read from its measurements
+DECIDING = {
+    "changing-order": lambda m: {
+        "p LRNN > GRNN": _p(m["lrnn_gt_grnn"]), "p GRNN > FFNN": _p(m["grnn_gt_ffnn"])},
+    "convergence": lambda m: {
+        "median t90 (ffnn, grnn, lrnn)": [m["t90_median"][b] for b in BRAINS],
+        "LRNN ends best": m["lrnn_ends_best"]},
+    "fixed-environment": lambda m: {
+        "in-order fraction (ffnn, grnn, lrnn)": [m[b]["in_order_fraction"] for b in BRAINS],
+        "in-order visits (ffnn, grnn, lrnn)": [m[b]["correct_visits"] for b in BRAINS]},
+    "memory-encodes-goal": lambda m: {
+        "median accuracy": m["median_accuracy"], "median baseline": m["median_baseline"]},
+    "two-tactile": lambda m: {
+        "LRNN median cycles, in-order fraction": [m["median_cycles_per_episode"]["lrnn"],
+                                                  m["in_order_fraction"]["lrnn"]],
+        "p LRNN > FFNN, > GRNN": [_p(m["lrnn_gt_ffnn"]), _p(m["lrnn_gt_grnn"])]},
+    "hardware-90ms": lambda m: {
+        "LRNN in-order visits 50 -> 90 ms": [m["lrnn"]["correct_visits_50ms"],
+                                             m["lrnn"]["correct_visits_90ms"]],
+        "LRNN in-order fraction at 90 ms": m["lrnn"]["in_order_90ms"]},
+}  # fmt: skip
 
 
 def _have(R: dict[str, list[dict[str, Any]]], arms: tuple[str, ...]) -> bool:

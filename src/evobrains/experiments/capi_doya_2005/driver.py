@@ -139,6 +139,18 @@ ARMS = (
 )
 
 
+def _compare_info(compare: str | None) -> dict[str, Any]:
+    """Another reproduction whose searches the report shows beside this one's."""
+    if not compare:
+        return {}
+    path = Path(compare)
+    if not (path / "remeasured.json").is_file():
+        raise ConfigError(f"--compare: got {compare!r}; allowed: a finished capi-doya-2005 "
+                          "reproduction directory (with remeasured.json)")  # fmt: skip
+    other = arm_seeds(path)
+    return {"compare": str(path.resolve()), "compare_variant": other.get("variant", "paper")}
+
+
 def select_arms(names: tuple[str, ...] | None) -> tuple[Arm, ...]:
     """The arms named (in the report's order), or all; an unknown name is one clear error."""
     if names is None:
@@ -173,6 +185,7 @@ def reproduce(
     progress: bool = True,
     variant: str = DEFAULT_VARIANT,
     arms: tuple[str, ...] | None = None,
+    compare: str | None = None,
     address: str = "",
     workers: int = 0,
 ) -> list[Claim]:
@@ -202,6 +215,7 @@ def reproduce(
             "variant": variant,
             "variant_note": VARIANT_NOTES[variant],
             "overrides": list(overrides),
+            **_compare_info(compare),
         },
     )
     run_jobs(jobs, backend=backend, progress=progress, address=address, workers=workers)
@@ -214,7 +228,7 @@ def build_report(
 ) -> list[Claim]:
     """Re-measure, draw, check the claims and write report.html from the run directories."""
     from . import claims as measure
-    from . import explain, figures
+    from . import explain, figures, levels
 
     out_dir = Path(out_dir)
     info = arm_seeds(out_dir)
@@ -227,7 +241,18 @@ def build_report(
     )
     claims = measure.check_claims(data)
     write_claims(out_dir / "claims.json", claims)
-    atomic_write_json(out_dir / "remeasured.json", measure.remeasured(data))
+    again = measure.remeasured(data)
+    atomic_write_json(out_dir / "remeasured.json", again)
+    other = levels.read_remeasured(info.get("compare"))
+    data["levels"] = levels.measure_levels(info["seeds"], data["episodes"], again, other)
+    data["level_names"] = {
+        "certificate": "certificate (hand-built)",
+        "search": f"{info.get('variant', 'paper')} search (this run)",
+        **({"compare": f"{info.get('compare_variant', 'other')} search (compared)"}
+           if other else {}),
+        "scripted": "scripted policy",
+    }  # fmt: skip
+    atomic_write_json(out_dir / "levels.json", data["levels"])
     why = explain.explain(claims, data)
     atomic_write_json(out_dir / "explanations.json", why)
     figs = figures.draw_all(out_dir, data)

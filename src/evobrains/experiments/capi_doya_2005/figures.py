@@ -208,6 +208,10 @@ def draw_all(out_dir: Path, data: dict[str, Any]) -> list[tuple[str, Path, str]]
         ("fig6_fitness_two_tactile", every["2tactile"], lambda: _fig_curves(data, "2tactile")),
         ("hardware_90ms", every["changing"], lambda: _fig_hardware(data)),
     ]  # fmt: skip
+    if "levels" in data:
+        from .levels import levels_figure
+
+        specs.insert(0, ("levels", (), lambda: levels_figure(data["levels"], data["level_names"])))
     ran = {a for a, runs in data["runs"].items() if runs}
     for name, needs, make in specs:
         if not set(needs) <= ran:  # an arm left out with --arms
@@ -275,11 +279,21 @@ def write_report(
             "and generations in the configuration below). Its claims are a smoke test, "
             "not evidence."
         )
-    blocks: list[tuple] = [
-        ("text", intro),
-        ("heading", "Claims"),
-        ("claims", claims),
-    ]
+    blocks: list[tuple] = [("text", intro)]
+    if "levels" in data:
+        from .levels import levels_table, order_summary
+
+        blocks += [
+            ("heading", "What each brain can represent, and what search finds"),
+            *[("figure", png, cap) for name, png, cap in figs if name == "levels"],
+            ("table", levels_table(data["levels"], data["level_names"])),
+            ("text", order_summary(data["levels"], data["level_names"])),
+        ]
+        figs = [f for f in figs if f[0] != "levels"]
+    blocks += [("heading", "Claims"), ("claims", claims)]
+    if data.get("not_measured"):
+        blocks.append(("text", "Not measured (their arms were not run): "
+                               + ", ".join(data["not_measured"]) + "."))  # fmt: skip
     if explanations:
         blocks.append(("heading", "What was measured and what may explain it"))
         blocks += [("text", f"{cid}: {text}") for cid, text in explanations.items()]

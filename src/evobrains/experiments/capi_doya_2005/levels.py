@@ -1,0 +1,143 @@
+"""Four levels per brain and environment: what each brain can represent against what each
+search finds.
+
+* ``certificate``: the hand-built controller of :mod:`.certificates` (none for the FFNN),
+* ``search``: this reproduction's evolved bests (its variant: the paper's GA, or strong),
+* ``compare``: another reproduction's, when one is named (``reproduce --compare DIR``),
+* ``scripted``: the policy that knows the sequence and the landmarks (the ceiling).
+
+All on the same held-out test episodes of each seed's layout, so the levels compare like
+with like. The first screen of the report is this table and its figure: a failing claim
+reads differently when the brain could have done it.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ...config import load_config
+from ...seeding import held_out_seeds
+from ...tasks import build_problem
+from .certificates import CERTIFICATES
+
+__all__ = ["measure_levels", "levels_table", "levels_figure", "order_summary"]
+
+ENVS = ("fixed", "changing")
+BRAINS = ("ffnn", "grnn", "lrnn")
+
+
+def problem_for(preset: str, *, seed: int) -> Any:
+    return build_problem(load_config(preset, seed=seed).problem_spec())
+
+
+def _alternation(counts: np.ndarray) -> float:
+    c = counts.reshape(-1, 4).sum(axis=0)
+    return float(c[3] / c[2]) if c[2] else float("nan")
+
+
+def measure_levels(seeds: list[int], episodes: int, remeasured: list[dict[str, Any]],
+                   compare: list[dict[str, Any]] | None = None) -> dict[str, Any]:  # fmt: skip
+    """{"<env>-<brain>": {level: {"fitness", "nest_alternation"}}} over ``seeds``."""
+    out: dict[str, Any] = {}
+    for env in ENVS:
+        for brain in BRAINS:
+            arm = f"{env}-{brain}"
+            row: dict[str, Any] = {}
+            cert, scripted, alt = [], [], []
+            for s in seeds:
+                pr = problem_for(f"foraging-{brain}-{env}", seed=s)
+                ts = held_out_seeds(s, episodes)
+                scripted.append(float(pr.evaluate_policy("scripted", ts).mean()))
+                if brain in CERTIFICATES:
+                    g = np.repeat(CERTIFICATES[brain]()[None], episodes, axis=0)
+                    f, c = pr.evaluate_visits(g, ts[:, None])
+                    cert.append(float(f.mean()))
+                    alt.append(_alternation(c))
+            if cert:
+                row["certificate"] = {"fitness": float(np.mean(cert)),
+                                      "nest_alternation": float(np.nanmean(alt))}  # fmt: skip
+            for level, rows in (("search", remeasured), ("compare", compare or [])):
+                mine = [r for r in rows if r["arm"] == arm]
+                if mine:
+                    row[level] = {
+                        "fitness": float(np.mean([r["fitness"] for r in mine])),
+                        "nest_alternation": float(
+                            np.nanmean([r["nest_alternation"] for r in mine])
+                        ),
+                        "seeds": len(mine),
+                    }
+            row["scripted"] = {"fitness": float(np.mean(scripted))}
+            out[arm] = row
+    return out
+
+
+def read_remeasured(out_dir: str | Path | None) -> list[dict[str, Any]] | None:
+    if not out_dir:
+        return None
+    path = Path(out_dir) / "remeasured.json"
+    return json.loads(path.read_text(encoding="utf-8")) if path.is_file() else None
+
+
+def levels_table(levels: dict[str, Any], names: dict[str, str]) -> list[dict[str, Any]]:
+    """One row per environment and brain: fitness (nest alternation) at each level."""
+    rows = []
+    for arm, row in levels.items():
+        out = {"arm": arm}
+        for level, label in names.items():
+            v = row.get(level)
+            if v is None:
+                out[label] = "-"
+            elif "nest_alternation" in v:
+                out[label] = f"{v['fitness']:.1f} ({v['nest_alternation']:.2f})"
+            else:
+                out[label] = f"{v['fitness']:.1f}"
+        rows.append(out)
+    return rows
+
+
+def levels_figure(levels: dict[str, Any], names: dict[str, str]) -> tuple[Any, str]:
+    import matplotlib.pyplot as plt
+
+    arms = list(levels)
+    fig, ax = plt.subplots(figsize=(10, 3.6))
+    width = 0.8 / len(names)
+    for k, (level, label) in enumerate(names.items()):
+        vals = [levels[a].get(level, {}).get("fitness", np.nan) for a in arms]
+        ax.bar(np.arange(len(arms)) + (k - (len(names) - 1) / 2) * width, vals, width,
+               label=label)  # fmt: skip
+    ax.set_xticks(np.arange(len(arms)), arms)
+    ax.set_ylabel("fitness on held-out episodes")
+    ax.axhline(0, color="k", lw=0.5)
+    ax.legend(fontsize=8, ncol=len(names))
+    fig.tight_layout()
+    caption = (
+        "What each brain can represent (certificate: a hand-built controller in the paper's "
+        "genome layout) against what each search finds, and the scripted ceiling; mean "
+        "fitness over the seeds' layouts on the same held-out test episodes."
+    )
+    return fig, caption
+
+
+def order_summary(levels: dict[str, Any], names: dict[str, str]) -> str:
+    """Whether LRNN > GRNN > FFNN holds at each level, per environment, in one line each
+    (a level missing a brain says so; FFNN has no certificate, so its ceiling there is 0)."""
+    lines = []
+    for env in ENVS:
+        parts = []
+        for level, label in names.items():
+            f = {b: levels[f"{env}-{b}"].get(level, {}).get("fitness") for b in BRAINS}
+            if level == "certificate":
+                f["ffnn"] = f["ffnn"] if f["ffnn"] is not None else 0.0
+            if any(v is None for v in f.values()):
+                parts.append(f"{label}: not all three brains measured")
+                continue
+            holds = f["lrnn"] > f["grnn"] > f["ffnn"]
+            vals = ", ".join(f"{b} {f[b]:.1f}" for b in BRAINS)
+            parts.append(f"{label}: LRNN > GRNN > FFNN {'holds' if holds else 'does not hold'} "
+                         f"({vals})")  # fmt: skip
+        lines.append(f"{env.capitalize()} environment. " + "; ".join(parts) + ".")
+    return "\n\n".join(lines)

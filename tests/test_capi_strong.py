@@ -1,0 +1,54 @@
+"""Capi & Doya beyond the paper: the strong variant, arm subsets, remeasured.json, the four
+levels and the readable claims table."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from evobrains.config import load_config
+from evobrains.experiments.capi_doya_2005 import driver
+from evobrains.params import ConfigError
+
+
+def test_strong_variant_is_the_strong_preset():
+    a = load_config(driver.STRONG_PRESET, seed=3).to_dict()
+    b = load_config("foraging-lrnn-changing", list(driver.VARIANTS["strong"]), seed=3).to_dict()
+    for d in (a, b):
+        d.pop("description", None)
+    assert a == b
+
+
+def test_unknown_arm_is_one_clear_error(tmp_path):
+    with pytest.raises(ConfigError, match=r"--arms: got 'changing-lrn'; allowed: .*changing-lrnn"):
+        driver.reproduce(tmp_path, seeds=1, seed_base=0, quick=True, arms=("changing-lrn",))
+    r = subprocess.run(
+        [sys.executable, "-m", "evobrains.cli", "reproduce", "zhang-arm", "--arms", "x",
+         "--out", str(tmp_path / "z")],
+        capture_output=True, text=True,
+    )  # fmt: skip
+    assert r.returncode == 2 and "--arms" in r.stderr and "Traceback" not in r.stderr
+
+
+@pytest.mark.slow
+@pytest.mark.ci
+def test_quick_strong_subset(tmp_path):
+    out = tmp_path / "q"
+    claims = driver.reproduce(out, seeds=2, seed_base=0, quick=True, variant="strong",
+                              arms=("changing-lrnn",), progress=False)  # fmt: skip
+    assert [c.id for c in claims] == ["memory-encodes-goal"]  # the others need other arms
+    assert claims[0].deciding and set(claims[0].deciding) == {"median accuracy",
+                                                              "median baseline"}  # fmt: skip
+    rows = json.loads((out / "remeasured.json").read_text())
+    keys = {"arm", "seed", "fitness", "in_order_visits", "wrong_visits", "in_order_fraction",
+            "in_order_fraction_pooled", "nest_alternation", "cycles", "episodes"}  # fmt: skip
+    assert [r["seed"] for r in rows] == [0, 1] and all(keys <= set(r) for r in rows)
+    # 1000 initial + 12 generations of 60 rows, 3 episodes each, + 30 x 20 selection episodes
+    assert all(r["episodes"] == (1000 + 12 * 60) * 3 + 30 * 20 for r in rows)
+    levels = json.loads((out / "levels.json").read_text())
+    assert levels["changing-lrnn"]["certificate"]["fitness"] > 10
+    assert "search" in levels["changing-lrnn"] and "search" not in levels["fixed-ffnn"]
+    page = (out / "report.html").read_text()
+    assert "What each brain can represent" in page and "<details>" in page
+    assert "Not measured" in page and "changing-order" in page

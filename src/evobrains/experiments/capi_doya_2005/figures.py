@@ -264,10 +264,11 @@ def write_report(
 ) -> Path:
     held = sum(c.passed for c in claims)
     variant = info.get("variant", "paper")
+    searcher = "the strong search (MAP-Elites)" if variant == "strong" else "GAOT's GA"
     intro = (
         "This page reproduces Capi, G. & Doya, K. (2005), Evolution of neural architecture "
         "fitting environmental dynamics, Adaptive Behavior 13(1). Every arm was evolved with "
-        f"GAOT's GA for seeds {info['seeds']}; every best controller was then re-measured on "
+        f"{searcher} for seeds {info['seeds']}; every best controller was then re-measured on "
         f"{data['episodes']} fresh episodes that evolution never saw. {held} of {len(claims)} "
         "claims hold. A claim that does not hold is reported with its numbers; see "
         "docs/capi-doya-2005.md for what may explain it."

@@ -129,6 +129,8 @@ def order_summary(levels: dict[str, Any], names: dict[str, str]) -> str:
     for env in ENVS:
         parts = []
         for level, label in names.items():
+            if level == "scripted":  # the same policy for every brain: no order to test
+                continue
             f = {b: levels[f"{env}-{b}"].get(level, {}).get("fitness") for b in BRAINS}
             if level == "certificate":
                 f["ffnn"] = f["ffnn"] if f["ffnn"] is not None else 0.0

@@ -126,6 +126,17 @@ def test_problem_errors_surface_as_themselves(two_workers):
         ("rastrigin-10", ["generations=3", "population=60", *NOISY]),
         ("gaot-demo", ["generations=4", *NOISY]),
         (FORAGING, ["generations=2", "population=16"]),
+        (  # descriptors travel with fitness; the reported genome is chosen on selection episodes
+            "foraging-lrnn-changing-strong",
+            [
+                "generations=2",
+                "population=24",
+                "map_elites.initial=24",
+                "evaluation.episodes=1",
+                "evaluation.select_top=4",
+                "evaluation.select_episodes=2",
+            ],
+        ),  # fmt: skip
     ],
 )
 def test_run_on_ray_equals_local(two_workers, tmp_path, preset, extra):

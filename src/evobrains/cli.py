@@ -1,8 +1,10 @@
 """The ``evobrains`` command: a thin layer over the library.
 
 Every command is a call a user could make from Python. Bad input is one line on stderr and
-exit status 2, without a traceback, and nothing half-written is left behind. A stopped run
-(Ctrl-C) exits 130 and a lost Ray cluster 75, both after a checkpoint: `evobrains resume DIR`.
+exit status 2, without a traceback, and nothing half-written is left behind; so is a directory
+that another process is writing (one writer at a time). A stopped run (Ctrl-C) exits 130, a
+lost Ray cluster 75 and a refused write (full disk, read-only) 74, all with the last checkpoint
+kept: `evobrains resume DIR` (a run or a reproduction) continues (docs/guarantees.md).
 """
 
 from __future__ import annotations
@@ -49,7 +51,7 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--quiet", action="store_true", help="no progress output")
     run.add_argument("--no-report", action="store_true", help="skip report.html")
 
-    res = sub.add_parser("resume", help="continue a stopped or killed run")
+    res = sub.add_parser("resume", help="continue a stopped or killed run or reproduction")
     res.add_argument("dir")
     res.add_argument("--backend", choices=("local", "ray"), default=None)
     res.add_argument("--address", default=None)
@@ -148,8 +150,20 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def cmd_resume(args: argparse.Namespace) -> int:
+    from .experiments.reproduce import is_reproduction
+    from .experiments.reproduce import resume as resume_reproduction
     from .runs import resume_run
 
+    if is_reproduction(args.dir):
+        claims = resume_reproduction(
+            args.dir,
+            backend=args.backend,
+            address=args.address,
+            workers=args.workers,
+            progress=not args.quiet,
+        )
+        _print_claims(claims, Path(args.dir))
+        return 0
     overrides = {}
     if args.address:
         overrides["address"] = args.address
@@ -171,13 +185,11 @@ def cmd_resume(args: argparse.Namespace) -> int:
 
 
 def cmd_report(args: argparse.Namespace) -> int:
-    path = Path(args.dir)
-    marker = path / "reproduce.json"
-    if marker.is_file():
-        from .experiments.reproduce import driver
+    from .experiments.reproduce import build_report, is_reproduction
 
-        paper = json.loads(marker.read_text(encoding="utf-8"))["paper"]
-        driver(paper).build_report(path)
+    path = Path(args.dir)
+    if is_reproduction(path):
+        build_report(path)
         out = path / "report.html"
     else:
         from .report import build_run_report
@@ -208,11 +220,15 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         address=args.address or "",
         workers=args.workers or 0,
     )
+    _print_claims(claims, out)
+    return 0
+
+
+def _print_claims(claims: list, out: Path) -> None:
     held = sum(c.passed for c in claims)
     print(f"{held}/{len(claims)} claims hold -> {out / 'report.html'}")
     for c in claims:
         print(f"  [{'holds' if c.passed else 'fails'}] {c.id}: {c.claim}")
-    return 0
 
 
 def _bench_entries(name: str, out: dict) -> dict:
@@ -280,6 +296,7 @@ COMMANDS = {
 
 def main(argv: list[str] | None = None) -> int:
     from .evaluate.ray_backend import EXIT_CLUSTER_LOST, ClusterLost
+    from .runs.atomic import EXIT_WRITE_FAILED, WRITE_ERRNOS, WriteFailed
     from .runs.checkpoint import CheckpointError
     from .runs.runner import RunStopped
 
@@ -292,6 +309,14 @@ def main(argv: list[str] | None = None) -> int:
     except ClusterLost as e:  # the run is checkpointed; `evobrains resume` continues it
         print(f"evobrains: error: {e}", file=sys.stderr)
         return EXIT_CLUSTER_LOST
+    except WriteFailed as e:  # a full disk, a quota, a read-only or forbidden folder
+        print(f"evobrains: error: {e}", file=sys.stderr)
+        return EXIT_WRITE_FAILED
+    except OSError as e:  # the same refusal from a write outside evobrains' own writers
+        if e.errno not in WRITE_ERRNOS:
+            raise
+        print(f"evobrains: error: {WriteFailed(e.filename or '?', e)}", file=sys.stderr)
+        return EXIT_WRITE_FAILED
     except RunStopped as e:
         print(f"evobrains: {e}", file=sys.stderr)
         return 130

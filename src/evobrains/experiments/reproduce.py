@@ -7,6 +7,14 @@ exports ``reproduce(out_dir, *, seeds, seed_base, quick, backend, progress, addr
 runs. Seeds default per paper (``DEFAULT_SEEDS``, ``QUICK_SEEDS``). ``address`` and
 ``workers`` are the Ray cluster's, for ``backend="ray"``.
 
+Reproductions are resumable. :func:`reproduce` records its arguments (``arguments.json``: paper,
+seeds, seed base, quick, variant, arms, and where it runs) before any work, and holds the
+directory's lock (:mod:`evobrains.runs.lock`) while it writes; :func:`resume` (``evobrains
+resume DIR``) calls the driver again with the recorded arguments, and so does
+:func:`reproduce` on a directory that holds the same reproduction. A driver's ``reproduce``
+must therefore continue what it finds: ``run_jobs`` keeps finished runs and resumes the
+others; the zhang-arm driver keeps each method run whose ``run.json`` is written.
+
 A driver may also offer named variants: a ``VARIANTS`` mapping (name -> overrides) and a
 ``variant`` keyword on its ``reproduce``. ``variant`` is passed on only to such drivers; for
 any other it is an error, as is a name the driver does not know.
@@ -16,12 +24,31 @@ from __future__ import annotations
 
 import importlib
 import inspect
+import json
+import sys
 from pathlib import Path
 from typing import Any
 
+from ..evaluate.ray_backend import ClusterLost
 from ..params import ConfigError, suggest
+from ..runs import RunStopped
+from ..runs.atomic import WriteFailed, atomic_write_json
+from ..runs.lock import DirectoryLock, vacant
 
-__all__ = ["REPRODUCERS", "reproduce", "variants"]
+__all__ = [
+    "ARGUMENTS",
+    "REPRODUCERS",
+    "build_report",
+    "is_reproduction",
+    "read_arguments",
+    "reproduce",
+    "resume",
+    "variants",
+]
+
+ARGUMENTS = "arguments.json"
+ARGUMENTS_FORMAT = "evobrains-reproduction"
+WHAT = ("paper", "seeds", "seed_base", "quick", "variant", "arms")  # these decide the results
 
 REPRODUCERS = {
     "capi-doya-2005": "evobrains.experiments.capi_doya_2005",
@@ -54,37 +81,178 @@ def reproduce(
     backend: str = "local",
     progress: bool = True,
     variant: str | None = None,
+    arms: list[str] | None = None,
     address: str = "",
     workers: int = 0,
 ) -> list:
-    """Reproduce ``paper`` into the new or empty directory ``out_dir``; its claims.
+    """Reproduce ``paper`` into ``out_dir``; its claims.
 
-    ``backend``: 'local' or 'ray' (whole runs side by side on the Ray cluster at ``address``,
-    'auto' or HOST:PORT, '' = a local Ray instance with ``workers`` CPUs, 0 = all).
+    ``out_dir``: a new or empty directory, or one that holds the same reproduction (the same
+    paper, seeds, seed base, quick, variant and arms), which is then continued as
+    :func:`resume` would. ``backend``: 'local' or 'ray' (whole runs side by side on the Ray
+    cluster at ``address``, 'auto' or HOST:PORT, '' = a local Ray instance with ``workers``
+    CPUs, 0 = all).
     """
     mod = driver(paper)
-    extra = {} if variant is None else {"variant": check_variant(mod, paper, variant)}
+    what = _what(mod, paper, seeds, seed_base, quick, variant, arms)
+    out = Path(out_dir)
+    if not vacant(out) and read_arguments(out) is None:  # checked before the lock writes
+        raise ConfigError(
+            f"--out: got {str(out)!r}; allowed: a new or empty directory, or a reproduction "
+            "to continue"
+        )
+    where = {"backend": backend, "address": address, "workers": workers}
+    return _run(mod, out, what, where, progress=progress)
+
+
+def resume(
+    out_dir: str | Path,
+    *,
+    backend: str | None = None,
+    address: str | None = None,
+    workers: int | None = None,
+    progress: bool = True,
+) -> list:
+    """Continue the reproduction in ``out_dir`` with the arguments it recorded: finished runs
+    are kept, unfinished ones resume from their checkpoints, missing ones start; then the
+    re-measurement, claims and report. ``backend``, ``address``, ``workers``: where to run
+    (default: as recorded); they never change a result."""
+    out = Path(out_dir)
+    args = read_arguments(out)
+    if args is None:
+        raise ConfigError(
+            f"reproduction directory: got {str(out)!r}; allowed: a folder made by "
+            f"`evobrains reproduce` (with {ARGUMENTS})"
+        )
+    what = {k: args.get(k) for k in WHAT}
+    mod = driver(what["paper"])
+    where = {
+        "backend": backend or args.get("backend", "local"),
+        "address": args.get("address", "") if address is None else address,
+        "workers": args.get("workers", 0) if workers is None else workers,
+    }
+    return _run(mod, out, what, where, progress=progress)
+
+
+def build_report(out_dir: str | Path) -> Any:
+    """Rebuild a reproduction's claims, figures and report.html, holding its lock."""
+    out = Path(out_dir)
+    args = read_arguments(out)
+    if not (out / "reproduce.json").is_file():
+        raise ConfigError(
+            f"reproduction directory: got {str(out)!r}; it has no runs to report yet "
+            f"(continue it with `evobrains resume {out}`)"
+        )
+    paper = (args or json.loads((out / "reproduce.json").read_text(encoding="utf-8")))["paper"]
+    mod = driver(paper)
+    with DirectoryLock(out, what="reproduction directory"):
+        try:
+            return mod.build_report(out)
+        except WriteFailed as e:
+            e.then = e.then or f"free space (or make it writable), then `evobrains report {out}`"
+            raise
+
+
+def is_reproduction(path: str | Path) -> bool:
+    return (Path(path) / ARGUMENTS).is_file() or (Path(path) / "reproduce.json").is_file()
+
+
+def read_arguments(out: Path) -> dict[str, Any] | None:
+    """The arguments a reproduction recorded when it started (None: there are none)."""
+    path = Path(out) / ARGUMENTS
+    if not path.is_file():
+        return None
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except ValueError:
+        data = None
+    if not isinstance(data, dict) or data.get("format") != ARGUMENTS_FORMAT:
+        raise ConfigError(f"{path}: not the arguments of an evobrains reproduction")
+    return data
+
+
+def _what(
+    mod: Any,
+    paper: str,
+    seeds: int | None,
+    seed_base: int,
+    quick: bool,
+    variant: str | None,
+    arms: list[str] | None,
+) -> dict[str, Any]:
+    """The arguments that decide a reproduction's results, checked and made explicit."""
     if seeds is None:
         seeds = getattr(mod, "QUICK_SEEDS", 2) if quick else getattr(mod, "DEFAULT_SEEDS", 3)
     if seeds < 1:
         raise ConfigError(f"--seeds: got {seeds}; allowed: an integer >= 1")
     if seed_base < 0:
         raise ConfigError(f"--seed-base: got {seed_base}; allowed: an integer >= 0")
-    out = Path(out_dir)
-    if out.exists() and (not out.is_dir() or any(out.iterdir())):
-        raise ConfigError(f"--out: got {str(out)!r}; allowed: a new or empty directory")
-    out.mkdir(parents=True, exist_ok=True)
-    return mod.reproduce(
-        out,
-        seeds=seeds,
-        seed_base=seed_base,
-        quick=quick,
-        backend=backend,
-        progress=progress,
-        address=address,
-        workers=workers,
-        **extra,
-    )
+    if variant is not None:
+        check_variant(mod, paper, variant)
+    elif variants(mod):
+        variant = getattr(mod, "DEFAULT_VARIANT", None)
+    if arms is not None:
+        if "arms" not in inspect.signature(mod.reproduce).parameters:
+            got = ",".join(arms)
+            raise ConfigError(f"--arms: got {got!r}; allowed: none ({paper} has no arms)")
+        arms = list(arms)
+    return {
+        "paper": paper,
+        "seeds": int(seeds),
+        "seed_base": int(seed_base),
+        "quick": bool(quick),
+        "variant": variant,
+        "arms": arms,
+    }
+
+
+def _describe(what: dict[str, Any]) -> str:
+    return ", ".join(f"{k} {what[k]}" for k in WHAT if what.get(k) is not None)
+
+
+def _run(
+    mod: Any, out: Path, what: dict[str, Any], where: dict[str, Any], *, progress: bool
+) -> list:
+    with DirectoryLock(out, what="reproduction directory"):
+        before = read_arguments(out)  # again, under the lock: another writer may have ended
+        if before is not None:
+            recorded = {k: before.get(k) for k in WHAT}
+            if recorded != what:
+                raise ConfigError(
+                    f"--out: got {str(out)!r}, which holds another reproduction "
+                    f"({_describe(recorded)}); allowed: a new or empty directory, or the same "
+                    f"reproduction (`evobrains resume {out}` continues it)"
+                )
+            if progress:
+                print(f"{what['paper']}: continuing {out} ({_describe(what)})", file=sys.stderr)
+        elif not vacant(out):
+            raise ConfigError(f"--out: got {str(out)!r}; allowed: a new or empty directory")
+        atomic_write_json(
+            out / ARGUMENTS, {"format": ARGUMENTS_FORMAT, "version": 1, **what, **where}
+        )
+        extra: dict[str, Any] = {}
+        if what["variant"] is not None:
+            extra["variant"] = what["variant"]
+        if what["arms"] is not None:
+            extra["arms"] = what["arms"]
+        try:
+            return mod.reproduce(
+                out,
+                seeds=what["seeds"],
+                seed_base=what["seed_base"],
+                quick=what["quick"],
+                progress=progress,
+                **where,
+                **extra,
+            )
+        except WriteFailed as e:
+            e.then = (
+                "every finished run and the last checkpoint of the others are kept: free "
+                f"space (or make it writable), then `evobrains resume {out}`"
+            )
+            raise
+        except (ClusterLost, RunStopped) as e:
+            raise type(e)(f"{e}; continue the reproduction with: evobrains resume {out}") from None
 
 
 def variants(mod: Any) -> tuple[str, ...]:

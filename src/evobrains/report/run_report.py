@@ -2,8 +2,11 @@
 
 ``evobrains run`` (at the end of a run) and ``evobrains report DIR`` call
 :func:`build_run_report`; it reads only the run directory, so it rebuilds a report without
-re-running anything. ``RUN_FIGURES`` maps a task to the figures of its world for the best
-individual (``(problem=, config=, genome=) -> [(name, figure, caption), ...]``).
+re-running anything. It holds the run directory's lock while it writes (figures/ and
+report.html), so a report of a run that another process is still writing fails at once with
+one line naming that process (:class:`~evobrains.runs.lock.DirectoryLocked`); a finished run
+has no writer and is never blocked. ``RUN_FIGURES`` maps a task to the figures of its world
+for the best individual (``(problem=, config=, genome=) -> [(name, figure, caption), ...]``).
 """
 
 from __future__ import annotations
@@ -14,6 +17,8 @@ from pathlib import Path
 import numpy as np
 
 from ..runs import RunDir, load_run_config
+from ..runs.atomic import WriteFailed
+from ..runs.lock import DirectoryLock
 from ..tasks import build_problem
 from . import foraging, transport
 from .figures import plt, save_figure
@@ -30,6 +35,15 @@ RUN_FIGURES: dict[str, Callable[..., list]] = {
 def build_run_report(run_dir: str | Path) -> Path:
     """Figures and ``report.html`` of one run directory; returns the page's path."""
     rd = RunDir(run_dir).require()
+    with DirectoryLock(rd.path, what="run directory"):
+        try:
+            return _build(rd)
+        except WriteFailed as e:
+            e.then = e.then or f"free space or make it writable, then `evobrains report {rd.path}`"
+            raise
+
+
+def _build(rd: RunDir) -> Path:
     config = load_run_config(rd)
     m = rd.metrics()
     blocks: list[tuple] = [("text", config.run.description or config.run.task)]

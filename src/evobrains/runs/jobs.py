@@ -14,7 +14,10 @@ the same numbers whichever backend ran it:
   :class:`~evobrains.evaluate.ray_backend.ClusterLost` after writing every finished run.
 
 A job whose directory already holds a finished run of the same config is not run again, and a
-stopped one is resumed, so a reproduce that lost its cluster can be continued.
+stopped or killed one is resumed from its checkpoint, so a reproduction that was killed or lost
+its cluster continues where it was (``evobrains resume DIR``); progress says how many runs were
+already finished. Each run directory is written under its lock (:mod:`evobrains.runs.lock`),
+the Ray results too, when this process writes them back.
 """
 
 from __future__ import annotations
@@ -33,6 +36,7 @@ import numpy as np
 from ..config import Config, config_from_dict
 from ..params import ConfigError
 from .atomic import atomic_write_bytes
+from .lock import LOCK_NAME, DirectoryLock
 from .progress import Progress
 from .rundir import RunDir
 from .runner import RunResult, load_run_config, resume_run, run_experiment
@@ -56,7 +60,7 @@ def _without_evaluation(data: dict[str, Any]) -> dict[str, Any]:
 
 def _existing(config: Config, path: Path) -> str:
     """'new', 'finished' or 'partial' for a job's directory; another config's run is an error."""
-    if not path.exists() or (path.is_dir() and not any(path.iterdir())):
+    if RunDir.is_new(path):
         return "new"
     rd = RunDir(path)
     if not rd.is_run():
@@ -95,10 +99,11 @@ def _run_here(config: Config, path: Path, *, progress: str) -> RunResult:
 
 
 def _read_files(root: Path) -> dict[str, bytes]:
+    """A run directory's files, but its lock and stray temp files (they stay where they are)."""
     return {
         p.relative_to(root).as_posix(): p.read_bytes()
         for p in sorted(root.rglob("*"))
-        if p.is_file()
+        if p.is_file() and p.name != LOCK_NAME and not p.name.startswith(".tmp-")
     }
 
 
@@ -131,12 +136,12 @@ def _job_task(
 
 
 def _write_back(path: Path, out: dict[str, Any]) -> RunResult:
-    path.mkdir(parents=True, exist_ok=True)
     # checkpoint and metrics first, best.json and run.json (the "finished" marks) last, so an
     # interrupted write-back reads as a partial run and is resumed, never as a finished one
     names = sorted(out["files"], key=lambda n: n in ("best.json", "run.json"))
-    for rel in names:
-        atomic_write_bytes(path / rel, out["files"][rel])
+    with DirectoryLock(path, what="run directory"):
+        for rel in names:
+            atomic_write_bytes(path / rel, out["files"][rel])
     return RunResult(
         path,
         out["best_genome"],
@@ -164,9 +169,8 @@ def _run_on_ray(
         refs: dict[Any, int] = {}
         for i, (config, path) in enumerate(jobs):
             state = _existing(config, path)
-            if state == "finished":
+            if state == "finished":  # counted in the bar's start
                 results[i] = _run_here(config, path, progress="quiet")
-                bar.update(1, done=path.name)
                 continue
             files = _read_files(path) if state == "partial" else {}
             ref = task.options(max_retries=config.evaluation.max_retries).remote(
@@ -231,13 +235,22 @@ def run_jobs(
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 0:
         raise ConfigError(f"workers: got {workers!r}; allowed: an integer >= 0")
     mode = ("lines" if not sys.stderr.isatty() else "bar") if progress else "quiet"
-    with Progress(len(jobs), "runs", mode=mode, every_s=0.0) as bar:
+    states = [_existing(c, p) for c, p in jobs]  # also: a foreign run fails before any work
+    finished = states.count("finished")
+    with Progress(len(jobs), "runs", mode=mode, every_s=0.0, initial=finished) as bar:
+        if finished or "partial" in states:
+            bar.write(
+                f"runs: {finished} of {len(jobs)} already finished (kept), "
+                f"{states.count('partial')} to resume from their checkpoints, "
+                f"{states.count('new')} to start"
+            )
         if backend == "ray":
             return _run_on_ray(jobs, bar=bar, address=address or "", workers=workers)
         results = []
-        for config, path in jobs:
+        for (config, path), state in zip(jobs, states):
             # one run at a time: its own progress bar when there is a terminal to show it
             inner = "bar" if mode == "bar" else "quiet"
             results.append(_run_here(config, path, progress=inner))
-            bar.update(1, done=path.name)
+            if state != "finished":
+                bar.update(1, done=path.name)
         return results

@@ -27,14 +27,26 @@ from pathlib import Path
 from typing import Any
 
 from ..params import ConfigError
+from .atomic import write_errors
 
-__all__ = ["DirectoryLock", "DirectoryLocked", "LOCK_NAME", "lock_holder"]
+__all__ = ["DirectoryLock", "DirectoryLocked", "LOCK_NAME", "lock_holder", "vacant"]
 
 LOCK_NAME = ".lock"
 
 
 class DirectoryLocked(ConfigError):
     """Another process writes this directory; the CLI prints it and exits 2."""
+
+
+def vacant(path: str | os.PathLike) -> bool:
+    """True for a path that does not exist, or a folder with nothing in it but a released lock
+    and the temp files of atomic writes that a kill interrupted."""
+    path = Path(path)
+    if not path.exists():
+        return True
+    return path.is_dir() and all(
+        p.name == LOCK_NAME or p.name.startswith(".tmp-") for p in path.iterdir()
+    )
 
 
 def lock_holder(path: str | os.PathLike) -> dict[str, Any] | None:
@@ -55,12 +67,19 @@ class DirectoryLock:
         self._fd: int | None = None
 
     def acquire(self) -> DirectoryLock:
-        self.path.mkdir(parents=True, exist_ok=True)
-        fd = os.open(self.path / LOCK_NAME, os.O_RDWR | os.O_CREAT, 0o644)
+        with write_errors(self.path / LOCK_NAME):  # a read-only or full disk: WriteFailed
+            self.path.mkdir(parents=True, exist_ok=True)
+            fd = os.open(self.path / LOCK_NAME, os.O_RDWR | os.O_CREAT, 0o644)
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError as e:
             os.close(fd)
+            if e.errno == errno.ENOLCK:
+                raise ConfigError(
+                    f"{self.what} {str(self.path)!r}: its file system offers no locks (ENOLCK); "
+                    "allowed: a local disk, or a network file system with locking "
+                    "(docs/guarantees.md)"
+                ) from None
             if e.errno not in (errno.EWOULDBLOCK, errno.EAGAIN, errno.EACCES):
                 raise
             h = lock_holder(self.path) or {}
@@ -77,8 +96,11 @@ class DirectoryLock:
             "command": " ".join(Path(sys.argv[0]).name.split() + sys.argv[1:])[:200],
             "since": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
         }
-        os.ftruncate(fd, 0)
-        os.pwrite(fd, (json.dumps(info) + "\n").encode(), 0)
+        try:
+            os.ftruncate(fd, 0)
+            os.pwrite(fd, (json.dumps(info) + "\n").encode(), 0)
+        except OSError:  # a full disk: the lock holds all the same, unnamed
+            pass
         self._fd = fd
         return self
 
@@ -87,6 +109,8 @@ class DirectoryLock:
             fd, self._fd = self._fd, None
             try:
                 os.ftruncate(fd, 0)
+            except OSError:  # a disk gone read-only: the kernel drops the lock all the same
+                pass
             finally:
                 fcntl.flock(fd, fcntl.LOCK_UN)
                 os.close(fd)

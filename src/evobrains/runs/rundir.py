@@ -8,6 +8,7 @@ DIR/best.json         best genome, fitness, decoded structure
 DIR/run.json          status, versions, seeds, times
 DIR/figures/          PNG + SVG of the run report
 DIR/report.html       the self-contained report
+DIR/.lock             held by the one process that writes the directory (see lock.py)
 ```
 """
 
@@ -22,7 +23,8 @@ from typing import Any
 import numpy as np
 
 from ..params import ConfigError
-from .atomic import atomic_write_json, atomic_write_text
+from .atomic import append_text, atomic_write_json, atomic_write_text, fsync_file
+from .lock import LOCK_NAME, vacant
 
 __all__ = ["RunDir", "METRICS_HEADER"]
 
@@ -62,17 +64,37 @@ class RunDir:
     @classmethod
     def create(cls, path: str | Path, config_toml: str) -> RunDir:
         """A new run directory; refuses a path that exists and is not an empty folder."""
+        path = cls.check_new(path)
+        path.mkdir(parents=True, exist_ok=True)
+        rd = cls(path)
+        # config.toml last: with it the folder is a run; without it, still a new one
+        atomic_write_text(rd.metrics_path, ",".join(METRICS_HEADER) + "\n")
+        atomic_write_text(rd.config_path, config_toml)
+        return rd
+
+    @staticmethod
+    def is_new(path: str | Path) -> bool:
+        """No run yet: no folder, an empty one, or one that a kill left while it was created
+        (a released ``.lock``, temp files, a metrics.csv with only its header)."""
         path = Path(path)
-        if path.exists() and (not path.is_dir() or any(path.iterdir())):
+        if vacant(path) or not path.is_dir() or (path / "config.toml").exists():
+            return vacant(path)
+        rest = [p for p in path.iterdir() if p.name != LOCK_NAME and not p.name.startswith(".tmp-")]
+        header = ",".join(METRICS_HEADER)
+        return [p.name for p in rest] == ["metrics.csv"] and (
+            rest[0].read_text(encoding="utf-8").strip() == header
+        )
+
+    @staticmethod
+    def check_new(path: str | Path) -> Path:
+        """``path`` if it is new (:meth:`is_new`); else a ConfigError."""
+        path = Path(path)
+        if not RunDir.is_new(path):
             raise ConfigError(
                 f"--out: got {str(path)!r}; allowed: a new or empty directory "
                 "(use `evobrains resume` to continue a run)"
             )
-        path.mkdir(parents=True, exist_ok=True)
-        rd = cls(path)
-        atomic_write_text(rd.config_path, config_toml)
-        atomic_write_text(rd.metrics_path, ",".join(METRICS_HEADER) + "\n")
-        return rd
+        return path
 
     def is_run(self) -> bool:
         return self.config_path.is_file() and self.metrics_path.is_file()
@@ -89,10 +111,12 @@ class RunDir:
 
     # -- metrics -------------------------------------------------------------------------
     def append_metrics(self, row: dict[str, Any]) -> None:
-        line = ",".join(_fmt(row[k]) for k in METRICS_HEADER)
-        with open(self.metrics_path, "a", encoding="utf-8") as fh:
-            fh.write(line + "\n")
-            fh.flush()
+        append_text(self.metrics_path, ",".join(_fmt(row[k]) for k in METRICS_HEADER) + "\n")
+
+    def sync_metrics(self) -> None:
+        """fsync metrics.csv: a checkpoint written after it never counts on rows that a power
+        cut could still lose."""
+        fsync_file(self.metrics_path)
 
     def truncate_metrics(self, last_generation: int) -> None:
         """Keep rows up to ``last_generation`` (a resume recomputes the rest)."""

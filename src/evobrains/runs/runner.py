@@ -7,6 +7,12 @@ The loop is the data flow of DESIGN.md: ``algorithm.ask()`` -> genomes -> episod
 (population, stored fitness, generator state, counters) or derived from the config, so a
 resumed run is bit-identical to one never interrupted.
 
+One process writes a run directory at a time: both functions hold its
+:class:`~evobrains.runs.lock.DirectoryLock` while they write, and a second writer gets
+:class:`~evobrains.runs.lock.DirectoryLocked` at once, before it has changed anything. A write
+the disk refuses stops the run with :class:`~evobrains.runs.atomic.WriteFailed` and writes
+nothing more: the last checkpoint stays readable, and a resume continues from it.
+
 A run writes numbers, not figures: the run report (:func:`evobrains.report.build_run_report`)
 is built by whoever asks for it (``evobrains run`` does, unless ``--no-report`` or
 ``traces = false``), from the run directory alone.
@@ -30,7 +36,9 @@ from ..evaluate.ray_backend import ClusterLost
 from ..evolution import ALGORITHMS
 from ..params import ConfigError
 from ..tasks import Problem, build_problem
+from .atomic import WriteFailed
 from .checkpoint import CheckpointError, load_checkpoint, save_checkpoint
+from .lock import DirectoryLock
 from .progress import Progress
 from .rundir import RunDir
 
@@ -88,21 +96,38 @@ def run_experiment(
     problem = build_problem(config.problem_spec())  # fails before anything is written
     evaluator = make_evaluator(config.problem_spec(), config.evaluation, problem)
     try:
-        rd = RunDir.create(out_dir, config.to_toml())
-        rd.write_info(_info(config, status="running"))
-        algo = _make_algorithm(config, problem)
-        return _loop(
-            config,
-            rd,
-            problem,
-            evaluator,
-            algo,
-            progress=progress,
-            stop_after=stop_after,
-            wall_before=0.0,
-        )
+        RunDir.check_new(out_dir)
+        with DirectoryLock(out_dir, what="run directory"):
+            try:
+                rd = RunDir.create(out_dir, config.to_toml())
+                rd.write_info(_info(config, status="running"))
+            except WriteFailed as e:
+                e.then = f"nothing was run: free space, remove {out_dir} and run again"
+                raise
+            algo = _make_algorithm(config, problem)
+            return _loop(
+                config,
+                rd,
+                problem,
+                evaluator,
+                algo,
+                progress=progress,
+                stop_after=stop_after,
+                wall_before=0.0,
+            )
+    except WriteFailed as e:
+        raise _resumable(e, Path(out_dir)) from None
     finally:
         evaluator.close()
+
+
+def _resumable(e: WriteFailed, path: Path) -> WriteFailed:
+    if not e.then:
+        e.then = (
+            "the last checkpoint is kept: free space (or make the folder writable), then "
+            f"`evobrains resume {path}`"
+        )
+    return e
 
 
 def resume_run(
@@ -119,6 +144,23 @@ def resume_run(
     from the original run: they change where work runs, never what it computes.
     """
     rd = RunDir(out_dir).require()
+    try:
+        with DirectoryLock(rd.path, what="run directory"):  # before anything is read or changed
+            return _resume(
+                rd, progress=progress, stop_after=stop_after, backend=backend, overrides=overrides
+            )
+    except WriteFailed as e:
+        raise _resumable(e, rd.path) from None
+
+
+def _resume(
+    rd: RunDir,
+    *,
+    progress: str,
+    stop_after: int | None,
+    backend: str | None,
+    overrides: dict[str, Any] | None,
+) -> RunResult:
     config = load_run_config(rd)
     if backend is not None or overrides:
         ev = config.evaluation.replace(
@@ -198,6 +240,7 @@ def _loop(
 
     def checkpoint(state: tuple) -> None:
         arrays, meta = state
+        rd.sync_metrics()  # the rows the checkpoint counts on are on disk before it is
         save_checkpoint(rd.checkpoint_path, arrays, meta)
 
     with Progress(total, rd.path.name, mode=progress, initial=done_before) as bar:

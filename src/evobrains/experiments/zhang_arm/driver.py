@@ -117,8 +117,16 @@ def reproduce(
     seed_list = [seed_base + i for i in range(seeds)]
     t0 = time.perf_counter()
     jobs = [(m, s) for s in seed_list for m in RUN_METHODS]
-    with Progress(len(jobs), PAPER, mode="auto" if progress else "quiet") as bar:
+    # a continued reproduction keeps every method run whose run.json (written last) is there;
+    # an unfinished one has no checkpoints and starts again (the same seed: the same result)
+    kept = {(m, s) for m, s in jobs if (out_dir / "runs" / f"{m}-seed{s}" / "run.json").is_file()}
+    mode = "auto" if progress else "quiet"
+    with Progress(len(jobs), PAPER, mode=mode, initial=len(kept)) as bar:
+        if kept:
+            bar.write(f"{PAPER}: {len(kept)} of {len(jobs)} method runs already done (kept)")
         for method, seed in jobs:
+            if (method, seed) in kept:
+                continue
             res = run_method(method, seed, arm=arm, params=ap, mlp=mp)
             _save_run(out_dir / "runs" / f"{method}-seed{seed}", res)
             bar.update(1, method=method, seed=seed, hand_mm=res.rounds[-1][PRIMARY])

@@ -65,6 +65,18 @@ def test_reproduce_writes_figures_claims_and_report(tmp_path, tiny):
     again = read_claims(out / "claims.json")
     assert [(c.id, c.passed) for c in again] == [(c.id, c.passed) for c in claims]
 
+    # A killed reproduction continues: finished method runs are kept, an unfinished one (no
+    # run.json: it is written last) is done again from its start, to the same result.
+    cut = out / "runs" / "pool-seed1"
+    rounds = (cut / "rounds.csv").read_text()
+    (cut / "run.json").unlink()
+    (out / "claims.json").unlink()
+    kept = (out / "runs" / "active-seed0" / "run.json").stat().st_mtime_ns
+    reproduce("zhang-arm", out, seeds=2, quick=True, progress=False)  # the same: continued
+    assert (out / "runs" / "active-seed0" / "run.json").stat().st_mtime_ns == kept
+    assert (cut / "rounds.csv").read_text() == rounds
+    assert json.loads((out / "claims.json").read_text()) == data
+
 
 def test_reproduce_refuses_other_backends(tmp_path):
     from evobrains.params import ConfigError

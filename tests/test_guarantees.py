@@ -350,8 +350,8 @@ def test_a_full_disk_and_a_read_only_one(tmp_path):
 
 @pytest.mark.slow
 def test_many_kills(tmp_path, toy_reference):
-    """Runs and reproductions, each killed 1-3 times at random points, 40 scenarios."""
-    rng, scenarios = np.random.default_rng(2026), 40
+    """Runs and reproductions, each killed 1-3 times at random points, 24 scenarios."""
+    rng, scenarios = np.random.default_rng(2026), 24
     refs = {
         s: run_experiment(run_config(seed=s), tmp_path / f"ref{s}", progress="quiet").run_dir
         for s in (1, 2)

@@ -238,6 +238,10 @@ def test_reproduce_into_the_same_reproduction_continues_it(tmp_path, toy_referen
     with pytest.raises(ConfigError, match="allowed: a new or empty directory"):
         repro.reproduce("toy", tmp_path / "other", quick=True, progress=False)
     assert not (tmp_path / "other" / ".lock").exists()  # nothing written into it
+    # arguments the driver refuses are not recorded: the same folder takes the right ones
+    with pytest.raises(ConfigError, match="--backend: got 'ray'"):
+        repro.reproduce("zhang-arm", tmp_path / "arm", backend="ray", progress=False)
+    assert not (tmp_path / "arm" / "arguments.json").exists()
 
 
 # -- refused writes ---------------------------------------------------------------------------

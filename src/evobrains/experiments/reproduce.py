@@ -253,6 +253,11 @@ def _run(
             raise
         except (ClusterLost, RunStopped) as e:
             raise type(e)(f"{e}; continue the reproduction with: evobrains resume {out}") from None
+        except ConfigError:
+            # the driver refused its arguments before any work: record nothing of them
+            if before is None and vacant(out, also=(ARGUMENTS,)):
+                (out / ARGUMENTS).unlink(missing_ok=True)
+            raise
 
 
 def variants(mod: Any) -> tuple[str, ...]:

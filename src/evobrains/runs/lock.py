@@ -38,14 +38,15 @@ class DirectoryLocked(ConfigError):
     """Another process writes this directory; the CLI prints it and exits 2."""
 
 
-def vacant(path: str | os.PathLike) -> bool:
-    """True for a path that does not exist, or a folder with nothing in it but a released lock
-    and the temp files of atomic writes that a kill interrupted."""
+def vacant(path: str | os.PathLike, *, also: tuple[str, ...] = ()) -> bool:
+    """True for a path that does not exist, or a folder with nothing in it but a released lock,
+    the temp files of atomic writes that a kill interrupted, and the names in ``also``."""
     path = Path(path)
     if not path.exists():
         return True
+    ignored = {LOCK_NAME, *also}
     return path.is_dir() and all(
-        p.name == LOCK_NAME or p.name.startswith(".tmp-") for p in path.iterdir()
+        p.name in ignored or p.name.startswith(".tmp-") for p in path.iterdir()
     )
 
 

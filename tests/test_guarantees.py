@@ -244,6 +244,13 @@ def test_reproduce_into_the_same_reproduction_continues_it(tmp_path, toy_referen
     assert not (tmp_path / "arm" / "arguments.json").exists()
 
 
+def test_the_default_variant_is_recorded_by_name():
+    mod = repro.driver("capi-doya-2005")
+    default = repro._what(mod, "capi-doya-2005", None, 0, True, None, None)
+    assert default == repro._what(mod, "capi-doya-2005", 2, 0, True, "paper", None)
+    assert default["variant"] == "paper" and default["seeds"] == 2 and default["arms"] is None
+
+
 # -- refused writes ---------------------------------------------------------------------------
 
 

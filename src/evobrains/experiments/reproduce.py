@@ -189,8 +189,9 @@ def _what(
         raise ConfigError(f"--seed-base: got {seed_base}; allowed: an integer >= 0")
     if variant is not None:
         check_variant(mod, paper, variant)
-    elif variants(mod):
-        variant = getattr(mod, "DEFAULT_VARIANT", None)
+    elif variants(mod):  # the driver's default, named: `--variant paper` is the same run
+        default = inspect.signature(mod.reproduce).parameters["variant"].default
+        variant = default if isinstance(default, str) else None
     if arms is not None:
         if "arms" not in inspect.signature(mod.reproduce).parameters:
             got = ",".join(arms)

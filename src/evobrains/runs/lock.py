@@ -83,7 +83,7 @@ class DirectoryLock:
                 ) from None
             if e.errno not in (errno.EWOULDBLOCK, errno.EAGAIN, errno.EACCES):
                 raise
-            h = lock_holder(self.path) or {}
+            h = self._holder()
             who = f"process {h.get('pid', '?')} on {h.get('host', '?')}"
             if h.get("command"):
                 who += f" ({h['command']})"
@@ -104,6 +104,16 @@ class DirectoryLock:
             pass
         self._fd = fd
         return self
+
+    def _holder(self) -> dict[str, Any]:
+        """The holder's line; it writes it just after it locks, so a writer that comes at the
+        same moment may find it empty for an instant: wait for it, a little."""
+        deadline = time.monotonic() + 1.0
+        while True:
+            h = lock_holder(self.path)
+            if h or time.monotonic() > deadline:
+                return h or {}
+            time.sleep(0.01)
 
     def release(self) -> None:
         if self._fd is not None:

@@ -27,14 +27,27 @@ from pathlib import Path
 from typing import Any
 
 from ..params import ConfigError
+from .atomic import write_errors
 
-__all__ = ["DirectoryLock", "DirectoryLocked", "LOCK_NAME", "lock_holder"]
+__all__ = ["DirectoryLock", "DirectoryLocked", "LOCK_NAME", "lock_holder", "vacant"]
 
 LOCK_NAME = ".lock"
 
 
 class DirectoryLocked(ConfigError):
     """Another process writes this directory; the CLI prints it and exits 2."""
+
+
+def vacant(path: str | os.PathLike, *, also: tuple[str, ...] = ()) -> bool:
+    """True for a path that does not exist, or a folder with nothing in it but a released lock,
+    the temp files of atomic writes that a kill interrupted, and the names in ``also``."""
+    path = Path(path)
+    if not path.exists():
+        return True
+    ignored = {LOCK_NAME, *also}
+    return path.is_dir() and all(
+        p.name in ignored or p.name.startswith(".tmp-") for p in path.iterdir()
+    )
 
 
 def lock_holder(path: str | os.PathLike) -> dict[str, Any] | None:
@@ -55,15 +68,22 @@ class DirectoryLock:
         self._fd: int | None = None
 
     def acquire(self) -> DirectoryLock:
-        self.path.mkdir(parents=True, exist_ok=True)
-        fd = os.open(self.path / LOCK_NAME, os.O_RDWR | os.O_CREAT, 0o644)
+        with write_errors(self.path / LOCK_NAME):  # a read-only or full disk: WriteFailed
+            self.path.mkdir(parents=True, exist_ok=True)
+            fd = os.open(self.path / LOCK_NAME, os.O_RDWR | os.O_CREAT, 0o644)
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError as e:
             os.close(fd)
+            if e.errno == errno.ENOLCK:
+                raise ConfigError(
+                    f"{self.what} {str(self.path)!r}: its file system offers no locks (ENOLCK); "
+                    "allowed: a local disk, or a network file system with locking "
+                    "(docs/guarantees.md)"
+                ) from None
             if e.errno not in (errno.EWOULDBLOCK, errno.EAGAIN, errno.EACCES):
                 raise
-            h = lock_holder(self.path) or {}
+            h = self._holder()
             who = f"process {h.get('pid', '?')} on {h.get('host', '?')}"
             if h.get("command"):
                 who += f" ({h['command']})"
@@ -77,16 +97,31 @@ class DirectoryLock:
             "command": " ".join(Path(sys.argv[0]).name.split() + sys.argv[1:])[:200],
             "since": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
         }
-        os.ftruncate(fd, 0)
-        os.pwrite(fd, (json.dumps(info) + "\n").encode(), 0)
+        try:
+            os.ftruncate(fd, 0)
+            os.pwrite(fd, (json.dumps(info) + "\n").encode(), 0)
+        except OSError:  # a full disk: the lock holds all the same, unnamed
+            pass
         self._fd = fd
         return self
+
+    def _holder(self) -> dict[str, Any]:
+        """The holder's line; it writes it just after it locks, so a writer that comes at the
+        same moment may find it empty for an instant: wait for it, a little."""
+        deadline = time.monotonic() + 1.0
+        while True:
+            h = lock_holder(self.path)
+            if h or time.monotonic() > deadline:
+                return h or {}
+            time.sleep(0.01)
 
     def release(self) -> None:
         if self._fd is not None:
             fd, self._fd = self._fd, None
             try:
                 os.ftruncate(fd, 0)
+            except OSError:  # a disk gone read-only: the kernel drops the lock all the same
+                pass
             finally:
                 fcntl.flock(fd, fcntl.LOCK_UN)
                 os.close(fd)

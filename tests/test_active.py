@@ -14,6 +14,7 @@ from evobrains.active import (
     generate_candidates,
     novelty,
     one_point_crossover,
+    redraw_mutation,
     run_method,
     select_critical,
     select_random,
@@ -264,6 +265,42 @@ def test_step_mutation_with_larger_steps_stays_on_the_grid_and_reaches_farther()
     assert (3, 5, 5) in got and all(a >= 0 for a, _, _ in got)
     with pytest.raises(ValueError, match="max_step"):
         step_mutation(one, SHAPE, rng, max_step=0)
+
+
+def test_redraw_mutation_moves_one_coordinate_anywhere_on_its_axis():
+    rng = np.random.default_rng(3)
+    pts = rng.integers(0, 10, size=(5000, 3))
+    moved = redraw_mutation(pts, SHAPE, rng)
+    diff = np.abs(moved - pts)
+    assert np.all((diff > 0).sum(axis=1) == 1)  # one coordinate, and it always moves
+    assert moved.min() >= 0 and moved.max() <= 9
+    # From 0 every other cell of the axis is reached, about equally often.
+    hit = moved[(pts[:, 0] == 0) & (diff[:, 0] > 0), 0]
+    assert set(hit.tolist()) == set(range(1, 10))
+    rows = np.zeros(len(pts), dtype=bool)
+    assert np.array_equal(redraw_mutation(pts, SHAPE, rng, rows=rows), pts)
+    flat = redraw_mutation(np.zeros((5, 2), dtype=np.int64), (1, 4), np.random.default_rng(0))
+    assert flat[:, 0].max() == 0  # an axis of one cell cannot move
+    cand = generate_candidates(
+        np.array([[0, 0, 0]]), shape=SHAPE, n=30, rng=np.random.default_rng(1), mutation="redraw"
+    )
+    assert np.abs(cand).max() > 3  # one redraw reaches far from the single parent
+    with pytest.raises(ValueError, match="mutation"):
+        generate_candidates(np.array([[0, 0, 0]]), shape=SHAPE, n=3, rng=rng, mutation="hop")
+
+
+def test_loop_mutation_and_error_kind_options():
+    p = ActiveParams(budget=16, batch=4, max_epochs=10, candidates=8)
+    far = run_method("active", 2, params=p.replace(mutation="redraw"))
+    near = run_method("active", 2, params=p)
+    cells = lambda r: np.array([[e["ix"], e["iy"], e["iz"]] for e in r.examples])  # noqa: E731
+    d = lambda r: np.abs(cells(r)[1:] - cells(r)[0]).sum(axis=1).mean()  # noqa: E731
+    assert d(far) > d(near)
+    for kind in ("bits", "angle"):
+        r = run_method("active", 2, params=p.replace(error_kind=kind, parent_selection="error"))
+        assert len(np.unique(r.example_ids())) == p.budget and r.queries > p.budget
+    with pytest.raises(ConfigError, match="error_kind"):
+        ActiveParams(error_kind="cubic")
 
 
 def test_step_mutation_default_keeps_its_random_stream():

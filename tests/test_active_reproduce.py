@@ -11,26 +11,60 @@ from evobrains.experiments.zhang_arm import driver as zhang_arm
 def tiny(monkeypatch):
     real = zhang_arm.settings
 
-    def small(quick):
-        cfg = real(quick)
+    def small(quick, variant=zhang_arm.DEFAULT_VARIANT):
+        cfg = real(quick, variant)
         cfg["active"].update(budget=16, batch=4, max_epochs=15, candidates=8)
         return cfg
 
     monkeypatch.setattr(zhang_arm, "settings", small)
 
 
+CLAIMS = [
+    "continuous-improvement",
+    "fewer-examples",
+    "xy-coverage",
+    "local-then-jumps",
+    "early-angle-variety",
+    "learner-fits",
+]
+
+
+def test_reproduce_fair_test_beside_the_settings_as_read(tmp_path, tiny):
+    out = tmp_path / "fair"
+    claims = reproduce("zhang-arm", out, seeds=2, quick=True, progress=False, workers=2)
+    assert [c.id for c in claims] == CLAIMS
+    meta = json.loads((out / "reproduce.json").read_text())
+    assert meta["variant"] == "fair" and meta["methods"] == list(zhang_arm.methods("fair"))
+    ms = meta["method_settings"]
+    assert ms["as-read-active"]["mlp"]["hidden"] == 20 and ms["active"]["mlp"]["hidden"] > 20
+    assert ms["as-read-active"]["active"]["budget"] == ms["active"]["active"]["budget"] == 16
+    assert ms["reach-1"]["active"]["mutation"] == "step"
+    data = json.loads((out / "claims.json").read_text())
+    few = data[1]["measured"]
+    assert set(few["holds_on"]) == {"bit_error_rate", "angle_error_deg", "hand_error_mm"}
+    cont = data[0]["measured"]
+    assert len(cont["checkpoints"]) == 6 and cont["holds_on"] is not None
+    fit = data[5]["measured"]
+    assert len(fit["passive_hand_error_mm"]) == 2 and "as-read-passive" in fit["accepted_rounds"]
+    assert (out / "figures" / "tradeoff.png").stat().st_size > 1000
+    html = (out / "report.html").read_text()
+    assert "as-read-active" in html and "Locality against efficiency" in html
+    # The same runs one process at a time: the same files.
+    again = tmp_path / "serial"
+    reproduce("zhang-arm", again, seeds=2, quick=True, progress=False, workers=1)
+    for m in meta["methods"]:
+        a = (out / "runs" / f"{m}-seed1" / "rounds.csv").read_text()
+        b = (again / "runs" / f"{m}-seed1" / "rounds.csv").read_text()
+        assert a == b, m
+
+
 def test_reproduce_writes_figures_claims_and_report(tmp_path, tiny):
     out = tmp_path / "arm"
-    claims = reproduce("zhang-arm", out, seeds=2, quick=True, progress=False)
+    claims = reproduce(
+        "zhang-arm", out, seeds=2, quick=True, progress=False, variant="as-read", workers=1
+    )
     ids = [c.id for c in claims]
-    assert ids == [
-        "fewer-examples",
-        "xy-coverage",
-        "local-then-jumps",
-        "early-angle-variety",
-        "active-novelty-fewer-examples",
-        "active-config-fewer-examples",
-    ]
+    assert ids == [*CLAIMS, "active-novelty-fewer-examples", "active-config-fewer-examples"]
     data = json.loads((out / "claims.json").read_text())
     assert [d["id"] for d in data] == ids
     assert all({"id", "claim", "measured", "passed"} <= set(d) for d in data)
@@ -38,25 +72,24 @@ def test_reproduce_writes_figures_claims_and_report(tmp_path, tiny):
         for ext in ("png", "svg"):
             assert (out / "figures" / f"{name}.{ext}").stat().st_size > 1000
     html = (out / "report.html").read_text()
-    assert html.count("data:image/png;base64") == 4 and "Claims" in html
+    assert html.count("data:image/png;base64") == 5 and "Claims" in html  # + trade-off
     meta = json.loads((out / "reproduce.json").read_text())
     assert meta["paper"] == "zhang-arm" and meta["seeds"] == [0, 1]
-    for m in zhang_arm.RUN_METHODS:
+    methods = zhang_arm.methods("as-read")
+    for m in methods:
         for s in (0, 1):
             run = out / "runs" / f"{m}-seed{s}"
             assert (run / "rounds.csv").read_text().startswith("round,examples,queries,")
             assert len((run / "examples.csv").read_text().splitlines()) == 17
     rows = json.loads((out / "results.json").read_text())
-    assert {(r["method"], r["seed"]) for r in rows} == {
-        (m, s) for m in zhang_arm.RUN_METHODS for s in (0, 1)
-    }
-    assert set(data[0]["measured"]["mean_error_at"]) == {"16"}
-    assert set(data[0]["measured"]["mean_queries"]) == set(zhang_arm.RUN_METHODS)
-    nov = data[4]["measured"]
+    assert {(r["method"], r["seed"]) for r in rows} == {(m, s) for m in methods for s in (0, 1)}
+    assert set(data[1]["measured"]["mean_error_at"]) == {"16"}
+    assert set(data[1]["measured"]["mean_queries"]) == set(methods)
+    nov = data[6]["measured"]
     assert nov["mean_queries"]["active-novelty"] == 16  # teacher-free: asks only for examples
     assert len(nov["examples_to_reach"]["active-novelty"]) == 2
-    assert "Extra reading" in data[4]["claim"] and "Extra reading" in data[5]["claim"]
-    cov = data[1]["measured"]
+    assert "Extra reading" in data[6]["claim"] and "Extra reading" in data[7]["claim"]
+    cov = data[2]["measured"]
     assert cov["examples"] == 16 and len(cov["active_training_coverage"]) == 2
 
     # The report rebuilds from the saved runs alone, with the same claims.

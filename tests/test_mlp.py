@@ -10,6 +10,7 @@ from evobrains.brains.mlp import (
     momentum_step,
     predict,
     train_epochs,
+    train_online,
 )
 from evobrains.params import ConfigError
 
@@ -131,3 +132,53 @@ def test_flat_spot_offsets_the_output_delta():
     y = predict(w, X)
     assert np.allclose(g1.b2 - g0.b2, 0.1 * (y - T).sum(axis=0) / len(X))
     assert np.allclose(g1.w2 - g0.w2, h.T @ (0.1 * (y - T) / len(X)))
+
+
+def _online_reference(w, v, X, T, *, lr, momentum, epochs, seed):
+    """Online backprop, one example at a time in numpy: the kernel's reference."""
+    w, v = w.copy(), v.copy()
+    mask = (1 << 64) - 1
+    state = seed
+    order = list(range(X.shape[0]))
+    for _ in range(epochs):
+        for r in range(len(order) - 1, 0, -1):  # Fisher-Yates driven by splitmix64
+            state = (state + 0x9E3779B97F4A7C15) & mask
+            z = state
+            z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & mask
+            z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & mask
+            z ^= z >> 31
+            q = z % (r + 1)
+            order[r], order[q] = order[q], order[r]
+        for r in order:
+            _, g = loss_and_grads(w, X[r : r + 1], T[r : r + 1])
+            w, v = momentum_step(w, v, g, lr=lr, momentum=momentum)
+    return w, v
+
+
+def test_online_kernel_matches_its_reference_and_accepts():
+    X, T = _problem(3, n=9)
+    w = init_weights(np.random.default_rng(1), 5, 7, 3)
+    v = w.map(np.zeros_like)
+    got_w, got_v, res = train_online(
+        w, v, X, T, lr=0.3, momentum=0.8, max_epochs=6, tolerance=None, seed=11
+    )
+    ref_w, ref_v = _online_reference(w, v, X, T, lr=0.3, momentum=0.8, epochs=6, seed=11)
+    assert res.epochs == 6 and not res.accepted
+    for a, b in zip((*got_w, *got_v), (*ref_w, *ref_v)):
+        np.testing.assert_allclose(a, b, rtol=1e-10, atol=1e-12)
+    np.testing.assert_allclose(res.loss, loss_and_grads(got_w, X, T)[0], rtol=1e-9)
+    # Online learning through the MLP class, until the acceptance test passes; both tests.
+    p = MLPParams(hidden=12, learning_rate=0.5, momentum=0.5, update="online")
+    net = MLP(5, 3, params=p, rng=np.random.default_rng(0))
+    r = net.fit(X, T, max_epochs=3000)
+    assert r.accepted and np.all(np.abs(net.predict(X) - T) < 0.4)
+    net = MLP(5, 3, params=p, rng=np.random.default_rng(0))
+    r = net.fit(X, T, max_epochs=3000, tolerance=0.1, accept="bit_rate")
+    wrong = np.mean((net.predict(X) >= 0.5) != (T >= 0.5))
+    assert r.accepted and wrong <= 0.1 and r.max_error >= 0.0
+    w2, _, r2 = train_epochs(
+        w, v, X, T, lr=1.0, momentum=0.5, max_epochs=3000, tolerance=0.2, accept="bit_rate"
+    )
+    assert r2.accepted and np.mean((predict(w2, X) >= 0.5) != (T >= 0.5)) <= 0.2
+    with pytest.raises(ConfigError, match="update"):
+        MLPParams(update="sometimes")

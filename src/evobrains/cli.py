@@ -68,7 +68,8 @@ def _parser() -> argparse.ArgumentParser:
     rp.add_argument(
         "--variant",
         default=None,
-        help="a named variant of the driver (capi-doya-2005: paper (default), robust, solve)",
+        help="a named variant of the driver (capi-doya-2005: paper (default), robust, solve; "
+        "zhang-arm: fair (default), as-read)",
     )
     _backend_args(rp)
     rp.add_argument("--quiet", action="store_true")

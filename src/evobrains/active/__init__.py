@@ -9,6 +9,7 @@ from .generate import (
     evolve_candidates,
     generate_candidates,
     one_point_crossover,
+    redraw_mutation,
     step_mutation,
     uniform_crossover,
 )
@@ -29,6 +30,7 @@ __all__ = [
     "one_point_crossover",
     "uniform_crossover",
     "step_mutation",
+    "redraw_mutation",
     "example_errors",
     "select_critical",
     "select_random",

@@ -5,7 +5,9 @@ ones by considering them as chromosomes." An input here is a point of a discrete
 as integer coordinates ``(D,)`` (for the arm: the cell ``(ix, iy, iz)`` whose one-hot code is
 the 30-bit input). Operators respect the code's structure: crossover cuts only at coordinate
 boundaries, so a child is always a valid one-hot input, and mutation moves one coordinate by one
-cell, so a child stays near its parent unless crossover joined distant parents.
+cell by default (:func:`step_mutation`, or up to k cells), so a child stays near its parent
+unless crossover joined distant parents; :func:`redraw_mutation` instead redraws the coordinate
+anywhere on its axis (the usual mutation of a one-hot gene: the hot bit moves anywhere).
 
 Everything is a pure function of its arguments and an explicit ``numpy.random.Generator``; none
 needs a model, so the generator serves any learner (see :mod:`evobrains.active.select`).
@@ -24,6 +26,8 @@ __all__ = [
     "one_point_crossover",
     "uniform_crossover",
     "step_mutation",
+    "redraw_mutation",
+    "MUTATIONS",
     "generate_candidates",
     "evolve_candidates",
     "CROSSOVERS",
@@ -96,6 +100,36 @@ def step_mutation(
     return out
 
 
+def redraw_mutation(
+    points: Points,
+    shape: Sequence[int],
+    rng: np.random.Generator,
+    *,
+    rows: np.ndarray | None = None,
+    max_step: int = 1,
+) -> Points:
+    """Redraw one random coordinate of each selected row uniformly among the *other* cells of
+    its axis (a one-hot gene whose hot bit moves anywhere in its field). ``max_step`` is
+    ignored (the signature matches :func:`step_mutation`); an axis of size 1 cannot move."""
+    del max_step
+    out = np.array(points, dtype=np.int64, copy=True)
+    n, d = out.shape
+    if rows is None:
+        rows = np.ones(n, dtype=bool)
+    size = np.asarray(shape, dtype=np.int64)
+    coord = rng.integers(0, d, size=n)
+    span = np.maximum(size[coord] - 1, 1)
+    r = np.arange(n)
+    # a draw in 1..size-1 added modulo size: uniform over the other cells of the axis
+    moved = (out[r, coord] + 1 + np.floor(rng.random(n) * span).astype(np.int64)) % size[coord]
+    moved = np.where(size[coord] == 1, 0, moved)
+    out[r[rows], coord[rows]] = moved[rows]
+    return out
+
+
+MUTATIONS = {"step": step_mutation, "redraw": redraw_mutation}
+
+
 def generate_candidates(
     parents: Points,
     *,
@@ -109,13 +143,14 @@ def generate_candidates(
     parent_weights: np.ndarray | None = None,
     max_walk: int = 64,
     mutation_step: int = 1,
+    mutation: str = "step",
 ) -> Points:
     """One GA generation of up to ``n`` new, distinct grid points bred from ``parents``.
 
     Pairs of parents are drawn (uniformly, or in proportion to ``parent_weights``, e.g. their
     current errors); a pair is crossed with ``crossover_rate`` (else the child copies the first
     parent), and a child is mutated by :func:`step_mutation` (steps of 1..``mutation_step``
-    cells) with ``mutation_rate``. A child that
+    cells; ``mutation="redraw"``: :func:`redraw_mutation`) with ``mutation_rate``. A child that
     is a parent, in ``exclude`` or a repeat of another child is rejected; rejected children are
     mutated again (a random walk from where they stand, at most ``max_walk`` steps), so
     that the search cannot stall in a region it has filled. Fewer than ``n`` come back only
@@ -150,6 +185,9 @@ def generate_candidates(
         raise ValueError(f"parents: got shape {parents.shape}; allowed: (P >= 1, {d})")
     if crossover not in CROSSOVERS:
         raise ValueError(f"crossover: got {crossover!r}; allowed: one of {', '.join(CROSSOVERS)}")
+    if mutation not in MUTATIONS:
+        raise ValueError(f"mutation: got {mutation!r}; allowed: one of {', '.join(MUTATIONS)}")
+    mutate = MUTATIONS[mutation]
     if n <= 0:
         return np.empty((0, d), dtype=np.int64)
     taken = set(ravel(parents, shape).tolist())
@@ -167,7 +205,7 @@ def generate_candidates(
     j = rng.choice(parents.shape[0], size=n, p=p)
     children = CROSSOVERS[crossover](parents[i], parents[j], rng)
     children = np.where((rng.random(n) < crossover_rate)[:, None], children, parents[i])
-    children = step_mutation(
+    children = mutate(
         children, shape, rng, rows=rng.random(n) < mutation_rate, max_step=mutation_step
     )
 
@@ -184,7 +222,7 @@ def generate_candidates(
         pending = pending[~keep]
         if len(pending) == 0:
             break
-        pending = step_mutation(pending, shape, rng, max_step=mutation_step)
+        pending = mutate(pending, shape, rng, max_step=mutation_step)
     if not out:
         return np.empty((0, d), dtype=np.int64)
     return np.stack(out).astype(np.int64)

@@ -37,12 +37,13 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from ..brains.mlp import MLP, MLPParams
 from ..params import Interval, ListOf, Options, Params, param
 from ..seeding import ACTIVE, generator
 from ..worlds.arm import Arm, Teacher
-from .generate import CROSSOVERS, evolve_candidates, generate_candidates
+from .generate import CROSSOVERS, MUTATIONS, evolve_candidates, generate_candidates
 from .select import CRITERIA, example_errors, novelty, select_random, uncertainty
 
 __all__ = [
@@ -99,19 +100,38 @@ class ActiveParams(Params):
     batch: int = param(5, Interval(int, 1, None), "examples added per round (GA generation)")
     max_epochs: int = param(300, Interval(int, 0, None), "epoch cap per round")
     tolerance: float = param(
-        0.4, Interval(float, 0, 1, closed="right"), "acceptable: every output within this"
+        0.4,
+        Interval(float, 0, 1, closed="right"),
+        "the acceptable level: every output within this of its target ('max_error'), or at "
+        "most this share of outputs on the wrong side of 0.5 ('bit_rate')",
+    )
+    accept: str = param(
+        "max_error",
+        Options(("max_error", "bit_rate")),
+        "Fig. 4's acceptance test of a round's training (see tolerance)",
     )
     candidates: int = param(20, Interval(int, 1, None), "GA children per generation")
     crossover: str = param("one_point", Options(tuple(CROSSOVERS)), "crossover of input codes")
     crossover_rate: float = param(0.7, Interval(float, 0, 1), "probability a child is crossed")
     mutation_rate: float = param(
-        0.5, Interval(float, 0, 1), "probability a child moves one coordinate by one cell"
+        0.5, Interval(float, 0, 1), "probability a child's mutation moves one coordinate"
+    )
+    mutation: str = param(
+        "step",
+        Options(tuple(MUTATIONS)),
+        "how a mutation moves the coordinate: 'step' = by 1..mutation_step cells (reflected at "
+        "the edge); 'redraw' = to any other cell of its axis (a one-hot gene's bit moves "
+        "anywhere)",
     )
     parent_selection: str = param(
         "uniform", Options(("uniform", "error")), "GA parents: uniform or by current error"
     )
     error_kind: str = param(
-        "squared", Options(("squared", "bits")), "error of an example for the 'error' criterion"
+        "squared",
+        Options(("squared", "bits", "angle")),
+        "error of an example for the 'error' criterion: 'squared' = sum of squared output "
+        "errors; 'bits' = outputs on the wrong side of 0.5; 'angle' = decoded joint angles' "
+        "distance from the teacher's (each joint scaled to its range)",
     )
     critical: str = param(
         "error",
@@ -212,7 +232,21 @@ def run_method(
 
     The network's initial weights and the given examples come from streams shared by all
     methods, so methods with the same seed differ only in how they get their examples.
+    BLAS runs on one thread: the matrices are small, and threads that wait for busy cores
+    made an epoch of a 60-hidden network 15 times slower (measured on 2 loaded cores).
     """
+    with threadpool_limits(1):
+        return _run_method(method, seed, arm=arm, params=params, mlp=mlp)
+
+
+def _run_method(
+    method: str,
+    seed: int,
+    *,
+    arm: Arm | None,
+    params: ActiveParams | None,
+    mlp: MLPParams | None,
+) -> ActiveResult:
     name = method
     if method in VARIANTS:
         method, changes = VARIANTS[method]
@@ -244,11 +278,18 @@ def run_method(
     res = ActiveResult(method=name, seed=seed)
     span = arm.angle_high - arm.angle_low
 
+    def errors(Xc: np.ndarray, ang: np.ndarray, code: np.ndarray) -> np.ndarray:
+        """The network's error on examples (inputs, teacher's angles, teacher's codes)."""
+        if p.error_kind == "angle":
+            guess = arm.decode_angles(net.predict(Xc))
+            return np.abs((guess - ang) / span).sum(axis=1)
+        return example_errors(net, Xc, code, kind=p.error_kind)
+
     def criticality(cells: np.ndarray) -> np.ndarray:
         """``p.critical`` of candidate cells (larger = more critical); may ask the teacher."""
         Xc = arm.encode_inputs(cells)
         if p.critical == "error":
-            return example_errors(net, Xc, teacher(cells)[1], kind=p.error_kind)
+            return errors(Xc, *teacher(cells))
         if p.critical == "config":
             return novelty((teacher(cells)[0] - arm.angle_low) / span, (A - arm.angle_low) / span)
         if p.critical == "uncertainty":
@@ -293,7 +334,7 @@ def run_method(
     queue = given[1:]
     rnd = 0
     while True:
-        fit = net.fit(X, T, max_epochs=p.max_epochs, tolerance=p.tolerance)
+        fit = net.fit(X, T, max_epochs=p.max_epochs, tolerance=p.tolerance, accept=p.accept)
         gen = generalisation(arm, net)
         res.rounds.append(
             {
@@ -321,10 +362,11 @@ def run_method(
             "crossover_rate": p.crossover_rate,
             "mutation_rate": p.mutation_rate,
             "mutation_step": p.mutation_step,
+            "mutation": p.mutation,
         }
         weights = None
         if source == "ga" and p.parent_selection == "error":
-            weights = example_errors(net, X, T, kind=p.error_kind) + 1e-12
+            weights = errors(X, A, T) + 1e-12
         if source == "ga" and CRITERIA[criterion]:
             # Create and select in one: the GA evolves under the critical measure as fitness
             # (one generation by default), the 'batch' fittest of its final population join.

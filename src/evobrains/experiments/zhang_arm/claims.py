@@ -1,5 +1,7 @@
-"""The zhang-arm claims, measured from the saved runs: fewer examples, xy coverage, local
-search with jumps, early variety of joint angles, and one extra claim per variant reading."""
+"""The zhang-arm claims, measured from the saved runs: continuous improvement, fewer examples
+(bit, angle and hand error side by side), xy coverage, local search with jumps, early variety
+of joint angles; the fair test's precondition (the learner fits); one extra claim per variant
+reading; and the locality-efficiency trade-off over mutation reaches."""
 
 from __future__ import annotations
 
@@ -21,6 +23,8 @@ __all__ = [
     "cells",
     "angles",
     "check_claims",
+    "FIT_BAR_MM",
+    "reach_label",
 ]
 
 REPORT_AT = (150, 250)  # hand error reported at these example counts (and at the budget)
@@ -32,6 +36,8 @@ METRICS = {
 PRIMARY = "hand_error_mm"
 COVERAGE_AT = 250  # "using about a quarter (250) of all possible examples"
 ALMOST_ALL = 0.9  # "almost all of the training points on this plane are explored"
+FIT_BAR_MM = 40.0  # the fair test's bar: passive learning at the budget, hand error (mm)
+CHECKPOINTS = 6  # continuous improvement: the error at every budget/6 examples
 
 
 def _curves(runs: dict[str, list[ActiveResult]], key: str, ns: np.ndarray) -> dict[str, np.ndarray]:
@@ -70,8 +76,135 @@ def _reach_test(curves: dict[str, np.ndarray], ns: np.ndarray, budget: int) -> d
     return out
 
 
+def reach_label(settings: dict[str, Any]) -> str:
+    """'1 cell', 'up to 3 cells' or 'redraw': a run's mutation reach, from its ActiveParams."""
+    if settings.get("mutation", "step") == "redraw":
+        return "redraw"
+    k = int(settings.get("mutation_step", 1))
+    return "1 cell" if k == 1 else f"up to {k} cells"
+
+
+def _wilcoxon_less(a: np.ndarray, b: np.ndarray) -> float:
+    """One-sided Wilcoxon signed-rank p for 'a < b' (paired); NaN when no pair differs."""
+    from scipy import stats
+
+    d = np.asarray(a, dtype=np.float64) - np.asarray(b, dtype=np.float64)
+    if d.size < 2 or not np.any(d != 0):
+        return float("nan")
+    return float(stats.wilcoxon(d, alternative="less").pvalue)
+
+
+def _continuous(curves: dict[str, np.ndarray], budget: int, caveat: str) -> Claim:
+    """Test error falls from each checkpoint (every budget/6 examples) to the next."""
+    at = [max(1, round(budget * k / CHECKPOINTS)) for k in range(1, CHECKPOINTS + 1)]
+    per: dict[str, Any] = {}
+    for k, c in curves.items():
+        a = c["active"]
+        steps = []
+        for n0, n1 in zip(at[:-1], at[1:]):
+            e0, e1 = a[:, n0 - 1], a[:, n1 - 1]
+            steps.append(
+                {
+                    "from": n0,
+                    "to": n1,
+                    "mean_before": float(e0.mean()),
+                    "mean_after": float(e1.mean()),
+                    "seeds_falling": int(np.sum(e1 < e0)),
+                    "p_falls": _wilcoxon_less(e1, e0),
+                }
+            )
+        ps = [st["p_falls"] for st in steps]
+        per[k] = {"steps": steps, "holds": bool(all(np.isfinite(p) and p < ALPHA for p in ps))}
+    return Claim(
+        "continuous-improvement",
+        "The learning curves show continuous improvement of generalisation performance "
+        "(active learning).",
+        {
+            "metric": PRIMARY,
+            "checkpoints": at,
+            "per_metric": per,
+            "holds_on": [k for k, v in per.items() if v["holds"]],
+        },
+        per[PRIMARY]["holds"],
+        caveat + f"Error of the active runs on all targets at every {budget // CHECKPOINTS} "
+        "examples; holds on a metric if it falls over every interval (one-sided Wilcoxon "
+        f"signed-rank over seeds, alpha {ALPHA} each); the verdict is on {PRIMARY}.",
+    )
+
+
+def _fit_claim(
+    runs: dict[str, list[ActiveResult]], curves: dict[str, np.ndarray], budget: int, caveat: str
+) -> Claim:
+    """The fair test's precondition: the learner fits (passive learning at the budget)."""
+    hand = curves[PRIMARY]["passive"][:, -1]
+    acc = {m: [int(sum(x["accepted"] for x in r.rounds)) for r in rs] for m, rs in runs.items()}
+    n_rounds = {m: int(np.mean([len(r.rounds) for r in rs])) for m, rs in runs.items()}
+    med = float(np.median(hand))
+    return Claim(
+        "learner-fits",
+        f"(The fair test's precondition, not a claim of the paper.) Passive learning reaches "
+        f"<= {FIT_BAR_MM:.0f} mm hand error at {budget} examples, and Fig. 4's acceptance test "
+        "ends most rounds.",
+        {
+            "passive_hand_error_mm": hand.tolist(),
+            "passive_median_mm": med,
+            "bar_mm": FIT_BAR_MM,
+            "accepted_rounds": acc,
+            "rounds": n_rounds,
+            "accepted_share_median": {
+                m: float(np.median(v)) / max(n_rounds[m], 1) for m, v in acc.items()
+            },
+        },
+        bool(med <= FIT_BAR_MM and np.median(acc["passive"]) > n_rounds["passive"] / 2),
+        caveat + "Median over seeds; a round is accepted when every output of every training "
+        "example is within the tolerance of its target before the epoch cap.",
+    )
+
+
+def _tradeoff(
+    runs: dict[str, list[ActiveResult]],
+    tests: dict[str, Any],
+    meta: dict[str, Any] | None,
+    first: int,
+) -> list[dict[str, Any]]:
+    """One point per mutation reach: distance of the first examples from the start, and the
+    examples needed to reach passive learning's error at half the budget, per metric."""
+    ms = (meta or {}).get("method_settings", {})
+    names = [
+        m
+        for m in runs
+        if ms.get(m, {}).get("method") == "active"
+        and not m.startswith("as-read")
+        and m not in READINGS
+    ]
+    pts = []
+    for m in ["passive", *names]:
+        d = [jump_summary(cells(r), first=first)["start_distance_first"] for r in runs[m]]
+        pts.append(
+            {
+                "method": m,
+                "reach": "passive" if m == "passive" else reach_label(ms[m]["active"]),
+                "start_distance_cells": float(np.mean(d)),
+                "mean_examples_to_reach": {
+                    k: float(np.mean(t["examples_to_reach"][m])) for k, t in tests.items()
+                },
+                "p_fewer_than_passive": {
+                    k: mann_whitney_greater(
+                        t["examples_to_reach"]["passive"], t["examples_to_reach"][m]
+                    )["p_greater"]
+                    for k, t in tests.items()
+                },
+            }
+        )
+    return pts
+
+
 def check_claims(
-    runs: dict[str, list[ActiveResult]], arm: Arm, ap: ActiveParams, quick: bool
+    runs: dict[str, list[ActiveResult]],
+    arm: Arm,
+    ap: ActiveParams,
+    quick: bool,
+    meta: dict[str, Any] | None = None,
 ) -> tuple[list[Claim], dict[str, Any]]:
     budget = ap.budget
     ns = np.arange(1, budget + 1)
@@ -89,14 +222,21 @@ def check_claims(
     prim = tests[PRIMARY]
     reach_a = prim["examples_to_reach"]["active"]
     auc = {m: c.mean(axis=1) for m, c in curves[PRIMARY].items()}
-    p1 = prim["active_vs_passive"]["p_greater"]
-    passed1 = bool(p1 < ALPHA and np.mean(reach_a) < np.mean(prim["examples_to_reach"]["passive"]))
+
+    def fewer(t: dict[str, Any], m: str = "active") -> bool:
+        p = mann_whitney_greater(t["examples_to_reach"]["passive"], t["examples_to_reach"][m])
+        mean = t["mean_examples_to_reach"]
+        return bool(p["p_greater"] < ALPHA and mean[m] < mean["passive"])
+
+    holds_on = {k: fewer(t) for k, t in tests.items()}
+    passed1 = holds_on[PRIMARY]
     c1 = Claim(
         "fewer-examples",
         "Active learning reaches a given generalisation error with fewer examples than passive "
         "learning.",
         {
             "metric": PRIMARY,
+            "holds_on": holds_on,
             **prim,
             "active_queries_at_reach": [_queries_at(r, n) for r, n in zip(runs["active"], reach_a)],
             "mean_error_over_budget": {m: float(v.mean()) for m, v in auc.items()},
@@ -116,14 +256,20 @@ def check_claims(
                     "threshold": t["threshold"],
                     "mean_examples_to_reach": t["mean_examples_to_reach"],
                     "p_active_fewer": t["active_vs_passive"]["p_greater"],
+                    "active_queries_at_reach": [
+                        _queries_at(r, n)
+                        for r, n in zip(runs["active"], t["examples_to_reach"]["active"])
+                    ],
                 }
                 for k, t in tests.items()
                 if k != PRIMARY
             },
         },
         passed1,
-        caveat + f"One-sided Mann-Whitney U over seeds (passive > active), alpha {ALPHA}; "
-        f"a run that never reaches the threshold counts as {budget + 1} examples.",
+        caveat + f"At equal examples: one-sided Mann-Whitney U over seeds (passive > active), "
+        f"alpha {ALPHA}, on each of bit, angle and hand error (holds_on); the verdict is on "
+        f"{PRIMARY}. A run that never reaches the threshold counts as {budget + 1} examples; "
+        "teacher queries are counted separately (active_queries_at_reach, mean_queries).",
     )
 
     # 2. With ~250 examples the explored points cover almost all of the xy plane.
@@ -198,7 +344,18 @@ def check_claims(
         f"{early} examples, averaged over the 4 joints; active > passive (Mann-Whitney).",
     )
     extra = _variant_claims(runs, tests, caveat, budget)
-    return [c1, c2, c3, c4, *extra], {"curves": curves, "ns": ns, "coverage": cov, "jumps": js}
+    c0 = _continuous(curves, budget, caveat)
+    fit = _fit_claim(runs, curves, budget, caveat)
+    trade = _tradeoff(runs, tests, meta, first)
+    measured = {
+        "curves": curves,
+        "ns": ns,
+        "coverage": cov,
+        "jumps": js,
+        "tradeoff": trade,
+        "tests": tests,
+    }
+    return [c0, c1, c2, c3, c4, fit, *extra], measured
 
 
 def angles(arm: Arm, r: ActiveResult) -> np.ndarray:

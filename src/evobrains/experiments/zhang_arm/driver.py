@@ -19,6 +19,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+import os
 import time
 from pathlib import Path
 from typing import Any
@@ -33,18 +34,125 @@ from ..claims import Claim, write_claims
 from . import figures
 from .claims import COVERAGE_AT, PRIMARY, READINGS, cells, check_claims
 
-__all__ = ["reproduce", "build_report", "settings", "DEFAULT_SEEDS", "QUICK_SEEDS"]
+__all__ = [
+    "reproduce",
+    "build_report",
+    "settings",
+    "methods",
+    "VARIANTS",
+    "DEFAULT_VARIANT",
+    "DEFAULT_SEEDS",
+    "QUICK_SEEDS",
+]
 
 PAPER = "zhang-arm"
-DEFAULT_SEEDS = 8
+DEFAULT_SEEDS = 10
 QUICK_SEEDS = 4
-RUN_METHODS = ("active", "passive", "pool", "generate", *READINGS)
+
+# The learner chosen on passive learning alone (docs/fidelity.md (robot arm), "choosing the
+# learner"), before any active run was looked at: online backprop with Fahlman's flat-spot
+# offset, 100 hidden units; a round ends when at most 5 % of the training outputs are on the
+# wrong side of 0.5 (Fig. 4's "acceptable level"), or after 200 epochs.
+FAIR_MLP: dict[str, Any] = {
+    "hidden": 100,
+    "learning_rate": 0.02,
+    "momentum": 0.9,
+    "flat_spot": 0.1,
+    "update": "online",
+}
+FAIR_ACTIVE: dict[str, Any] = {
+    "max_epochs": 200,
+    "accept": "bit_rate",
+    "tolerance": 0.05,
+    "candidates": 50,
+    "mutation": "redraw",
+}
+# The mutation reaches of the locality-efficiency trade-off (one point each), as changes of
+# the fair test's ActiveParams; the fair test's own reach is one of them.
+REACHES: dict[str, dict[str, Any]] = {
+    "reach-1": {"mutation": "step", "mutation_step": 1},
+    "reach-3": {"mutation": "step", "mutation_step": 3},
+    "reach-redraw": {"mutation": "redraw", "mutation_step": 1},
+}
+AS_READ_METHODS: dict[str, tuple[str, dict[str, Any], dict[str, Any]]] = {
+    "active": ("active", {}, {}),
+    "passive": ("passive", {}, {}),
+    "pool": ("pool", {}, {}),
+    "generate": ("generate", {}, {}),
+    **{v: (v, {}, {}) for v in READINGS},
+}
+# Named variants: settings (changes of the class defaults, which are the reading as first
+# made) and the runs per seed: name -> (method, ActiveParams changes, MLPParams changes).
+VARIANTS: dict[str, dict[str, Any]] = {
+    "fair": {
+        "note": "the fair test: a learner chosen on passive learning alone that fits (online "
+        "backprop, 100 hidden units, rounds ended by the acceptance test), a GA whose mutation "
+        "redraws a coordinate, 50 candidates per round; beside it, active and passive "
+        "learning with the settings as first read (as-read-*)",
+        "mlp": FAIR_MLP,
+        "active": FAIR_ACTIVE,
+        "methods": {
+            "active": ("active", {}, {}),
+            "passive": ("passive", {}, {}),
+            "pool": ("pool", {}, {}),
+            "generate": ("generate", {}, {}),
+            **{r: ("active", ch, {}) for r, ch in REACHES.items() if r != "reach-redraw"},
+            "as-read-active": ("active", "as-read", "as-read"),
+            "as-read-passive": ("passive", "as-read", "as-read"),
+        },
+    },
+    "as-read": {
+        "note": "the settings as first read (20 hidden units, full-batch backprop at learning "
+        "rate 2.0, one-cell mutation, 20 candidates): the learner cannot fit",
+        "mlp": {},
+        "active": {},
+        "methods": AS_READ_METHODS,
+    },
+}
+DEFAULT_VARIANT = "fair"
 
 
-def settings(quick: bool) -> dict[str, dict[str, Any]]:
+def settings(quick: bool, variant: str = DEFAULT_VARIANT) -> dict[str, dict[str, Any]]:
     """The arm, loop and network params of a reproduction (quick: a small smoke budget)."""
-    active = ActiveParams(budget=100, max_epochs=150) if quick else ActiveParams(budget=300)
-    return {"arm": ArmParams().to_dict(), "active": active.to_dict(), "mlp": MLPParams().to_dict()}
+    v = VARIANTS[variant]
+    budget = {"budget": 100, "max_epochs": 100} if quick else {"budget": 300}
+    active = ActiveParams().replace(**{**v["active"], **budget})
+    return {
+        "arm": ArmParams().to_dict(),
+        "active": active.to_dict(),
+        "mlp": MLPParams().replace(**v["mlp"]).to_dict(),
+    }
+
+
+def methods(variant: str) -> dict[str, tuple[str, dict[str, Any], dict[str, Any]]]:
+    """The runs per seed of ``variant``: name -> (method, ActiveParams and MLPParams changes
+    of the variant's settings; ``"as-read"``: the as-read settings, same budget)."""
+    return VARIANTS[variant]["methods"]
+
+
+def _job_params(
+    cfg: dict[str, dict[str, Any]], quick: bool, spec: tuple[str, Any, Any]
+) -> tuple[str, ActiveParams, MLPParams]:
+    method, a_ch, m_ch = spec
+    ap = ActiveParams.from_dict(cfg["active"], prefix="active.")
+    mp = MLPParams.from_dict(cfg["mlp"], prefix="mlp.")
+    if a_ch == "as-read":
+        base = settings(quick, "as-read")
+        ap = ActiveParams.from_dict(base["active"], prefix="active.").replace(budget=ap.budget)
+        mp = MLPParams.from_dict(base["mlp"], prefix="mlp.")
+    else:
+        ap, mp = ap.replace(**a_ch), mp.replace(**m_ch)
+    return method, ap, mp
+
+
+def _run_job(args: tuple[str, int, dict[str, Any], bool, tuple[str, Any, Any], str]) -> str:
+    name, seed, cfg, quick, spec, out = args
+    method, ap, mp = _job_params(cfg, quick, spec)
+    arm = Arm(ArmParams.from_dict(cfg["arm"], prefix="arm."))
+    res = run_method(method, seed, arm=arm, params=ap, mlp=mp)
+    res.method = name
+    _save_run(Path(out) / "runs" / f"{name}-seed{seed}", res)
+    return f"{res.rounds[-1][PRIMARY]:.1f}"
 
 
 # -- running -----------------------------------------------------------------------------------
@@ -97,38 +205,57 @@ def reproduce(
     progress: bool = True,
     address: str = "",
     workers: int = 0,
+    variant: str = DEFAULT_VARIANT,
 ) -> list[Claim]:
-    """Run every method for ``seeds`` seeds from ``seed_base``; measure and report the claims.
+    """Run every method of ``variant`` for ``seeds`` seeds from ``seed_base``; measure and
+    report the claims.
 
-    Runs take seconds and run here: ``backend`` must be 'local' (``address`` and ``workers``,
-    the Ray options of the other drivers, are accepted and unused)."""
+    Runs take seconds and run here, ``workers`` processes at once (0: one per core);
+    ``backend`` must be 'local' (``address`` is accepted and unused)."""
     if backend != "local":
         raise ConfigError(
             f"--backend: got {backend!r}; allowed: 'local' for zhang-arm (a run takes seconds)"
         )
+    if variant not in VARIANTS:
+        raise ConfigError(f"--variant: got {variant!r}; allowed: {', '.join(VARIANTS)}")
+    from concurrent.futures import ProcessPoolExecutor
+
     from ...runs.progress import Progress
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    cfg = settings(quick)
-    arm = Arm(ArmParams.from_dict(cfg["arm"], prefix="arm."))
-    ap = ActiveParams.from_dict(cfg["active"], prefix="active.")
-    mp = MLPParams.from_dict(cfg["mlp"], prefix="mlp.")
+    cfg = settings(quick, variant)
+    specs = methods(variant)
     seed_list = [seed_base + i for i in range(seeds)]
     t0 = time.perf_counter()
-    jobs = [(m, s) for s in seed_list for m in RUN_METHODS]
+    jobs = [(m, s, cfg, quick, specs[m], str(out_dir)) for s in seed_list for m in specs]
+    n_workers = workers if workers > 0 else (os.cpu_count() or 1)
     with Progress(len(jobs), PAPER, mode="auto" if progress else "quiet") as bar:
-        for method, seed in jobs:
-            res = run_method(method, seed, arm=arm, params=ap, mlp=mp)
-            _save_run(out_dir / "runs" / f"{method}-seed{seed}", res)
-            bar.update(1, method=method, seed=seed, hand_mm=res.rounds[-1][PRIMARY])
+        if n_workers == 1:
+            for job in jobs:
+                bar.update(1, method=job[0], seed=job[1], hand_mm=_run_job(job))
+        else:
+            with ProcessPoolExecutor(max_workers=min(n_workers, len(jobs))) as pool:
+                for job, hand in zip(jobs, pool.map(_run_job, jobs)):
+                    bar.update(1, method=job[0], seed=job[1], hand_mm=hand)
     meta = {
         "paper": PAPER,
         "quick": quick,
+        "variant": variant,
+        "variant_note": VARIANTS[variant]["note"],
         "seeds": seed_list,
-        "methods": list(RUN_METHODS),
+        "methods": list(specs),
+        "method_settings": {
+            m: {
+                "method": specs[m][0],
+                "active": _job_params(cfg, quick, specs[m])[1].to_dict(),
+                "mlp": _job_params(cfg, quick, specs[m])[2].to_dict(),
+            }
+            for m in specs
+        },
         "settings": cfg,
         "run_wall_s": time.perf_counter() - t0,
+        "workers": n_workers,
         "started": time.strftime("%Y-%m-%d %H:%M:%S %Z"),
     }
     atomic_write_json(out_dir / "reproduce.json", meta)
@@ -155,7 +282,7 @@ def _analyse(out_dir: Path, meta: dict[str, Any]) -> tuple[list[Claim], Path]:
     arm = Arm(ArmParams.from_dict(cfg["arm"], prefix="arm."))
     ap = ActiveParams.from_dict(cfg["active"], prefix="active.")
     runs = _load_all(out_dir, meta)
-    claims, measured = check_claims(runs, arm, ap, meta["quick"])
+    claims, measured = check_claims(runs, arm, ap, meta["quick"], meta)
     write_claims(out_dir / "claims.json", claims)
 
     rows = []

@@ -26,12 +26,24 @@ COLORS = {
     "generate": "C1",
     "active-novelty": "C4",
     "active-config": "C5",
+    "reach-1": "C6",
+    "reach-3": "C8",
+    "as-read-active": "C3",
+    "as-read-passive": "C0",
 }
+DASHED = ("as-read-active", "as-read-passive")  # the settings as first read, beside the fair test
+
+
+def _color(meth: str) -> str:
+    return COLORS.get(meth, "C7")
 
 
 def _band(ax: Any, x: np.ndarray, c: np.ndarray, label: str, color: str) -> None:
     mean = np.nanmean(c, axis=0)
-    ax.plot(x, mean, color=color, label=label, lw=1.6)
+    ls = "--" if label in DASHED else "-"
+    ax.plot(x, mean, color=color, label=label, lw=1.6, ls=ls)
+    if label in DASHED:
+        return
     if c.shape[0] > 1:
         lo, hi = np.nanquantile(c, [0.1, 0.9], axis=0)
         ax.fill_between(x, lo, hi, color=color, alpha=0.18, lw=0)
@@ -42,7 +54,7 @@ def fig_generalisation(runs: dict[str, list[ActiveResult]], m: dict[str, Any], a
     fig, axes = plt.subplots(1, 4, figsize=(17, 3.8))
     for ax, (k, label) in zip(axes[:3], METRICS.items()):
         for meth, c in m["curves"][k].items():
-            _band(ax, m["ns"], c, meth, COLORS[meth])
+            _band(ax, m["ns"], c, meth, _color(meth))
         if k == "angle_error_deg":
             ax.axhline(floor["angle_error_deg"], color="k", ls=":", lw=1, label="code floor")
         if k == "hand_error_mm":
@@ -56,7 +68,7 @@ def fig_generalisation(runs: dict[str, list[ActiveResult]], m: dict[str, Any], a
         for i, r in enumerate(rs):
             q = [x["queries"] for x in r.rounds]
             e = [x[PRIMARY] for x in r.rounds]
-            ax.plot(q, e, color=COLORS[meth], alpha=0.5, lw=1, label=meth if i == 0 else None)
+            ax.plot(q, e, color=_color(meth), alpha=0.5, lw=1, label=meth if i == 0 else None)
     ax.set_xscale("log")
     ax.set_xlabel("teacher queries (distinct targets labelled)")
     ax.set_ylabel(METRICS[PRIMARY])
@@ -67,7 +79,11 @@ def fig_generalisation(runs: dict[str, list[ActiveResult]], m: dict[str, Any], a
 
 def fig_exploration(runs: dict[str, list[ActiveResult]], arm: Arm, budget: int) -> Any:
     g = arm.p.grid_n
-    shown = [m for m in ("active", "passive", "generate", *READINGS) if m in runs]
+    shown = [
+        m
+        for m in ("active", "passive", "reach-1", "generate", "as-read-active", *READINGS)
+        if m in runs
+    ]
     fig, axes = plt.subplots(1, len(shown), figsize=(4.2 * len(shown), 4.0), layout="constrained")
     axes = np.atleast_1d(axes)
     im = None
@@ -107,7 +123,7 @@ def fig_locality(runs: dict[str, list[ActiveResult]], arm: Arm) -> Any:
             c = cells(r)
             d0 = np.linalg.norm(c - c[0], axis=1) * arm.p.grid_step
             dn = np.array([e["nearest_mm"] for e in r.examples])
-            kw = {"color": COLORS[meth], "alpha": 0.45, "lw": 0.9}
+            kw = {"color": _color(meth), "alpha": 0.45, "lw": 0.9}
             axes[0].plot(d0, label=meth if i == 0 else None, **kw)
             axes[1].plot(dn, label=meth if i == 0 else None, **kw)
     axes[0].set_ylabel("distance from the first example (mm)")
@@ -120,11 +136,33 @@ def fig_locality(runs: dict[str, list[ActiveResult]], arm: Arm) -> Any:
     return fig
 
 
+def fig_tradeoff(measured: dict[str, Any]) -> Any:
+    """Locality against efficiency: one point per mutation reach (and passive learning)."""
+    pts = measured["tradeoff"]
+    fig, axes = plt.subplots(1, 3, figsize=(14, 3.8))
+    for ax, (k, label) in zip(axes, METRICS.items()):
+        for pt in pts:
+            x = pt["start_distance_cells"]
+            y = pt["mean_examples_to_reach"][k]
+            ax.scatter([x], [y], color=_color(pt["method"]), s=40, zorder=3)
+            ax.annotate(pt["reach"], (x, y), textcoords="offset points", xytext=(5, 4), fontsize=8)
+        thr = measured["tests"][k]["threshold"]
+        ax.set_xlabel("mean distance of the first examples from the start (cells)")
+        ax.set_ylabel("examples to reach passive's error at half the budget")
+        ax.set_title(f"{label} (threshold {thr:.3g})", fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
 def describe_method(meth: str) -> str:
     """The method's example source and criterion, as the report's table shows them."""
     if meth in READINGS:
         base, changes = READINGS[meth]
         return ", ".join(METHODS[base]) + "; " + ", ".join(f"{k}={v}" for k, v in changes.items())
+    if meth.startswith("as-read-"):
+        return ", ".join(METHODS[meth[len("as-read-") :]]) + "; the settings as first read"
+    if meth.startswith("reach-"):
+        return ", ".join(METHODS["active"]) + f"; mutation reach {meth[len('reach-') :]}"
     return ", ".join(METHODS.get(meth, ("?",)))
 
 
@@ -171,11 +209,14 @@ def write_report(
         ),
         "locality": save_figure(fig_locality(runs, arm), fig_dir, "locality"),
     }
+    if len(m.get("tradeoff", [])) > 1:
+        figs["tradeoff"] = save_figure(fig_tradeoff(m), fig_dir, "tradeoff")
     held = sum(c.passed for c in claims)
     floor = arm.code_resolution()
     blocks: list[tuple] = [
         (
             "text",
+            f"Variant '{meta.get('variant', 'as-read')}': {meta.get('variant_note', '')}.\n\n"
             f"Zhang et al., sec. 2: an arm learns inverse kinematics with a 30-"
             f"{cfg['mlp']['hidden']}-24 sigmoid MLP, creating its own training inputs with a GA "
             f"and a simulated teacher. {len(meta['seeds'])} seeds x {len(runs)} methods, "
@@ -213,6 +254,21 @@ def write_report(
         ),
         ("heading", "Locality and jumps"),
         ("figure", figs["locality"]["png"], "Distance of each new example (all seeds)."),
+        *(
+            [
+                ("heading", "Locality against efficiency"),
+                (
+                    "figure",
+                    figs["tradeoff"]["png"],
+                    "One point per mutation reach of the active method (mean over seeds): "
+                    "how far its first examples lie from the start, and how many examples it "
+                    "needs to reach the error passive learning has at half the budget (never: "
+                    f"{ap.budget + 1}).",
+                ),
+            ]
+            if "tradeoff" in figs
+            else []
+        ),
         ("heading", "Configuration"),
         ("config", cfg),
     ]

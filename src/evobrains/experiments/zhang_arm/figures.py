@@ -68,7 +68,10 @@ def fig_generalisation(runs: dict[str, list[ActiveResult]], m: dict[str, Any], a
         for i, r in enumerate(rs):
             q = [x["queries"] for x in r.rounds]
             e = [x[PRIMARY] for x in r.rounds]
-            ax.plot(q, e, color=_color(meth), alpha=0.5, lw=1, label=meth if i == 0 else None)
+            ls = "--" if meth in DASHED else "-"
+            ax.plot(
+                q, e, color=_color(meth), alpha=0.5, lw=1, ls=ls, label=meth if i == 0 else None
+            )
     ax.set_xscale("log")
     ax.set_xlabel("teacher queries (distinct targets labelled)")
     ax.set_ylabel(METRICS[PRIMARY])

@@ -39,6 +39,8 @@ def test_reproduce_fair_test_beside_the_settings_as_read(tmp_path, tiny):
     assert ms["as-read-active"]["mlp"]["hidden"] == 20 and ms["active"]["mlp"]["hidden"] > 20
     assert ms["as-read-active"]["active"]["budget"] == ms["active"]["active"]["budget"] == 16
     assert ms["reach-1"]["active"]["mutation"] == "step"
+    assert ms["active"]["active"]["error_kind"] == "angle"
+    assert ms["active-squared"]["active"]["error_kind"] == "squared"
     data = json.loads((out / "claims.json").read_text())
     few = data[1]["measured"]
     assert set(few["holds_on"]) == {"bit_error_rate", "angle_error_deg", "hand_error_mm"}

@@ -176,6 +176,7 @@ def _tradeoff(
         if ms.get(m, {}).get("method") == "active"
         and not m.startswith("as-read")
         and m not in READINGS
+        and ms[m]["active"].get("error_kind") == ms["active"]["active"].get("error_kind")
     ]
     pts = []
     for m in ["passive", *names]:

@@ -66,6 +66,10 @@ FAIR_ACTIVE: dict[str, Any] = {
     "tolerance": 0.05,
     "candidates": 50,
     "mutation": "redraw",
+    # "the selection component seeks critical examples in the configuration space": the
+    # error of the decoded joint angles (the squared error of the output code is the
+    # method 'active-squared' beside it)
+    "error_kind": "angle",
 }
 # The mutation reaches of the locality-efficiency trade-off (one point each), as changes of
 # the fair test's ActiveParams; the fair test's own reach is one of them.
@@ -87,7 +91,8 @@ VARIANTS: dict[str, dict[str, Any]] = {
     "fair": {
         "note": "the fair test: a learner chosen on passive learning alone that fits (online "
         "backprop, 100 hidden units, rounds ended by the acceptance test), a GA whose mutation "
-        "redraws a coordinate, 50 candidates per round; beside it, active and passive "
+        "redraws a coordinate, 50 candidates per round, critical = largest joint-angle error; "
+        "beside it, active and passive "
         "learning with the settings as first read (as-read-*)",
         "mlp": FAIR_MLP,
         "active": FAIR_ACTIVE,
@@ -96,6 +101,7 @@ VARIANTS: dict[str, dict[str, Any]] = {
             "passive": ("passive", {}, {}),
             "pool": ("pool", {}, {}),
             "generate": ("generate", {}, {}),
+            "active-squared": ("active", {"error_kind": "squared"}, {}),
             **{r: ("active", ch, {}) for r, ch in REACHES.items() if r != "reach-redraw"},
             "as-read-active": ("active", "as-read", "as-read"),
             "as-read-passive": ("passive", "as-read", "as-read"),

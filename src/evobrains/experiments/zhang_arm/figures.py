@@ -26,6 +26,7 @@ COLORS = {
     "generate": "C1",
     "active-novelty": "C4",
     "active-config": "C5",
+    "active-squared": "C9",
     "reach-1": "C6",
     "reach-3": "C8",
     "as-read-active": "C3",
@@ -164,6 +165,8 @@ def describe_method(meth: str) -> str:
         return ", ".join(METHODS[base]) + "; " + ", ".join(f"{k}={v}" for k, v in changes.items())
     if meth.startswith("as-read-"):
         return ", ".join(METHODS[meth[len("as-read-") :]]) + "; the settings as first read"
+    if meth == "active-squared":
+        return ", ".join(METHODS["active"]) + "; error_kind=squared"
     if meth.startswith("reach-"):
         return ", ".join(METHODS["active"]) + f"; mutation reach {meth[len('reach-') :]}"
     return ", ".join(METHODS.get(meth, ("?",)))

@@ -108,7 +108,7 @@ def test_variants_default_is_the_paper():
     assert capi_doya.VARIANTS["paper"] == ()
     assert capi_doya.DEFAULT_VARIANT == "paper"
     assert set(variants(driver("capi-doya-2005"))) >= {"paper", "robust"}
-    assert variants(driver("zhang-arm")) == ()
+    assert variants(driver("zhang-arm")) == ("fair", "as-read")
     assert variants(driver("zhang-transport")) == ()
     # every robust override is a valid key of every arm's config
     from evobrains.config import load_config
@@ -122,7 +122,7 @@ def test_variants_default_is_the_paper():
     "paper, variant, message",
     [
         ("capi-doya-2005", "robustt", "did you mean 'robust'"),
-        ("zhang-arm", "robust", "has no variants"),
+        ("zhang-arm", "robust", "allowed: fair, as-read"),
     ],
 )
 def test_bad_variant_is_one_clear_error(tmp_path, paper, variant, message):
@@ -156,4 +156,4 @@ def test_cli_variant_is_passed_through(tmp_path, monkeypatch, capsys):
     assert (
         main(["reproduce", "zhang-arm", "--variant", "robust", "--out", str(tmp_path / "q")]) == 2
     )
-    assert "has no variants" in capsys.readouterr().err
+    assert "allowed: fair, as-read" in capsys.readouterr().err

@@ -59,12 +59,15 @@ def test_replayed_moves_match_the_native_rollout(world):
 
 
 def test_observations_are_the_native_detectors():
-    env = TransportEnv(steps=5)
+    env = TransportEnv(steps=5, sight_range=16)
     obs, _ = env.reset(seed=1)
     assert set(obs) == set(env.agents)
     for a, o in obs.items():
         assert o.shape == (24,) and o in env.observation_space(a)
     assert max(o[:8].max() for o in obs.values()) > 0  # someone sees the table
+    # the paper preset's sight (10) is below the 13-14 rows to the table: nobody does
+    obs, _ = TransportEnv(steps=5).reset(seed=1)
+    assert max(o[:8].max() for o in obs.values()) == 0
 
 
 def test_seeds_render_and_errors():

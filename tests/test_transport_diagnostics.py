@@ -9,6 +9,7 @@ import pytest
 from evobrains.brains.multinet import MultinetParams
 from evobrains.experiments.zhang_transport.claims import (
     rnn_period,
+    settle_events,
     start_out_of_sight,
     winner_period,
 )
@@ -25,6 +26,35 @@ def test_winner_period_by_hand():
     assert winner_period(np.array([3] * 5 + [-1] * 10)) == 0  # settled early: too short
 
 
+def test_settle_events_by_hand():
+    pad = [-1] * 6
+    rows = np.array(
+        [
+            [1, 2, 3, 3, 3, 3] + pad,  # two changes, then held 4: Fig. 10-like
+            [1, 2, 2, 2, 2, 2] + pad,  # one change only
+            [1, 2, 1, 3, 3, 3] + pad,  # held 3 < k
+            [4] * 12,  # never changed
+            [1, 2] * 6,  # oscillates to the cap
+        ]
+    )
+    np.testing.assert_array_equal(settle_events(rows, 4), [True, False, False, False, False])
+    assert settle_events(rows, 3).tolist() == [True, False, True, False, False]
+
+
+def test_saturating_s_caps_the_movement_reward():
+    brain = SMALL_BRAIN
+    pos = np.array([[0, 0]])
+    tc = TransportParams(steps=50, s_saturation=0.5).consts(brain)
+    from evobrains.worlds.transport_kernel import robot_fitness
+
+    f25, _ = robot_fitness(0, pos, 10, 14, tc, 0.0, 25.0, 0.0)
+    f50, _ = robot_fitness(0, pos, 10, 14, tc, 0.0, 50.0, 0.0)
+    assert f25 == f50  # no reward past 25 of 50 steps moved
+    f10, _ = robot_fitness(0, pos, 10, 14, tc, 0.0, 10.0, 0.0)
+    full = TransportParams(steps=50).consts(brain)
+    assert f10 < f25 and robot_fitness(0, pos, 10, 14, full, 0.0, 50.0, 0.0)[0] > f50
+
+
 def test_start_out_of_sight_follows_sight_range():
     seeds = np.arange(40, dtype=np.uint64)
     far = TransportProblem(TransportParams(sight_range=40), SMALL_BRAIN)
@@ -32,11 +62,11 @@ def test_start_out_of_sight_follows_sight_range():
     assert np.all(start_out_of_sight(far, seeds) == 0)
     # the table stands table_gap + 1 = 13 or more rows above every robot
     assert np.all(start_out_of_sight(near, seeds) == 1)
-    mid = start_out_of_sight(TransportProblem(TransportParams(), SMALL_BRAIN), seeds)
+    mid = start_out_of_sight(TransportProblem(TransportParams(sight_range=16), SMALL_BRAIN), seeds)
     assert mid.shape == (40,) and np.all((0 <= mid) & (mid <= 1))
     # agrees with the penalty the kernel counts before the first move: a trace of a team
     # that never moves (all initial Cognitron weights favour 'stay')
-    p = TransportProblem(TransportParams(steps=3), SMALL_BRAIN)
+    p = TransportProblem(TransportParams(steps=3, sight_range=16), SMALL_BRAIN)
     g = p.layout.random(np.random.default_rng(0), 1)[0]
     u0 = np.zeros((SMALL_BRAIN.n_som, 9))
     u0[:, 8] = 1.0

@@ -10,9 +10,11 @@ from evobrains.brains.multinet import MultinetParams
 from evobrains.worlds.transport import TransportParams, TransportProblem
 
 
-@pytest.mark.parametrize("seed", [3, 11])
-def test_kernel_matches_reference(seed):
-    world = TransportParams(steps=6, n_robots=3, width=16, height=20, table_gap=10)
+@pytest.mark.parametrize(("seed", "s_saturation"), [(3, 1.0), (11, 1.0), (5, 0.3)])
+def test_kernel_matches_reference(seed, s_saturation):
+    world = TransportParams(
+        steps=6, n_robots=3, width=16, height=20, table_gap=10, s_saturation=s_saturation
+    )
     brain = MultinetParams(rings=3, per_ring=8, som_rows=3, som_cols=3, max_iterations=8)
     problem = TransportProblem(world, brain)
     genome = problem.layout.random(np.random.default_rng(seed), 1)[0]

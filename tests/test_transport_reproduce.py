@@ -17,10 +17,13 @@ def test_reproduce_quick(tmp_path):
     assert (
         {c["id"] for c in data}
         == {c.id for c in claims}
-        == {"fitness_rises", "evolved_team_better", "som_settles", "rnn_chaotic"}
+        == {"fitness-rises", "evolved-team-better", "herding", "som-settles"}
     )
+    extra = json.loads((out / "measurements.json").read_text())
+    assert [m["id"] for m in extra] == ["rnn-lyapunov"]
+    assert set(extra[0]["measured"]["evolved_learned"]) >= {"per_seed", "mean", "ci95"}
     assert all({"id", "claim", "measured", "passed"} <= set(c) for c in data)
-    for name in ("fig8_paths", "fig9_fitness", "fig10_som_winner", "lyapunov"):
+    for name in ("fig8_paths", "fig9_fitness", "fig10_som_winner", "herding", "lyapunov"):
         assert (out / "figures" / f"{name}.png").is_file()
         assert (out / "figures" / f"{name}.svg").is_file()
     assert (out / "figures" / "evolved_team.gif").is_file()

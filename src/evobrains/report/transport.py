@@ -56,21 +56,25 @@ def plot_paths(ax: Any, trace: dict[str, Any], *, title: str = "", legend: bool 
         ax.set_title(title, fontsize=9)
 
 
-def plot_settling(ax: Any, trace: dict[str, Any], *, settle: int = 4) -> int:
-    """SOM winner of robot 0 against RNN iterations (Fig. 10): the longest input that settled
-    after oscillating (more than ``settle`` iterations), else the first that hit the cap;
-    returns the step shown."""
+def plot_settling(
+    ax: Any, trace: dict[str, Any], *, settle: int = 4, step: int | None = None, who: str = ""
+) -> int:
+    """SOM winner of robot 0 against RNN iterations (Fig. 10) for input ``step``; by default
+    the longest input that settled after oscillating (more than ``settle`` iterations), else
+    the first that hit the cap; returns the step shown. ``who`` prefixes the title."""
     per_it = trace["som_winner_per_iteration"]
     its = trace["iterations"][:, 0]
     cap = per_it.shape[1]
-    osc = np.flatnonzero((its < cap) & (its > settle))
-    pick = int(osc[np.argmax(its[osc])]) if osc.size else int(np.argmax(its))
+    if step is None:
+        osc = np.flatnonzero((its < cap) & (its > settle))
+        step = int(osc[np.argmax(its[osc])]) if osc.size else int(np.argmax(its))
+    pick = int(step)
     row = per_it[pick][per_it[pick] >= 0]
     ax.step(np.arange(1, row.size + 1), row, where="mid", marker="o", ms=3)
     ax.set_xlabel("RNN iteration")
     ax.set_ylabel("SOM winner (unit)")
     verdict = f"settled on {row[-1]}" if row.size < cap else "no settling within the cap"
-    ax.set_title(f"step {pick}: {verdict} after {row.size} iterations", fontsize=9)
+    ax.set_title(f"{who}step {pick}: {verdict} after {row.size} iterations", fontsize=9)
     ax.grid(alpha=0.3)
     return pick
 

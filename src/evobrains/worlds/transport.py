@@ -44,7 +44,7 @@ class TransportParams(Params):
     n_obstacles: int = param(3, Interval(int, 0, 64), "obstacles between robots and table")
     obstacle_size: int = param(2, Interval(int, 1, 4096), "side of a square obstacle, cells")
     sensor_range: int = param(6, Interval(int, 1, 4096), "colleague/obstacle detector range, cells")
-    sight_range: int = param(16, Interval(int, 1, 4096), "table detector range = sight, cells")
+    sight_range: int = param(10, Interval(int, 1, 4096), "table detector range = sight, cells")
     away_range: int = param(
         4, Interval(int, 0, 4096), "'too far' from the nearest colleague, cells"
     )
@@ -53,6 +53,11 @@ class TransportParams(Params):
     k_away: float = param(0.5, _POS, "penalty per move too far from colleagues, points (eq. 7)")
     k_sight: float = param(0.5, _POS, "penalty per move with the table out of sight (eq. 7)")
     k_s: float = param(0.02, _POS, "S = k_s x steps moved, per step (eq. 8)")
+    s_saturation: float = param(
+        1.0,
+        Interval(float, 0, 1, closed="right"),
+        "S counts the steps moved up to this share of steps (1 = eq. 8, no cap)",
+    )
     k_d: float = param(1.0, _POS, "D = k_d x final distance to the table, per cell (eq. 9)")
     carry: bool = param(False, Boolean(), "carrying phase: robots push the table to a goal")
     carry_robots: int = param(2, Interval(int, 1, 64), "carry: pushers needed to move the table")
@@ -105,6 +110,7 @@ class TransportParams(Params):
             carry=int(self.carry),
             max_iterations=brain.max_iterations,
             settle_iterations=brain.settle_iterations,
+            s_cap=self.s_saturation * self.steps,
         )
         return TransportConsts(**fields)
 
@@ -146,7 +152,8 @@ class TransportProblem:
     Each robot starts with ``bucket`` points. After each move it loses
     ``k_coll`` per collision, ``k_away`` when its nearest colleague is farther than ``away_range``
     and ``k_sight`` when the table is farther than ``sight_range`` (out of sight): A, eq. 7.
-    S = ``k_s`` x steps moved (eq. 8); D = ``k_d`` x final distance to the table (eq. 9);
+    S = ``k_s`` x steps moved (eq. 8), the steps counted up to ``s_saturation`` x ``steps``
+    (1 in the paper's preset: no saturation); D = ``k_d`` x final distance to the table (eq. 9);
     F = (bucket - A) x S - D (eq. 10); in carry mode also - ``k_goal`` x the table's distance to
     its goal. An individual's fitness is the mean F of its team's robots. The output layer's
     reinforcement s = (previous penalty - present penalty) / (k_coll + k_away + k_sight).

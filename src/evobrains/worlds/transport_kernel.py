@@ -45,6 +45,7 @@ class TransportConsts(NamedTuple):
     k_away: float  # penalty per move too far from the colleagues, points (eq. 7)
     k_sight: float  # penalty per move with the table out of sight, points (eq. 7)
     k_s: float  # S = k_s x steps moved, per step (eq. 8)
+    s_cap: float  # S counts the steps moved up to this many (s_saturation x steps)
     k_d: float  # D = k_d x final distance to the table, per cell (eq. 9)
     k_goal: float  # carry: penalty per cell of table-to-goal distance
 
@@ -326,9 +327,10 @@ def goal_distance(tx: int, ty: int, gx: int, gy: int, tc: TransportConsts) -> fl
 @nb.njit(cache=True)
 def robot_fitness(r: int, pos: np.ndarray, tx: int, ty: int, tc: TransportConsts,
                   penalty: float, n_moved: float, goal_d: float) -> tuple:  # fmt: skip
-    """(F, D) of robot r (eq. 8-10): F = (bucket - A) x k_s S - k_d D (- k_goal goal_d)."""
+    """(F, D) of robot r (eq. 8-10): F = (bucket - A) x k_s S - k_d D (- k_goal goal_d),
+    S = the steps moved, at most ``s_cap``."""
     d = float(rect_distance(pos[r, 0], pos[r, 1], tx, ty, tc.table_width, tc.table_height))
-    f = (tc.bucket - penalty) * (tc.k_s * n_moved) - tc.k_d * d
+    f = (tc.bucket - penalty) * (tc.k_s * min(n_moved, tc.s_cap)) - tc.k_d * d
     f -= tc.k_goal * goal_d
     return f, d
 

@@ -183,7 +183,8 @@ def episode(problem: Any, genome: np.ndarray, seed: int) -> dict[str, Any]:
             pen_prev[r] = p
         path.append(list(pos))
     F = [
-        (wp.bucket - A[r]) * (wp.k_s * moved[r]) - wp.k_d * cheb_rect(pos[r], (tx, ty), tsize)
+        (wp.bucket - A[r]) * (wp.k_s * min(moved[r], wp.s_saturation * wp.steps))
+        - wp.k_d * cheb_rect(pos[r], (tx, ty), tsize)
         for r in range(R)
     ]
     w0 = [sg * m for sg, m in zip(sign, brains[0]["mag"])]

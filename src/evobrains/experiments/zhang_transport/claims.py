@@ -1,10 +1,13 @@
 """The zhang-transport claims, measured from the run directories and held-out episodes:
-fitness rises, evolved teams do better than generation 0, the SOM settles, the RNN is chaotic.
+fitness rises, evolved teams do better than generation 0, they herd better, the SOM winner
+settles after oscillating (Fig. 10); and one measurement that is not a claim of the paper, the
+largest Lyapunov exponent of the RNN before and after evolution and lifetime learning.
 
 :func:`collect` re-measures (test episodes at generation ``seeding.TEST_GENERATION``, which
 no run saw; generation 0 redrawn from the run seed exactly as the EA drew it);
-:func:`check_claims` turns the measurements into claims. The world and brain diagnostics they
-use (:func:`start_out_of_sight`, :func:`winner_period`, :func:`rnn_period`) are here too.
+:func:`check_claims` turns the measurements into claims, :func:`measurements` gives the rest.
+The world and brain diagnostics they use (:func:`start_out_of_sight`, :func:`winner_period`,
+:func:`rnn_period`, :func:`settle_events`) are here too.
 """
 
 from __future__ import annotations
@@ -28,6 +31,8 @@ from ..claims import ALPHA, Claim, bootstrap_ci, mann_whitney_greater
 __all__ = [
     "collect",
     "check_claims",
+    "measurements",
+    "settle_events",
     "inputs_from_trace",
     "start_out_of_sight",
     "winner_period",
@@ -74,6 +79,22 @@ def winner_period(row: np.ndarray, *, tail: int = 12, max_period: int = 6) -> in
         if np.array_equal(t[p:], t[:-p]):
             return p
     return 0
+
+
+def settle_events(per_iteration: np.ndarray, k: int) -> np.ndarray:
+    """Fig. 10-like events, per input: the SOM winner changed at least twice, then held for
+    at least ``k`` iterations to the input's end. ``per_iteration`` (T, cap): the winner at
+    each RNN iteration of each input as a trace records it (-1 after the last); (T,) bool."""
+    rows = np.atleast_2d(np.asarray(per_iteration))
+    out = np.zeros(rows.shape[0], dtype=np.bool_)
+    for i, row in enumerate(rows):
+        r = row[row >= 0]
+        if r.size < k + 2:
+            continue
+        changes = np.flatnonzero(r[1:] != r[:-1])
+        if changes.size >= 2 and r.size - 1 - changes[-1] >= k:
+            out[i] = True
+    return out
 
 
 def rnn_period(
@@ -142,10 +163,12 @@ def collect(out_dir: Path) -> dict[str, Any]:
     # -- held-out test episodes: generation 0 vs the evolved teams --------------------------
     col = {k: i for i, k in enumerate(STAT_NAMES)}
     g0_rows, fin_rows, best_eps, g0_eps = [], [], [], []
-    traces, lyap_before, lyap_after, lyap_learned = [], [], [], []
+    traces, traces0, lyap = [], [], {k: [] for k in LYAP_KEYS}
     oos0_eps, oos1_eps, lyap_inputs, rnn_periods, k_evolved = [], [], [], [], []
+    events0, events1 = [], []  # per seed, per traced episode: share of Fig. 10-like inputs
     for config, problem, res, final_pop, gen0 in runs:
         npop = gen0.shape[0]
+        k_hold = problem.brain.settle_iterations
         seeds_pop = seeding.episode_seeds(
             config.run.seed, seeding.TEST_GENERATION, np.arange(npop), n_test
         )
@@ -158,15 +181,35 @@ def collect(out_dir: Path) -> dict[str, Any]:
             config.run.seed, seeding.TEST_GENERATION, np.array([10**6]), 4 * n_test
         )
         best_eps.append(problem.episode_stats(res.best_genome[None], bseeds)[0])
-        tr = problem.trace(res.best_genome, int(bseeds[0, 0]))
+        # robot 0 traced: the evolved best on n_test episodes, n_test generation-0 individuals
+        # on one episode each
+        trs1 = [problem.trace(res.best_genome, int(bseeds[0, e])) for e in range(n_test)]
+        trs0 = [problem.trace(gen0[i], int(seeds_pop[i, 0])) for i in range(n_test)]
+        events1.append([settle_events(t["som_winner_per_iteration"], k_hold).mean() for t in trs1])
+        events0.append([settle_events(t["som_winner_per_iteration"], k_hold).mean() for t in trs0])
+        tr = trs1[0]
         traces.append(tr)
+        traces0.append(trs0)
         inputs = inputs_from_trace(problem, tr, every=max(1, problem.world.steps // 8))
         lam = problem.lyapunov(res.best_genome, inputs)
-        lyap_after.append(lam.mean())
         learned = problem.learned_weights(res.best_genome, tr)
-        lyap_learned.append(problem.lyapunov(res.best_genome, inputs, weights=learned).mean())
+        lyap["evolved_frozen"].append(lam.mean())
+        lyap["evolved_learned"].append(
+            problem.lyapunov(res.best_genome, inputs, weights=learned).mean()
+        )
         lyap_inputs.append(lam)
-        lyap_before.extend(problem.lyapunov(g, inputs[:2]).mean() for g in gen0[:10])
+        n0 = min(10, n_test)
+        lyap["generation0_frozen"].append(
+            np.mean([problem.lyapunov(g, inputs[:2]).mean() for g in gen0[:n0]])
+        )
+        lyap["generation0_learned"].append(
+            np.mean(
+                [
+                    problem.lyapunov(g, inputs[:2], weights=problem.learned_weights(g, t)).mean()
+                    for g, t in zip(gen0[:n0], trs0[:n0])
+                ]
+            )
+        )
         rnn_periods.append(rnn_period(problem, res.best_genome, inputs))
         k_evolved.append(problem.describe(res.best_genome)["k"])
         oos0_eps.append(start_out_of_sight(problem, seeds_pop))
@@ -174,9 +217,7 @@ def collect(out_dir: Path) -> dict[str, Any]:
     g0_rows, fin_rows = np.vstack(g0_rows), np.vstack(fin_rows)
     oos0_eps, oos1_eps = np.concatenate(oos0_eps), np.concatenate(oos1_eps)
     lyap_inputs, rnn_periods = np.concatenate(lyap_inputs), np.concatenate(rnn_periods)
-    lyap_learned = np.array(lyap_learned)
     g0_eps, best_eps = np.vstack(g0_eps), np.vstack(best_eps)
-    lyap_before, lyap_after = np.array(lyap_before), np.array(lyap_after)
     return {
         "info": info,
         "seed_list": seed_list,
@@ -194,20 +235,30 @@ def collect(out_dir: Path) -> dict[str, Any]:
         "best_eps": best_eps,
         "g0_eps": g0_eps,
         "traces": traces,
-        "lyap_before": lyap_before,
-        "lyap_after": lyap_after,
-        "lyap_learned": lyap_learned,
+        "traces0": traces0,
+        "lyapunov": {k: np.array(v) for k, v in lyap.items()},
         "oos0_eps": oos0_eps,
         "oos1_eps": oos1_eps,
         "lyap_inputs": lyap_inputs,
         "rnn_periods": rnn_periods,
         "k_evolved": k_evolved,
+        "events0": np.array(events0),
+        "events1": np.array(events1),
     }
 
 
+LYAP_KEYS = ("generation0_frozen", "generation0_learned", "evolved_frozen", "evolved_learned")
+
+
+def _per_moved(eps: np.ndarray, col: dict[str, int]) -> np.ndarray:
+    """Away steps per step moved, per episode (episodes in which no robot moved left out)."""
+    moved = eps[:, col["steps_moved"]]
+    keep = moved > 0
+    return eps[keep, col["away"]] / moved[keep]
+
+
 def check_claims(data: dict[str, Any]) -> list[Claim]:
-    """The four claims, measured (``collect``'s data)."""
-    seed_base = data["seed_base"]
+    """The paper's four claims, measured (``collect``'s data)."""
     n_test = data["n_test"]
     curves_best = data["curves_best"]
     curves_mean = data["curves_mean"]
@@ -218,15 +269,12 @@ def check_claims(data: dict[str, Any]) -> list[Claim]:
     best_eps = data["best_eps"]
     g0_eps = data["g0_eps"]
     traces = data["traces"]
-    lyap_before = data["lyap_before"]
-    lyap_after = data["lyap_after"]
-    lyap_learned = data["lyap_learned"]
     oos0_eps = data["oos0_eps"]
     oos1_eps = data["oos1_eps"]
-    lyap_inputs = data["lyap_inputs"]
     rnn_periods = data["rnn_periods"]
-    k_evolved = data["k_evolved"]
-    rng = seeding.generator(seed_base, seeding.ACTIVE, 0x545250)  # bootstrap draws only
+    config0, problem0 = runs[0][0], runs[0][1]
+    rounds = len(curves_best[0]) - 1
+    per_round = max(1, int(round(config0.run.population * config0.algorithm.replace_fraction)))
 
     claims = []
     # 1. fitness rises over the generations (Fig. 9)
@@ -235,9 +283,11 @@ def check_claims(data: dict[str, Any]) -> list[Claim]:
     rises_mean = bool(np.all(curves_mean[:, -1] > curves_mean[:, 0]))
     claims.append(
         Claim(
-            "fitness_rises",
+            "fitness-rises",
             "Best and average fitness rise over the generations (Fig. 9).",
             {
+                "rounds": rounds,
+                "offspring": rounds * per_round,
                 "best_first": curves_best[:, 0].tolist(),
                 "best_last": curves_best[:, -1].tolist(),
                 "mean_first": curves_mean[:, 0].tolist(),
@@ -261,26 +311,15 @@ def check_claims(data: dict[str, Any]) -> list[Claim]:
             "p_generation0_greater": t["p_greater"],
         }
         ok &= bool(t["p_greater"] < ALPHA)
-    # can the table be out of sight at all? only when it stands > sight_range to the side
-    poss0, poss1 = oos0_eps > 0, oos1_eps > 0
+    w = problem0.world
     measured["out_of_sight_possible"] = {
-        "sight_range": runs[0][1].world.sight_range,
+        "sight_range": w.sight_range,
+        "table_rows_above_robots": [w.table_gap + 1, w.table_gap + w.start_rows],
         "robots_starting_out_of_sight": float(np.concatenate([oos0_eps, oos1_eps]).mean()),
-        "episodes_with_a_robot_starting_out_of_sight": float(np.concatenate([poss0, poss1]).mean()),
-        "out_of_sight_in_those_episodes": {
-            "generation0": float(g0_eps[poss0, col["out_of_sight"]].mean())
-            if poss0.any()
-            else None,
-            "evolved": float(best_eps[poss1, col["out_of_sight"]].mean()) if poss1.any() else None,
-        },
-        "out_of_sight_in_other_episodes": {
-            "generation0": float(g0_eps[~poss0, col["out_of_sight"]].mean()),
-            "evolved": float(best_eps[~poss1, col["out_of_sight"]].mean()),
-        },
     }
     claims.append(
         Claim(
-            "evolved_team_better",
+            "evolved-team-better",
             "Evolved teams end nearer the table, with fewer collisions and out-of-sight steps "
             "than generation 0 (Fig. 8).",
             measured,
@@ -289,73 +328,105 @@ def check_claims(data: dict[str, Any]) -> list[Claim]:
             f"episodes vs every generation-0 individual on {n_test}; one-sided Mann-Whitney",
         )
     )
-    # 3. the SOM winner settles after a period of oscillation (Fig. 10)
-    cap, settle = runs[0][1].brain.max_iterations, runs[0][1].brain.settle_iterations
-    its = np.concatenate([tr["iterations"].ravel() for tr in traces])
-    settled = its < cap
-    frac = float(settled.mean())
-    osc = float(np.mean(its[settled] > settle)) if settled.any() else 0.0
-    steps_idx = np.concatenate(
-        [np.repeat(np.arange(len(tr["iterations"])), tr["iterations"].shape[1]) for tr in traces]
-    )
-    # robot 0's capped inputs: did the winner end in a cycle (oscillation between patterns)?
-    per = np.array(
-        [
-            winner_period(tr["som_winner_per_iteration"][t])
-            for tr in traces
-            for t in np.flatnonzero(tr["iterations"][:, 0] >= cap)
-        ],
-        dtype=np.int64,
-    )
+    # 3. herding: fewer steps too far from the colleagues (sec. 4, "improvement in robots'
+    # herding behavior"); matched for movement: away steps per step moved
+    raw = mann_whitney_greater(g0_eps[:, col["away"]], best_eps[:, col["away"]])
+    r0, r1 = _per_moved(g0_eps, col), _per_moved(best_eps, col)
+    matched = mann_whitney_greater(r0, r1)
     claims.append(
         Claim(
-            "som_settles",
-            "The SOM winner settles after a period of oscillation (Fig. 10).",
+            "herding",
+            "Evolved teams herd better than generation 0: fewer steps too far from their "
+            "colleagues per robot, also per step moved (sec. 4).",
             {
-                "settled_fraction": frac,
-                "oscillated_before_settling": osc,
-                "median_iterations_settled": float(np.median(its[settled]))
-                if settled.any()
-                else None,
+                "away_per_robot": {
+                    "generation0": raw["mean_a"],
+                    "evolved": raw["mean_b"],
+                    "p_generation0_greater": raw["p_greater"],
+                },
+                "away_per_step_moved": {
+                    "generation0": matched["mean_a"],
+                    "evolved": matched["mean_b"],
+                    "p_generation0_greater": matched["p_greater"],
+                },
+                "steps_moved": {
+                    "generation0": float(g0_eps[:, col["steps_moved"]].mean()),
+                    "evolved": float(best_eps[:, col["steps_moved"]].mean()),
+                },
+                "final_population_away_per_robot": float(fin_rows[:, col["away"]].mean()),
+                "away_range": w.away_range,
+                "s_saturation": w.s_saturation,
+            },
+            bool(raw["p_greater"] < ALPHA and matched["p_greater"] < ALPHA),
+            f"per robot and episode; best genome of each seed on {4 * n_test} test episodes vs "
+            f"every generation-0 individual on {n_test}; one-sided Mann-Whitney on both the "
+            "count and the count per step moved (generation-0 robots that stay in the start "
+            "box are never away: the matched measure removes that advantage)",
+        )
+    )
+    # 4. the SOM winner settles after a period of oscillation (Fig. 10)
+    k_hold = problem0.brain.settle_iterations
+    e0, e1 = data["events0"], data["events1"]
+    ev = mann_whitney_greater(e1.ravel(), e0.ravel())
+    cap = problem0.brain.max_iterations
+    its = np.concatenate([tr["iterations"].ravel() for tr in traces])
+    claims.append(
+        Claim(
+            "som-settles",
+            "After a period of oscillation the SOM winner converges to one unit (Fig. 10): "
+            "such inputs occur in evolved teams, more often than in generation 0.",
+            {
+                "hold_iterations_k": k_hold,
+                "event_rate_evolved": float(e1.mean()),
+                "event_rate_generation0": float(e0.mean()),
+                "event_rate_evolved_per_seed": e1.mean(axis=1).tolist(),
+                "event_rate_generation0_per_seed": e0.mean(axis=1).tolist(),
+                "seeds_with_events_evolved": int(np.sum(e1.max(axis=1) > 0)),
+                "p_evolved_greater": ev["p_greater"],
+                "settled_fraction_evolved": float(np.mean(its < cap)),
                 "cap": cap,
-                "settle_iterations": settle,
-                "episode_settled_fraction_mean": float(best_eps[:, col["settled_fraction"]].mean()),
-                "settled_in_first_5_steps": float(np.mean(steps_idx[settled] < 5))
-                if settled.any()
-                else None,
-                "capped_winner_cycle_fraction": float(np.mean(per >= 2)) if per.size else None,
-                "capped_winner_cycle_periods": np.bincount(per, minlength=7).tolist()
-                if per.size
-                else [],
                 "rnn_pattern_fixed_fraction": float(np.mean(rnn_periods == 1)),
                 "rnn_pattern_periodic_fraction": float(np.mean(rnn_periods >= 2)),
                 "rnn_pattern_aperiodic_fraction": float(np.mean(rnn_periods == 0)),
             },
-            frac >= 0.5 and osc >= 0.5,
-            "evolved best teams, all robots and steps of one test episode per seed; passes when at "
-            "least half of the inputs settle before the cap and at least half of those changed "
-            "winner before settling",
-        )
-    )
-    # 4. the recurrent layer is chaotic with the evolved parameters
-    ci = bootstrap_ci(lyap_after, rng)
-    claims.append(
-        Claim(
-            "rnn_chaotic",
-            "The recurrent layer is chaotic (positive largest Lyapunov exponent) with the evolved "
-            "parameters.",
-            {
-                "lyapunov_evolved": lyap_after.tolist(),
-                "ci95": [ci["low"], ci["high"]],
-                "evolved_fraction_inputs_positive": float(np.mean(lyap_inputs > 0)),
-                "lyapunov_evolved_learned_weights": lyap_learned.tolist(),
-                "log_k_evolved": np.log(k_evolved).tolist(),
-                "lyapunov_generation0_mean": float(lyap_before.mean()),
-                "generation0_fraction_positive": float(np.mean(lyap_before > 0)),
-            },
-            bool(lyap_after.mean() > 0 and (np.isnan(ci["low"]) or ci["low"] > 0)),
-            "per RNN iteration, initial (unlearned) weights, inputs from the evolved team's test "
-            "episode; mean over inputs per seed",
+            bool(e1.mean() > 0 and ev["p_greater"] < ALPHA),
+            f"robot 0's inputs; an event: the winner changes at least twice, then holds for "
+            f"{k_hold} iterations (the settle rule); evolved best on {n_test} test episodes per "
+            f"seed vs {n_test} generation-0 individuals on one each; one-sided Mann-Whitney on "
+            "the per-episode rates",
         )
     )
     return claims
+
+
+def measurements(data: dict[str, Any]) -> list[dict[str, Any]]:
+    """What is measured but not claimed by the paper: the largest Lyapunov exponent of the
+    recurrent layer (per RNN iteration) before and after evolution, with the genome's
+    initial (frozen) weights and with the weights after one episode of eq. 3 (learned)."""
+    lyap = data["lyapunov"]
+    rng = seeding.generator(data["seed_base"], seeding.ACTIVE, 0x545250)  # bootstrap draws only
+    measured: dict[str, Any] = {}
+    for key in LYAP_KEYS:
+        v = lyap[key]
+        ci = bootstrap_ci(v, rng)
+        measured[key] = {
+            "per_seed": v.tolist(),
+            "mean": float(v.mean()),
+            "ci95": [ci["low"], ci["high"]],
+            "seeds_positive": int(np.sum(v > 0)),
+        }
+    measured["evolved_frozen_fraction_inputs_positive"] = float(np.mean(data["lyap_inputs"] > 0))
+    measured["log_k_evolved"] = np.log(data["k_evolved"]).tolist()
+    return [
+        {
+            "id": "rnn-lyapunov",
+            "what": "Largest Lyapunov exponent of the recurrent layer, per RNN iteration "
+            "(positive: chaotic), before and after evolution, with frozen initial weights and "
+            "with the weights after one episode of Hebbian learning. The paper states no such "
+            "number; a measurement, not a claim.",
+            "measured": measured,
+            "note": "mean over constant inputs from the evolved team's test episode (every "
+            "6th step; generation 0: its first two, 10 individuals per seed); the floor is "
+            "log k, reached when every neuron saturates",
+        }
+    ]

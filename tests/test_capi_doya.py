@@ -109,7 +109,7 @@ def test_variants_default_is_the_paper():
     assert capi_doya.DEFAULT_VARIANT == "paper"
     assert set(variants(driver("capi-doya-2005"))) >= {"paper", "robust"}
     assert variants(driver("zhang-arm")) == ()
-    assert variants(driver("zhang-transport")) == ()
+    assert variants(driver("zhang-transport")) == ("paper", "saturating-s")
     # every robust override is a valid key of every arm's config
     from evobrains.config import load_config
 

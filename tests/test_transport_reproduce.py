@@ -28,3 +28,14 @@ def test_reproduce_quick(tmp_path):
         assert (out / "figures" / f"{name}.svg").is_file()
     assert (out / "figures" / "evolved_team.gif").is_file()
     assert (out / "report.html").is_file()
+
+
+def test_transport_variants_are_valid_configs():
+    from evobrains.config import load_config
+    from evobrains.experiments.zhang_transport.driver import PRESET, QUICK, VARIANTS
+
+    assert VARIANTS["paper"] == []
+    for overrides in VARIANTS.values():
+        cfg = load_config(PRESET, [*overrides, *QUICK])
+        assert 0 < cfg.sections["world"].s_saturation <= 1
+    assert load_config(PRESET, VARIANTS["saturating-s"]).sections["world"].s_saturation == 0.5

@@ -22,6 +22,7 @@ import numpy as np
 from ...config import load_config
 from ...seeding import held_out_seeds
 from ...tasks import build_problem
+from ..claims import nanmean
 from .certificates import CERTIFICATES
 
 __all__ = ["measure_levels", "levels_table", "levels_figure", "order_summary"]
@@ -59,15 +60,13 @@ def measure_levels(seeds: list[int], episodes: int, remeasured: list[dict[str, A
                     alt.append(_alternation(c))
             if cert:
                 row["certificate"] = {"fitness": float(np.mean(cert)),
-                                      "nest_alternation": float(np.nanmean(alt))}  # fmt: skip
+                                      "nest_alternation": nanmean(alt)}  # fmt: skip
             for level, rows in (("search", remeasured), ("compare", compare or [])):
                 mine = [r for r in rows if r["arm"] == arm]
                 if mine:
                     row[level] = {
                         "fitness": float(np.mean([r["fitness"] for r in mine])),
-                        "nest_alternation": float(
-                            np.nanmean([r["nest_alternation"] for r in mine])
-                        ),
+                        "nest_alternation": nanmean([r["nest_alternation"] for r in mine]),
                         "seeds": len(mine),
                     }
             row["scripted"] = {"fitness": float(np.mean(scripted))}
@@ -91,7 +90,7 @@ def levels_table(levels: dict[str, Any], names: dict[str, str]) -> list[dict[str
             v = row.get(level)
             if v is None:
                 out[label] = "-"
-            elif "nest_alternation" in v:
+            elif v.get("nest_alternation") is not None:
                 out[label] = f"{v['fitness']:.1f} ({v['nest_alternation']:.2f})"
             else:
                 out[label] = f"{v['fitness']:.1f}"

@@ -12,6 +12,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..params import Interval, Params, param
+from .base import (
+    EvalRequest,
+    GenerationStats,
+    checkpoint_meta,
+    generator_from,
+    restore_counters,
+)
 
 __all__ = [
     "ArchiveParams",
@@ -144,9 +151,7 @@ class ArchiveSearch:
     def done(self) -> bool:
         return self.started and self._pending is None and self.generation >= self.generations
 
-    def ask(self) -> object:
-        from .base import EvalRequest
-
+    def ask(self) -> EvalRequest:
         if self._pending is not None:
             return self._pending
         if self.done:
@@ -193,9 +198,7 @@ class ArchiveSearch:
         self.started = True
         return self.stats()
 
-    def stats(self) -> object:
-        from .base import GenerationStats
-
+    def stats(self) -> GenerationStats:
         f = self.archive.fitness[self.archive.filled]
         return GenerationStats(self.generation, self.evaluations, float(f.max()),
                                float(f.mean()), float(f.std()))  # fmt: skip
@@ -220,24 +223,12 @@ class ArchiveSearch:
             raise RuntimeError("state() is only defined between generations")
         arrays = self.archive.arrays()
         arrays.update({k: np.array(getattr(self, k)) for k in self.state_arrays})
-        meta = {
-            "algorithm": self.name,
-            "generation": self.generation,
-            "evaluations": self.evaluations,
-            "started": self.started,
-            "rng": self.rng.bit_generator.state,
-        }
-        return arrays, meta
+        return arrays, checkpoint_meta(self)
 
     @classmethod
     def from_state(cls, layout: object, params: object, arrays: dict[str, np.ndarray],
                    meta: dict, *, population: int, generations: int) -> ArchiveSearch:  # fmt: skip
-        if meta.get("algorithm") != cls.name:
-            raise ValueError(
-                f"checkpoint is of algorithm {meta.get('algorithm')!r}, not {cls.name!r}"
-            )
-        rng = np.random.Generator(np.random.PCG64())
-        rng.bit_generator.state = meta["rng"]
+        rng = generator_from(cls, meta)
         algo = cls(layout, params, population=population, generations=generations, rng=rng)
         algo.archive.load(arrays)
         for k in cls.state_arrays:
@@ -245,7 +236,5 @@ class ArchiveSearch:
             if np.shape(arrays[k]) != want:
                 raise ValueError(f"checkpoint {k} has shape {np.shape(arrays[k])}, expected {want}")
             setattr(algo, k, np.array(arrays[k], dtype=np.asarray(getattr(algo, k)).dtype))
-        algo.generation = int(meta["generation"])
-        algo.evaluations = int(meta["evaluations"])
-        algo.started = bool(meta["started"])
+        restore_counters(algo, meta)
         return algo

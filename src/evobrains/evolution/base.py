@@ -7,7 +7,15 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["EvalRequest", "GenerationStats", "PopulationCheckpoint", "population_stats"]
+__all__ = [
+    "EvalRequest",
+    "GenerationStats",
+    "PopulationCheckpoint",
+    "checkpoint_meta",
+    "generator_from",
+    "population_stats",
+    "restore_counters",
+]
 
 
 @dataclass(frozen=True)
@@ -37,6 +45,32 @@ class GenerationStats:
 def population_stats(generation: int, evaluations: int, fitness: np.ndarray) -> GenerationStats:
     f = np.asarray(fitness, dtype=np.float64)
     return GenerationStats(generation, evaluations, float(f.max()), float(f.mean()), float(f.std()))
+
+
+def checkpoint_meta(algo: Any) -> dict[str, Any]:
+    """The JSON-able scalars every algorithm's checkpoint holds: name, counters, generator."""
+    return {
+        "algorithm": algo.name,
+        "generation": algo.generation,
+        "evaluations": algo.evaluations,
+        "started": algo.started,
+        "rng": algo.rng.bit_generator.state,
+    }
+
+
+def generator_from(cls: Any, meta: dict[str, Any]) -> np.random.Generator:
+    """The checkpointed generator, after checking the checkpoint is of algorithm ``cls``."""
+    if meta.get("algorithm") != cls.name:
+        raise ValueError(f"checkpoint is of algorithm {meta.get('algorithm')!r}, not {cls.name!r}")
+    rng = np.random.Generator(np.random.PCG64())
+    rng.bit_generator.state = meta["rng"]
+    return rng
+
+
+def restore_counters(algo: Any, meta: dict[str, Any]) -> None:
+    algo.generation = int(meta["generation"])
+    algo.evaluations = int(meta["evaluations"])
+    algo.started = bool(meta["started"])
 
 
 class PopulationCheckpoint:
@@ -82,14 +116,7 @@ class PopulationCheckpoint:
         if not self._between_generations():
             raise RuntimeError("state() is only defined between generations")
         arrays = {"population": self.pop.copy(), "fitness": self.fitness.copy()}
-        meta = {
-            "algorithm": self.name,
-            "generation": self.generation,
-            "evaluations": self.evaluations,
-            "started": self.started,
-            "rng": self.rng.bit_generator.state,
-        }
-        return arrays, meta
+        return arrays, checkpoint_meta(self)
 
     @classmethod
     def from_state(
@@ -102,12 +129,7 @@ class PopulationCheckpoint:
         population: int,
         generations: int,
     ) -> Any:
-        if meta.get("algorithm") != cls.name:
-            raise ValueError(
-                f"checkpoint is of algorithm {meta.get('algorithm')!r}, not {cls.name!r}"
-            )
-        rng = np.random.Generator(np.random.PCG64())
-        rng.bit_generator.state = meta["rng"]
+        rng = generator_from(cls, meta)
         algo = cls(layout, params, population=population, generations=generations, rng=rng)
         if arrays["population"].shape != (population, layout.size):
             raise ValueError(
@@ -116,7 +138,5 @@ class PopulationCheckpoint:
             )
         algo.pop = np.array(arrays["population"], dtype=np.float64)
         algo.fitness = np.array(arrays["fitness"], dtype=np.float64)
-        algo.generation = int(meta["generation"])
-        algo.evaluations = int(meta["evaluations"])
-        algo.started = bool(meta["started"])
+        restore_counters(algo, meta)
         return algo

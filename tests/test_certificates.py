@@ -26,9 +26,9 @@ def test_certificate_scores(brain, env):
         pr = problem_for(f"foraging-{brain}-{env}", seed=seed)
         assert np.all(g >= pr.layout.low) and np.all(g <= pr.layout.high)
         ts = held_out_seeds(seed, 20)
-        f, d = pr.evaluate_descriptors(np.repeat(g[None], 20, axis=0), ts[:, None])
+        f, counts = pr.evaluate_visits(np.repeat(g[None], 20, axis=0), ts[:, None])
         fits.append(f.mean())
-        c = pr.evaluate_visits(np.repeat(g[None], 20, axis=0), ts[:, None])[1].sum(axis=(0, 1))
+        c = counts.sum(axis=(0, 1))
         alts.append(c[3] / c[2])
     lo_fit, lo_alt = FLOORS[(brain, env)]
     assert np.mean(fits) >= lo_fit and np.mean(alts) >= lo_alt, (fits, alts)

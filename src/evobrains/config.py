@@ -262,7 +262,7 @@ def load_config(
         data, name = _read_toml(preset_path(str(source)), f"preset {source}"), str(source)
     data = _resolve_extends(data, name)
     overrides = list(overrides)
-    picked = [parse_override(o)[1] for o in overrides if parse_override(o)[0] == ["algorithm"]]
+    picked = [value for path, value in map(parse_override, overrides) if path == ["algorithm"]]
     if picked and picked[-1] != data.get("algorithm", "gaot"):
         data = _drop_other_algorithms(data, picked[-1])
     data = _apply_overrides(data, overrides)

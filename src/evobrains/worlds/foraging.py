@@ -252,25 +252,25 @@ class ForagingProblem:
 
     def evaluate(self, genomes: np.ndarray, seeds: np.ndarray) -> np.ndarray:
         """(N, K) fitness of N genomes, each over K episodes seeded by ``seeds`` (N, K)."""
-        g = check_genomes(genomes, self.layout)
-        s = self._seeds(seeds, g.shape[0])
-        N, K = s.shape
-        packed = np.repeat(self.brain.pack(g, self.layout, self.packing), K, axis=0)
-        fit, _, _ = self._run(packed, s.reshape(-1), "brain", False)
-        return fit.reshape(N, K)
+        fit, _ = self._rollout_counts(genomes, seeds, counted=False)
+        return fit
 
     def evaluate_visits(self, genomes: np.ndarray, seeds: np.ndarray) -> tuple:
         """Fitness (N, K) and visit counts (N, K, 4) int64 of N genomes over K episodes:
         [in order, out of order, nest departures after the first, those that alternate]
         (``foraging_kernel.visit_stats``). The counts come from the same compiled rollout
         as :meth:`evaluate`, at its speed, for searches that use behaviour descriptors."""
+        return self._rollout_counts(genomes, seeds, counted=True)
+
+    def _rollout_counts(self, genomes: np.ndarray, seeds: np.ndarray, *, counted: bool) -> tuple:
+        """(N, K) fitness and, when ``counted``, (N, K, 4) visit counts (else None)."""
         g = check_genomes(genomes, self.layout)
         s = self._seeds(seeds, g.shape[0])
         N, K = s.shape
         packed = np.repeat(self.brain.pack(g, self.layout, self.packing), K, axis=0)
-        counts = np.zeros((N * K, 4), np.int64)
+        counts = np.zeros((N * K, 4), np.int64) if counted else None
         fit, _, _ = self._run(packed, s.reshape(-1), "brain", False, stats=counts)
-        return fit.reshape(N, K), counts.reshape(N, K, 4)
+        return fit.reshape(N, K), None if counts is None else counts.reshape(N, K, 4)
 
     descriptor_names = ("nest_alternation", "in_order_visits")
 

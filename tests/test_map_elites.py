@@ -140,3 +140,58 @@ def test_sparse_steps_touch_a_share_of_the_genes():
     kids = a.ask().genomes[:45]  # 45 children of the one elite, then 5 re-scores of it
     changed = (kids != req.genomes[0]).mean()
     assert 0.03 < changed < 0.07
+
+
+def test_a_lucky_child_waits_for_its_confirming_scores():
+    a = _algo(initial=1, reevaluate=0.0, confirm=2)
+    assert a.confirm_capacity == 2  # 10 rows: at most 2 children x 2 confirmations
+    a.ask()
+    a.tell(np.array([5.0]), np.array([[0.1, 0.1]]))
+    req = a.ask()
+    n = req.genomes.shape[0]
+    assert n == 10
+    f = np.zeros(n)
+    f[3] = 9.0  # lucky once: would beat the elite of cell 0
+    a.tell(f, np.tile([0.1, 0.1], (n, 1)))
+    assert a.archive.fitness[0] == 5.0 and int(a.queue_size) == 1  # not in yet
+    req = a.ask()
+    assert req.genomes.shape[0] == 10
+    assert np.array_equal(req.genomes[-2:], np.repeat(a.queue_genomes[:1], 2, axis=0))
+    f = np.zeros(10)
+    f[-2:] = [3.0, 3.0]  # its mean over three scores is 5.0: not better than the elite's 5.0
+    a.tell(f, np.tile([0.1, 0.1], (10, 1)))
+    assert a.archive.fitness[0] == 5.0 and a.archive.counts[0] == 1
+    # confirmed: a child whose three scores average above the elite enters, counted thrice
+    req = a.ask()
+    f = np.zeros(10)
+    f[0] = 8.0
+    a.tell(f, np.tile([0.1, 0.1], (10, 1)))
+    req = a.ask()
+    f = np.zeros(10)
+    f[-2:] = [7.0, 6.0]
+    a.tell(f, np.tile([0.1, 0.1], (10, 1)))
+    assert a.archive.fitness[0] == pytest.approx(7.0) and a.archive.counts[0] == 3
+    assert np.array_equal(a.archive.genomes[0], req.genomes[-1])
+
+
+def test_confirmation_resumes_bit_identically_with_a_queue():
+    def run(stop: int | None) -> MapElites:
+        a = _algo(initial=20, confirm=2, reevaluate=0.2)
+        queued = 0
+        while not a.done:
+            if stop is not None and a.generation == stop and a._pending is None and a.started:
+                queued = int(a.queue_size)
+                arrays, meta = a.state()
+                a = MapElites.from_state(LAY, a.params, arrays, meta, population=10,
+                                         generations=5)  # fmt: skip
+                stop = None
+            req = a.ask()
+            f, d = _objective(req.genomes)
+            a.tell(f + np.random.default_rng(a.generation).normal(0, 0.1, f.shape), d)
+        a.queued_at_stop = queued
+        return a
+
+    full, resumed = run(None), run(2)
+    assert resumed.queued_at_stop > 0  # the checkpoint held children waiting
+    for k in ("genomes", "fitness", "counts", "descriptors"):
+        assert np.array_equal(getattr(full.archive, k), getattr(resumed.archive, k))

@@ -3,6 +3,13 @@
 Plain arrays, so it checkpoints as they are: ``genomes`` (cells, G), ``fitness`` (cells,),
 ``descriptors`` (cells, D), ``counts`` (cells,): how many scores the cell's fitness averages
 (0: empty). Shared by :mod:`.map_elites` and :mod:`.cma_me`.
+
+Noisy fitness fills a grid with lucky elites: a child scored on a few lucky episodes beats the
+well-measured elite of its cell, and the fittest cells are the luckiest. ``reevaluate`` folds
+fresh scores into elites' means after the fact; ``confirm`` stops luck at the door: a child
+that would enter is scored ``confirm`` more times in the next generation, and enters only if
+the mean of all its scores (and descriptors) still earns the cell (adaptive sampling,
+Justesen, Risi & Mouret 2019, "MAP-Elites for noisy domains by adaptive sampling").
 """
 
 from __future__ import annotations
@@ -41,6 +48,12 @@ class ArchiveParams(Params):
     reevaluate: float = param(
         0.1, Interval(float, 0, 1, closed="left"), "share of each generation re-scoring elites"
     )
+    confirm: int = param(
+        0,
+        Interval(int, 0, 100),
+        "extra scores a child must get before it enters the archive (0: enters at once); the "
+        "children that would gain most are confirmed, at most half of a generation's rows",
+    )
 
 
 ARRAYS = ("genomes", "fitness", "descriptors", "counts")
@@ -67,25 +80,32 @@ class GridArchive:
     def filled(self) -> np.ndarray:
         return np.flatnonzero(self.counts > 0)
 
-    def insert(self, genomes: np.ndarray, fitness: np.ndarray,
-               desc: np.ndarray) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
-        """Add each row whose cell is empty or less fit. Returns the status (N,) (``NEW``,
-        ``IMPROVED``, ``NOT_ADDED``) and the gain (N,): the fitness over the cell's before
-        (the fitness itself for a new cell). Rows sharing a cell are judged against the
-        archive before the batch, and the fittest of them is kept, so the batch's order
-        does not matter."""
+    def judge(self, fitness: np.ndarray, desc: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """What inserting rows would do, without inserting: the status (N,) (``NEW``,
+        ``IMPROVED``, ``NOT_ADDED``) and the gain (N,): the fitness over the cell's (the
+        fitness itself for a new cell)."""
         cells = self.cell_of(desc)
-        before = self.fitness[cells].copy()
+        before = self.fitness[cells]
         empty = self.counts[cells] == 0
         gain = np.where(empty, fitness, fitness - before)
         status = np.where(empty, NEW, np.where(fitness > before, IMPROVED, NOT_ADDED))
+        return status, gain
+
+    def insert(self, genomes: np.ndarray, fitness: np.ndarray, desc: np.ndarray,
+               counts: int = 1) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+        """Add each row whose cell is empty or less fit, its fitness the mean of ``counts``
+        scores. Returns :meth:`judge`'s status and gain. Rows sharing a cell are judged
+        against the archive before the batch, and the fittest of them is kept, so the
+        batch's order does not matter."""
+        status, gain = self.judge(fitness, desc)
+        cells = self.cell_of(desc)
         order = np.lexsort((-fitness, cells))
         first = np.r_[True, cells[order][1:] != cells[order][:-1]]
         for k in order[first]:
             if status[k] != NOT_ADDED:
                 c = cells[k]
                 self.genomes[c], self.fitness[c] = genomes[k], fitness[k]
-                self.descriptors[c], self.counts[c] = desc[k], 1
+                self.descriptors[c], self.counts[c] = desc[k], counts
         return status, gain
 
     def rescore(self, cells: np.ndarray, fitness: np.ndarray) -> None:
@@ -127,6 +147,9 @@ class ArchiveSearch:
     first_generation = 0
     wants_descriptors = True
     state_arrays: tuple[str, ...] = ()
+    # children waiting for their confirming scores (fixed capacity, so they checkpoint as
+    # arrays of one shape): genome, first score, first descriptors; ``queue_size`` are in use
+    queue_arrays = ("queue_genomes", "queue_fitness", "queue_descriptors", "queue_size")
 
     def __init__(self, layout: object, params: object, *, population: int, generations: int,
                  rng: np.random.Generator) -> None:  # fmt: skip
@@ -138,6 +161,19 @@ class ArchiveSearch:
         self.started = False
         self._pending: object = None
         self._reeval = np.zeros(0, np.int64)
+        cap = self.confirm_capacity
+        self.queue_genomes = np.zeros((cap, layout.size))
+        self.queue_fitness = np.zeros(cap)
+        self.queue_descriptors = np.zeros((cap, params.descriptors))
+        self.queue_size = np.zeros((), np.int64)
+
+    @property
+    def confirm_capacity(self) -> int:
+        """Children confirmed per generation at most: their rows fill half of what the
+        re-scores leave."""
+        c = self.params.confirm
+        rest = self.population - int(round(self.params.reevaluate * self.population))
+        return rest // (2 * c) if c else 0
 
     # -- subclass hooks ---------------------------------------------------------------------
     def _children(self, n: int) -> np.ndarray:
@@ -162,9 +198,10 @@ class ArchiveSearch:
             return self._pending
         filled = self.archive.filled
         n_re = min(int(round(self.params.reevaluate * self.population)), filled.size)
-        children = self._children(self.population - n_re)
+        queued = np.repeat(self.queue_genomes[: int(self.queue_size)], self.params.confirm, axis=0)
+        children = self._children(self.population - n_re - queued.shape[0])
         self._reeval = np.sort(self.rng.choice(filled, size=n_re, replace=False))
-        genomes = np.vstack([children, self.archive.genomes[self._reeval]])
+        genomes = np.vstack([children, self.archive.genomes[self._reeval], queued])
         self._pending = EvalRequest(genomes, np.arange(genomes.shape[0]), self.generation + 1, 0)
         return self._pending
 
@@ -186,11 +223,26 @@ class ArchiveSearch:
             raise ValueError("fitness: values must be finite")
         self._pending = None
         self.evaluations += n
-        n_re = self._reeval.size
+        n_re, n_q, c = self._reeval.size, int(self.queue_size), self.params.confirm
+        n_kids = n - n_re - n_q * c
         if n_re:
-            self.archive.rescore(self._reeval, f[n - n_re :])
-        kids = req.genomes[: n - n_re]
-        status, gain = self.archive.insert(kids, f[: n - n_re], d[: n - n_re])
+            self.archive.rescore(self._reeval, f[n_kids : n_kids + n_re])
+        if n_q:  # the first score and the confirming ones, each one evaluation
+            fq = f[n_kids + n_re :].reshape(n_q, c).sum(axis=1) + self.queue_fitness[:n_q]
+            dq = d[n_kids + n_re :].reshape(n_q, c, -1).sum(axis=1) + self.queue_descriptors[:n_q]
+            self.archive.insert(self.queue_genomes[:n_q], fq / (c + 1), dq / (c + 1), c + 1)
+            self.queue_size = np.zeros((), np.int64)
+        kids, fk, dk = req.genomes[:n_kids], f[:n_kids], d[:n_kids]
+        if self.started and c:
+            status, gain = self.archive.judge(fk, dk)
+            cand = np.flatnonzero(status != NOT_ADDED)
+            keep = cand[np.argsort(-gain[cand], kind="stable")[: self.confirm_capacity]]
+            self.queue_size = np.array(keep.size, np.int64)
+            self.queue_genomes[: keep.size] = kids[keep]
+            self.queue_fitness[: keep.size] = fk[keep]
+            self.queue_descriptors[: keep.size] = dk[keep]
+        else:
+            status, gain = self.archive.insert(kids, fk, dk)
         if self.started:
             self._learn(kids, status, gain)
             self.generation += 1
@@ -222,7 +274,8 @@ class ArchiveSearch:
         if self._pending is not None:
             raise RuntimeError("state() is only defined between generations")
         arrays = self.archive.arrays()
-        arrays.update({k: np.array(getattr(self, k)) for k in self.state_arrays})
+        extra = self.state_arrays + (self.queue_arrays if self.params.confirm else ())
+        arrays.update({k: np.array(getattr(self, k)) for k in extra})
         return arrays, checkpoint_meta(self)
 
     @classmethod
@@ -231,7 +284,7 @@ class ArchiveSearch:
         rng = generator_from(cls, meta)
         algo = cls(layout, params, population=population, generations=generations, rng=rng)
         algo.archive.load(arrays)
-        for k in cls.state_arrays:
+        for k in cls.state_arrays + (cls.queue_arrays if params.confirm else ()):
             want = np.shape(getattr(algo, k))
             if np.shape(arrays[k]) != want:
                 raise ValueError(f"checkpoint {k} has shape {np.shape(arrays[k])}, expected {want}")

@@ -23,6 +23,7 @@ __all__ = [
     "WORLD",
     "stream",
     "generator",
+    "generator_from_state",
     "episode_seeds",
     "world_seed",
     "TEST_GENERATION",
@@ -52,6 +53,13 @@ def stream(seed: int, tag: int, *counters: int) -> np.random.SeedSequence:
 def generator(seed: int, tag: int = ALGORITHM, *counters: int) -> np.random.Generator:
     """A PCG64 generator on stream ``tag``; its state is JSON-able (``bit_generator.state``)."""
     return np.random.Generator(np.random.PCG64(stream(seed, tag, *counters)))
+
+
+def generator_from_state(state: dict) -> np.random.Generator:
+    """The generator whose ``bit_generator.state`` was ``state`` (a checkpoint's JSON)."""
+    rng = np.random.Generator(np.random.PCG64())
+    rng.bit_generator.state = state
+    return rng
 
 
 def episode_seeds(

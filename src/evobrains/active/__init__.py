@@ -2,7 +2,8 @@
 
 The pieces work alone: :func:`generate_candidates` breeds new inputs from labelled ones with a
 GA, :func:`select_critical` keeps those any ``predict``-able model gets most wrong, and
-:func:`run_method` runs the whole loop of Fig. 4 (or a baseline) for the robot arm.
+:func:`run_method` runs the whole loop of Fig. 4 (or a baseline) for the robot arm, in one call;
+:class:`ActiveLoop` runs it a round at a time, with a state to checkpoint and resume.
 """
 
 from .generate import (
@@ -13,15 +14,8 @@ from .generate import (
     step_mutation,
     uniform_crossover,
 )
-from .loop import (
-    CRITICAL,
-    METHODS,
-    VARIANTS,
-    ActiveParams,
-    ActiveResult,
-    generalisation,
-    run_method,
-)
+from .loop import ActiveLoop, ActiveResult, generalisation, run_method
+from .options import CRITICAL, METHODS, VARIANTS, ActiveParams
 from .select import example_errors, novelty, select_critical, select_random, uncertainty
 
 __all__ = [
@@ -43,4 +37,5 @@ __all__ = [
     "ActiveResult",
     "generalisation",
     "run_method",
+    "ActiveLoop",
 ]

@@ -40,124 +40,16 @@ import numpy as np
 from threadpoolctl import threadpool_limits
 
 from ..brains.mlp import MLP, MLPParams
-from ..params import Interval, ListOf, Options, Params, param
-from ..seeding import ACTIVE, generator
+from ..seeding import ACTIVE, generator, generator_from_state
 from ..worlds.arm import Arm, Teacher
-from .generate import CROSSOVERS, MUTATIONS, evolve_candidates, generate_candidates
+from .generate import evolve_candidates, generate_candidates
+from .options import METHODS, VARIANTS, ActiveParams
 from .select import CRITERIA, example_errors, novelty, select_random, uncertainty
 
-__all__ = [
-    "METHODS",
-    "VARIANTS",
-    "CRITICAL",
-    "ActiveParams",
-    "ActiveResult",
-    "generalisation",
-    "run_method",
-]
+__all__ = ["ActiveLoop", "ActiveResult", "generalisation", "run_method"]
 
-METHODS: dict[str, tuple[str, str]] = {
-    "active": ("ga", "error"),
-    "generate": ("ga", "random"),
-    "pool": ("pool", "error"),
-    "passive": ("pool", "random"),
-}
-# What makes an example critical (ActiveParams.critical) -> whether the measure needs the
-# teacher's label of every point it scores.
-CRITICAL: dict[str, bool] = {
-    "error": True,  # largest current error of the network (the default reading)
-    "config": True,  # teacher's joint angles farthest from the training set's
-    "uncertainty": False,  # network outputs nearest 0.5 (no label needed)
-    "novelty": False,  # workspace cell farthest from the training inputs
-    "config_predicted": False,  # network's predicted angles farthest from the training set's
-}
-# Named readings the reproduction runs beside the paper's method as read by default: the base
-# method and the ActiveParams fields they change (see docs/fidelity.md (robot arm)).
-VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
-    # "the example creation component searches in the work space": five generations per round
-    # whose fitness is the distance from the training inputs; no teacher query to choose.
-    "active-novelty": ("active", {"critical": "novelty", "generations": 5}),
-    # "the selection component seeks critical examples in the configuration space": keep the
-    # candidates whose (teacher-given) joint angles the training set lacks most; mutation
-    # steps of up to 3 cells so that the candidates reach such angles.
-    "active-config": ("active", {"critical": "config", "mutation_step": 3}),
-}
 # Fixed forever: a method's stream counter (changing one changes every run's results).
 _METHOD_STREAM = {"active": 1, "generate": 2, "pool": 3, "passive": 4}
-
-
-@dataclass(frozen=True)
-class ActiveParams(Params):
-    """Schedule, example creation and selection of the Fig. 4 loop."""
-
-    budget: int = param(250, Interval(int, 1, None), "training examples at the end of a run")
-    given: int = param(1, Interval(int, 1, None), "given examples (start first, then random)")
-    start: tuple = param(
-        (0, 0, 0),
-        ListOf(Interval(int, 0, None), length=3),
-        "grid cell (ix, iy, iz) of the first example; (0, 0, 0) = x, y, z minimal",
-    )
-    batch: int = param(5, Interval(int, 1, None), "examples added per round (GA generation)")
-    max_epochs: int = param(300, Interval(int, 0, None), "epoch cap per round")
-    tolerance: float = param(
-        0.4,
-        Interval(float, 0, 1, closed="right"),
-        "the acceptable level: every output within this of its target ('max_error'), or at "
-        "most this share of outputs on the wrong side of 0.5 ('bit_rate')",
-    )
-    accept: str = param(
-        "max_error",
-        Options(("max_error", "bit_rate")),
-        "Fig. 4's acceptance test of a round's training (see tolerance)",
-    )
-    candidates: int = param(20, Interval(int, 1, None), "GA children per generation")
-    crossover: str = param("one_point", Options(tuple(CROSSOVERS)), "crossover of input codes")
-    crossover_rate: float = param(0.7, Interval(float, 0, 1), "probability a child is crossed")
-    mutation_rate: float = param(
-        0.5, Interval(float, 0, 1), "probability a child's mutation moves one coordinate"
-    )
-    mutation: str = param(
-        "step",
-        Options(tuple(MUTATIONS)),
-        "how a mutation moves the coordinate: 'step' = by 1..mutation_step cells (reflected at "
-        "the edge); 'redraw' = to any other cell of its axis (a one-hot gene's bit moves "
-        "anywhere)",
-    )
-    parent_selection: str = param(
-        "uniform", Options(("uniform", "error")), "GA parents: uniform or by current error"
-    )
-    error_kind: str = param(
-        "squared",
-        Options(("squared", "bits", "angle")),
-        "error of an example for the 'error' criterion: 'squared' = sum of squared output "
-        "errors; 'bits' = outputs on the wrong side of 0.5; 'angle' = decoded joint angles' "
-        "distance from the teacher's (each joint scaled to its range)",
-    )
-    critical: str = param(
-        "error",
-        Options(tuple(CRITICAL)),
-        "what the selection component keeps (and the GA's fitness): 'error' = largest current "
-        "error, teacher labels every candidate; 'config' = teacher's joint angles farthest "
-        "from the training set's (teacher labels every candidate); 'uncertainty' = outputs "
-        "nearest 0.5; 'novelty' = farthest workspace cell from the training inputs; "
-        "'config_predicted' = predicted joint angles farthest from the training set's (the "
-        "last three need no teacher: only the kept examples are labelled); used by the "
-        "selecting methods (active, pool)",
-    )
-    generations: int = param(
-        1,
-        Interval(int, 1, None),
-        "GA generations per round: the population (seeded from the training inputs) evolves "
-        "under the 'critical' measure as fitness, keeping the 'candidates' fittest; only the "
-        "final population is a candidate set (1 = one generation of children); active only",
-    )
-    mutation_step: int = param(
-        1, Interval(int, 1, None), "largest mutation step, grid cells (size uniform in 1..this)"
-    )
-
-    def _check_fields(self) -> None:
-        if self.given > self.budget:
-            self._fail("given", self.given, f"at most budget ({self.budget})")
 
 
 def generalisation(arm: Arm, model: Any, idx: np.ndarray | None = None) -> dict[str, float]:
@@ -228,7 +120,8 @@ def run_method(
     params: ActiveParams | None = None,
     mlp: MLPParams | None = None,
 ) -> ActiveResult:
-    """One run of ``method`` (a key of :data:`METHODS`) with run seed ``seed``.
+    """One run of ``method`` (a key of :data:`METHODS` or :data:`VARIANTS`) with run seed
+    ``seed``, all rounds in one call (:class:`ActiveLoop` runs it a round at a time).
 
     The network's initial weights and the given examples come from streams shared by all
     methods, so methods with the same seed differ only in how they get their examples.
@@ -236,127 +129,197 @@ def run_method(
     made an epoch of a 60-hidden network 15 times slower (measured on 2 loaded cores).
     """
     with threadpool_limits(1):
-        return _run_method(method, seed, arm=arm, params=params, mlp=mlp)
+        t0 = time.perf_counter()
+        loop = ActiveLoop(method, seed, arm=arm, params=params, mlp=mlp)
+        while not loop.done:
+            loop.step()
+        return loop.result(wall_s=time.perf_counter() - t0)
 
 
-def _run_method(
-    method: str,
-    seed: int,
-    *,
-    arm: Arm | None,
-    params: ActiveParams | None,
-    mlp: MLPParams | None,
-) -> ActiveResult:
-    name = method
-    if method in VARIANTS:
-        method, changes = VARIANTS[method]
-        params = (params if params is not None else ActiveParams()).replace(**changes)
-    if method not in METHODS:
-        allowed = ", ".join([*METHODS, *VARIANTS])
-        raise ValueError(f"method: got {method!r}; allowed: one of {allowed}")
-    t0 = time.perf_counter()
-    arm = arm if arm is not None else Arm()
-    p = params if params is not None else ActiveParams()
-    source, criterion = METHODS[method]
-    if p.budget > arm.n_targets:
-        raise ValueError(f"budget: got {p.budget}; allowed: at most {arm.n_targets} targets")
-    start = arm.check_indices(np.array([p.start]))
+class ActiveLoop:
+    """The Fig. 4 loop of one method and seed, a round at a time, its state explicit.
 
-    net = MLP(arm.n_inputs, arm.n_outputs, params=mlp, rng=generator(seed, ACTIVE, 0))
-    rng = generator(seed, ACTIVE, _METHOD_STREAM[method])
-    teacher = Teacher(arm)
-    grid = arm.grid_indices()
-    start_id = int(arm.target_ids(start)[0])
-    others = generator(seed, ACTIVE, 5).permutation(np.delete(np.arange(arm.n_targets), start_id))
-    given = [start_id, *others[: p.given - 1].tolist()]
+    A new loop holds the first given example; :meth:`step` runs one round (the next examples,
+    then training) until :attr:`done`. Everything that decides what follows is in
+    :meth:`state` (the network's weights and momentum, the training set, the queue of given
+    examples, the generator's state, the teacher's log, the rows so far), so a loop rebuilt by
+    :meth:`from_state` continues to the same result, bit for bit, as one never stopped.
+    The caller limits BLAS threads (:func:`run_method` does).
+    """
 
-    ids: list[int] = []
-    in_set = np.zeros(arm.n_targets, dtype=bool)
-    X = np.empty((0, arm.n_inputs))
-    T = np.empty((0, arm.n_outputs))
-    A = np.empty((0, 4))  # the training set's joint angles (deg), as the teacher gave them
-    res = ActiveResult(method=name, seed=seed)
-    span = arm.angle_high - arm.angle_low
+    def __init__(
+        self,
+        method: str,
+        seed: int,
+        *,
+        arm: Arm | None = None,
+        params: ActiveParams | None = None,
+        mlp: MLPParams | None = None,
+    ) -> None:
+        self.name = method
+        if method in VARIANTS:
+            method, changes = VARIANTS[method]
+            params = (params if params is not None else ActiveParams()).replace(**changes)
+        if method not in METHODS:
+            allowed = ", ".join([*METHODS, *VARIANTS])
+            raise ValueError(f"method: got {method!r}; allowed: one of {allowed}")
+        self.method, self.seed = method, seed
+        self.arm = arm = arm if arm is not None else Arm()
+        self.p = p = params if params is not None else ActiveParams()
+        self.source, self.criterion = METHODS[method]
+        if p.budget > arm.n_targets:
+            raise ValueError(f"budget: got {p.budget}; allowed: at most {arm.n_targets} targets")
+        start = arm.check_indices(np.array([p.start]))
+        self.grid = arm.grid_indices()
+        self.span = arm.angle_high - arm.angle_low
 
-    def errors(Xc: np.ndarray, ang: np.ndarray, code: np.ndarray) -> np.ndarray:
+        self.net = MLP(arm.n_inputs, arm.n_outputs, params=mlp, rng=generator(seed, ACTIVE, 0))
+        self.rng = generator(seed, ACTIVE, _METHOD_STREAM[method])
+        self.teacher = Teacher(arm)
+        start_id = int(arm.target_ids(start)[0])
+        others = generator(seed, ACTIVE, 5).permutation(
+            np.delete(np.arange(arm.n_targets), start_id)
+        )
+        given = [start_id, *others[: p.given - 1].tolist()]
+        self.ids: list[int] = []
+        self.in_set = np.zeros(arm.n_targets, dtype=bool)
+        self.X = np.empty((0, arm.n_inputs))
+        self.T = np.empty((0, arm.n_outputs))
+        self.A = np.empty((0, 4))  # the training set's joint angles (deg), as the teacher gave
+        self.rounds: list[dict[str, Any]] = []
+        self.examples: list[dict[str, Any]] = []
+        self.queue = given[1:]  # given examples not yet trained, taken before any search
+        self.exhausted = False  # the search found no new example: the run ends early
+        self._add(given[:1], "given", 0)
+
+    @property
+    def done(self) -> bool:
+        return self.exhausted or (bool(self.rounds) and len(self.ids) >= self.p.budget)
+
+    def step(self) -> dict[str, Any] | None:
+        """One round: its new examples (the first round has the start example), training,
+        the round's row (also appended to :attr:`rounds`); None if no new example was found."""
+        if self.done:
+            raise RuntimeError("the loop is done")
+        rnd = len(self.rounds)
+        if rnd:
+            k = min(self.p.batch, self.p.budget - len(self.ids))
+            if self.queue:  # given examples first, while any are left
+                take, self.queue = self.queue[:k], self.queue[k:]
+                self._add(take, "given", rnd)
+            else:
+                chosen = self._choose(k)
+                if chosen.size == 0:
+                    self.exhausted = True
+                    return None
+                self._add(chosen.tolist(), self.source, rnd)
+        p = self.p
+        fit = self.net.fit(self.X, self.T, max_epochs=p.max_epochs, tolerance=p.tolerance,
+                           accept=p.accept)  # fmt: skip
+        row = {
+            "round": rnd,
+            "examples": len(self.ids),
+            "queries": self.teacher.queries,
+            "epochs": self.net.epochs,
+            "round_epochs": fit.epochs,
+            "accepted": int(fit.accepted),
+            "train_loss": fit.loss,
+            "train_max_error": fit.max_error,
+            **generalisation(self.arm, self.net),
+        }
+        self.rounds.append(row)
+        return row
+
+    def result(self, *, wall_s: float = 0.0) -> ActiveResult:
+        return ActiveResult(
+            method=self.name,
+            seed=self.seed,
+            rounds=list(self.rounds),
+            examples=list(self.examples),
+            queries=self.teacher.queries,
+            teacher_calls=self.teacher.calls,
+            wall_s=wall_s,
+            query_order=self.teacher.asked.tolist(),
+        )
+
+    # -- state ---------------------------------------------------------------------------------
+    def state(self) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+        """(arrays, JSON-able meta) of the loop as it stands (for a checkpoint)."""
+        arrays = {f"net_{k}": np.asarray(v) for k, v in self.net.state().items()}
+        arrays.update(
+            ids=np.array(self.ids, dtype=np.int64),
+            inputs=self.X,
+            targets=self.T,
+            angles=self.A,
+            queue=np.array(self.queue, dtype=np.int64),
+            teacher_asked=self.teacher.asked,
+        )
+        meta = {
+            "method": self.name,
+            "seed": self.seed,
+            "rng": self.rng.bit_generator.state,
+            "teacher_calls": self.teacher.calls,
+            "exhausted": self.exhausted,
+            "rounds": self.rounds,
+            "examples": self.examples,
+        }
+        return arrays, meta
+
+    @classmethod
+    def from_state(
+        cls,
+        arrays: dict[str, np.ndarray],
+        meta: dict[str, Any],
+        *,
+        arm: Arm | None = None,
+        params: ActiveParams | None = None,
+        mlp: MLPParams | None = None,
+    ) -> ActiveLoop:
+        """The loop that :meth:`state` saw, with the settings it ran under."""
+        loop = cls(meta["method"], int(meta["seed"]), arm=arm, params=params, mlp=mlp)
+        net = {k[4:]: v for k, v in arrays.items() if k.startswith("net_")}
+        loop.net = MLP.from_state(net, params=loop.net.params)
+        loop.rng = generator_from_state(meta["rng"])
+        loop.teacher.restore(arrays["teacher_asked"], meta["teacher_calls"])
+        loop.ids = arrays["ids"].tolist()
+        loop.in_set[:] = False
+        loop.in_set[loop.ids] = True
+        # fresh copies: arrays read from a file need not be aligned as computed ones are
+        loop.X, loop.T, loop.A = (np.array(arrays[k], dtype=np.float64)
+                                  for k in ("inputs", "targets", "angles"))  # fmt: skip
+        loop.queue = arrays["queue"].tolist()
+        loop.exhausted = bool(meta["exhausted"])
+        loop.rounds = [dict(r) for r in meta["rounds"]]
+        loop.examples = [dict(e) for e in meta["examples"]]
+        return loop
+
+    # -- the round's pieces ----------------------------------------------------------------
+    def _errors(self, Xc: np.ndarray, ang: np.ndarray, code: np.ndarray) -> np.ndarray:
         """The network's error on examples (inputs, teacher's angles, teacher's codes)."""
-        if p.error_kind == "angle":
-            guess = arm.decode_angles(net.predict(Xc))
-            return np.abs((guess - ang) / span).sum(axis=1)
-        return example_errors(net, Xc, code, kind=p.error_kind)
+        if self.p.error_kind == "angle":
+            guess = self.arm.decode_angles(self.net.predict(Xc))
+            return np.abs((guess - ang) / self.span).sum(axis=1)
+        return example_errors(self.net, Xc, code, kind=self.p.error_kind)
 
-    def criticality(cells: np.ndarray) -> np.ndarray:
+    def _criticality(self, cells: np.ndarray) -> np.ndarray:
         """``p.critical`` of candidate cells (larger = more critical); may ask the teacher."""
+        arm, span, A, crit = self.arm, self.span, self.A, self.p.critical
         Xc = arm.encode_inputs(cells)
-        if p.critical == "error":
-            return errors(Xc, *teacher(cells))
-        if p.critical == "config":
-            return novelty((teacher(cells)[0] - arm.angle_low) / span, (A - arm.angle_low) / span)
-        if p.critical == "uncertainty":
-            return uncertainty(net, Xc)
-        if p.critical == "novelty":
-            return novelty(cells, grid[ids])
-        guess = arm.decode_angles(net.predict(Xc))  # config_predicted
+        if crit == "error":
+            return self._errors(Xc, *self.teacher(cells))
+        if crit == "config":
+            angles = self.teacher(cells)[0]
+            return novelty((angles - arm.angle_low) / span, (A - arm.angle_low) / span)
+        if crit == "uncertainty":
+            return uncertainty(self.net, Xc)
+        if crit == "novelty":
+            return novelty(cells, self.grid[self.ids])
+        guess = arm.decode_angles(self.net.predict(Xc))  # config_predicted
         return novelty((guess - arm.angle_low) / span, (A - arm.angle_low) / span)
 
-    def add(new_ids: list[int], how: str, rnd: int) -> None:
-        nonlocal X, T, A
-        new_idx = grid[new_ids]
-        ang, code = teacher(new_idx)
-        for t in new_ids:
-            # Distance (mm) to the nearest example already trained: the size of a 'jump'.
-            if ids:
-                d = np.linalg.norm(grid[ids] - grid[t], axis=1).min() * arm.p.grid_step
-                cheb = int(np.abs(grid[ids] - grid[t]).max(axis=1).min())
-            else:
-                d, cheb = 0.0, 0
-            res.examples.append(
-                {
-                    "order": len(ids),
-                    "round": rnd,
-                    "target": t,
-                    "ix": int(grid[t, 0]),
-                    "iy": int(grid[t, 1]),
-                    "iz": int(grid[t, 2]),
-                    "source": how,
-                    "nearest_mm": float(d),
-                    "nearest_cells": cheb,
-                    "queries_before": teacher.queries,
-                }
-            )
-            ids.append(t)
-        in_set[new_ids] = True
-        X = np.vstack([X, arm.encode_inputs(new_idx)])
-        T = np.vstack([T, code])
-        A = np.vstack([A, ang])
-
-    add(given[:1], "given", 0)
-    queue = given[1:]
-    rnd = 0
-    while True:
-        fit = net.fit(X, T, max_epochs=p.max_epochs, tolerance=p.tolerance, accept=p.accept)
-        gen = generalisation(arm, net)
-        res.rounds.append(
-            {
-                "round": rnd,
-                "examples": len(ids),
-                "queries": teacher.queries,
-                "epochs": net.epochs,
-                "round_epochs": fit.epochs,
-                "accepted": int(fit.accepted),
-                "train_loss": fit.loss,
-                "train_max_error": fit.max_error,
-                **gen,
-            }
-        )
-        if len(ids) >= p.budget:
-            break
-        rnd += 1
-        k = min(p.batch, p.budget - len(ids))
-        if queue:  # given examples first, while any are left
-            take, queue = queue[:k], queue[k:]
-            add(take, "given", rnd)
-            continue
+    def _choose(self, k: int) -> np.ndarray:
+        """The next ``k`` example ids from the method's source by its criterion."""
+        p, grid, arm, rng = self.p, self.grid, self.arm, self.rng
         ga = {
             "crossover": p.crossover,
             "crossover_rate": p.crossover_rate,
@@ -365,14 +328,14 @@ def _run_method(
             "mutation": p.mutation,
         }
         weights = None
-        if source == "ga" and p.parent_selection == "error":
-            weights = errors(X, A, T) + 1e-12
-        if source == "ga" and CRITERIA[criterion]:
+        if self.source == "ga" and p.parent_selection == "error":
+            weights = self._errors(self.X, self.A, self.T) + 1e-12
+        if self.source == "ga" and CRITERIA[self.criterion]:
             # Create and select in one: the GA evolves under the critical measure as fitness
             # (one generation by default), the 'batch' fittest of its final population join.
             cand, _ = evolve_candidates(
-                grid[ids],
-                criticality,
+                grid[self.ids],
+                self._criticality,
                 shape=arm.grid_shape,
                 n=max(p.candidates, k),
                 generations=p.generations,
@@ -380,10 +343,10 @@ def _run_method(
                 parent_weights=weights,
                 **ga,
             )
-            chosen = arm.target_ids(cand[:k]) if len(cand) else np.empty(0, dtype=np.int64)
-        elif source == "ga":
+            return arm.target_ids(cand[:k]) if len(cand) else np.empty(0, dtype=np.int64)
+        if self.source == "ga":
             cand = generate_candidates(
-                grid[ids],
+                grid[self.ids],
                 shape=arm.grid_shape,
                 n=max(p.candidates, k),
                 rng=rng,
@@ -391,20 +354,40 @@ def _run_method(
                 **ga,
             )
             cand_ids = arm.target_ids(cand)
-            chosen = cand_ids[select_random(cand_ids.size, k, rng)]
-        else:
-            cand_ids = np.flatnonzero(~in_set)
-            if CRITERIA[criterion]:  # the whole pool is scored (labelled, if the measure asks)
-                score = criticality(grid[cand_ids])
-                chosen = cand_ids[np.argsort(-score, kind="stable")[:k]]
-            else:
-                chosen = cand_ids[select_random(cand_ids.size, k, rng)]
-        if chosen.size == 0:
-            break
-        add(chosen.tolist(), source, rnd)
+            return cand_ids[select_random(cand_ids.size, k, rng)]
+        cand_ids = np.flatnonzero(~self.in_set)
+        if CRITERIA[self.criterion]:  # the whole pool is scored (labelled, if the measure asks)
+            score = self._criticality(grid[cand_ids])
+            return cand_ids[np.argsort(-score, kind="stable")[:k]]
+        return cand_ids[select_random(cand_ids.size, k, rng)]
 
-    res.queries = teacher.queries
-    res.teacher_calls = teacher.calls
-    res.query_order = teacher.asked.tolist()
-    res.wall_s = time.perf_counter() - t0
-    return res
+    def _add(self, new_ids: list[int], how: str, rnd: int) -> None:
+        grid, arm = self.grid, self.arm
+        new_idx = grid[new_ids]
+        ang, code = self.teacher(new_idx)
+        for t in new_ids:
+            # Distance (mm) to the nearest example already trained: the size of a 'jump'.
+            if self.ids:
+                d = np.linalg.norm(grid[self.ids] - grid[t], axis=1).min() * arm.p.grid_step
+                cheb = int(np.abs(grid[self.ids] - grid[t]).max(axis=1).min())
+            else:
+                d, cheb = 0.0, 0
+            self.examples.append(
+                {
+                    "order": len(self.ids),
+                    "round": rnd,
+                    "target": t,
+                    "ix": int(grid[t, 0]),
+                    "iy": int(grid[t, 1]),
+                    "iz": int(grid[t, 2]),
+                    "source": how,
+                    "nearest_mm": float(d),
+                    "nearest_cells": cheb,
+                    "queries_before": self.teacher.queries,
+                }
+            )
+            self.ids.append(t)
+        self.in_set[new_ids] = True
+        self.X = np.vstack([self.X, arm.encode_inputs(new_idx)])
+        self.T = np.vstack([self.T, code])
+        self.A = np.vstack([self.A, ang])

@@ -7,6 +7,8 @@ from typing import Any
 
 import numpy as np
 
+from ..seeding import generator_from_state
+
 __all__ = [
     "EvalRequest",
     "GenerationStats",
@@ -62,9 +64,7 @@ def generator_from(cls: Any, meta: dict[str, Any]) -> np.random.Generator:
     """The checkpointed generator, after checking the checkpoint is of algorithm ``cls``."""
     if meta.get("algorithm") != cls.name:
         raise ValueError(f"checkpoint is of algorithm {meta.get('algorithm')!r}, not {cls.name!r}")
-    rng = np.random.Generator(np.random.PCG64())
-    rng.bit_generator.state = meta["rng"]
-    return rng
+    return generator_from_state(meta["rng"])
 
 
 def restore_counters(algo: Any, meta: dict[str, Any]) -> None:

@@ -373,6 +373,12 @@ class Teacher:
     def asked(self) -> np.ndarray:
         return np.fromiter(self._seen, dtype=np.int64, count=len(self._seen))
 
+    def restore(self, asked: np.ndarray, calls: int) -> None:
+        """Continue from a checkpoint: ``asked`` (target ids in order of first query, as
+        :attr:`asked` gave them) and ``calls``."""
+        self._seen = {int(t): order for order, t in enumerate(np.asarray(asked).tolist())}
+        self.calls = int(calls)
+
     def __call__(self, idx: GridIndex) -> tuple[Angles, Codes]:
         ids = self.arm.target_ids(idx)
         self.calls += ids.size

@@ -9,9 +9,9 @@ from typing import Any
 
 import numpy as np
 
+from ...active import VARIANTS as READINGS  # not "VARIANTS": that name means --variant
+from ...active import ActiveParams, ActiveResult
 from ...active.analysis import distinct_levels, examples_to_reach, jump_summary, xy_coverage
-from ...active.loop import VARIANTS as READINGS  # not "VARIANTS": that name means --variant
-from ...active.loop import ActiveParams, ActiveResult
 from ...worlds.arm import Arm
 from ..claims import ALPHA, Claim, bootstrap_ci, mann_whitney_greater
 

@@ -24,8 +24,8 @@ import time
 from pathlib import Path
 from typing import Any
 
+from ...active import ActiveParams, ActiveResult, run_method
 from ...active.analysis import xy_coverage
-from ...active.loop import ActiveParams, ActiveResult, run_method
 from ...brains.mlp import MLPParams
 from ...params import ConfigError
 from ...runs.atomic import atomic_write_json, atomic_write_text

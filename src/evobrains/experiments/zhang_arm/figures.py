@@ -8,8 +8,8 @@ from typing import Any
 
 import numpy as np
 
+from ...active import METHODS, ActiveParams, ActiveResult
 from ...active.analysis import xy_coverage
-from ...active.loop import METHODS, ActiveParams, ActiveResult
 from ...report import save_figure, write_html_report
 from ...report.arm import plot_first_arrival, plot_joint_pair
 from ...report.figures import plt

@@ -31,8 +31,8 @@ ALLOWED: dict[str, set[str]] = {
     "evaluate": BASE | {"tasks"},
     "evolution": BASE,
     "active": BASE | {"brains", "worlds"},
-    "config": BASE | {"evolution", "tasks"},
-    "runs": BASE | {"config", "evaluate", "evolution", "tasks"},
+    "config": BASE | {"evolution", "tasks", "active", "brains", "worlds"},
+    "runs": BASE | {"config", "evaluate", "evolution", "tasks", "active", "worlds"},
     "report": BASE
     | {"runs", "config", "evaluate", "evolution", "active", "tasks", "worlds", "brains"},
     "experiments": BASE

@@ -15,6 +15,7 @@ import json
 import os
 import sys
 from pathlib import Path
+from typing import Any
 
 from .bench import BENCHES
 from .params import ConfigError
@@ -136,21 +137,39 @@ def cmd_presets(args: argparse.Namespace) -> int:
 
 def _report_run(run_dir: Path) -> None:
     """The run report, when the run's config asks for it (``traces``)."""
+    from .config import ArmConfig
     from .report import build_run_report
     from .runs import RunDir, load_run_config
 
-    if load_run_config(RunDir(run_dir)).run.traces:
+    config = load_run_config(RunDir(run_dir))
+    if isinstance(config, ArmConfig) or config.run.traces:
         build_run_report(run_dir)
 
 
+def _print_active(result: Any, run_dir: Path) -> None:
+    last = result.rounds[-1]
+    print(
+        f"{result.method}: hand error {last['hand_error_mm']:.1f} mm, bit error "
+        f"{last['bit_error_rate']:.3f} after {last['examples']} examples, {result.queries} "
+        f"teacher queries, {result.wall_s:.1f} s -> {run_dir}"
+    )
+
+
 def cmd_run(args: argparse.Namespace) -> int:
-    from .config import load_config
-    from .runs import run_experiment
+    from .config import ArmConfig, load_config
+    from .runs import run_active, run_experiment
 
     config = load_config(
         args.config, [*args.overrides, *_evaluation_overrides(args)], seed=args.seed
     )
     out = Path(args.out) if args.out else _default_out(args.config, config.run.seed)
+    if isinstance(config, ArmConfig):  # an active-learning run: rounds, not generations
+        active = run_active(config, out, progress="quiet" if args.quiet else "auto")
+        if not args.no_report:
+            _report_run(out)
+        if not args.quiet:
+            _print_active(active, out)
+        return 0
     result = run_experiment(config, out, progress="quiet" if args.quiet else "auto")
     if not args.no_report:
         _report_run(result.run_dir)
@@ -165,7 +184,7 @@ def cmd_run(args: argparse.Namespace) -> int:
 def cmd_resume(args: argparse.Namespace) -> int:
     from .experiments.reproduce import is_reproduction
     from .experiments.reproduce import resume as resume_reproduction
-    from .runs import resume_run
+    from .runs import resume_active, resume_run
 
     if is_reproduction(args.dir):
         claims = resume_reproduction(
@@ -176,6 +195,17 @@ def cmd_resume(args: argparse.Namespace) -> int:
             progress=not args.quiet,
         )
         _print_claims(claims, Path(args.dir))
+        return 0
+    if _is_active_run(Path(args.dir)):
+        if args.backend or args.address or args.workers is not None:
+            raise ConfigError(
+                "--backend/--address/--workers: allowed: none for an arm run (it runs here, "
+                "on one core)"
+            )
+        active = resume_active(args.dir, progress="quiet" if args.quiet else "auto")
+        _report_run(Path(args.dir))
+        if not args.quiet:
+            _print_active(active, Path(args.dir))
         return 0
     overrides = {}
     if args.address:
@@ -195,6 +225,15 @@ def cmd_resume(args: argparse.Namespace) -> int:
             f"-> {result.run_dir}"
         )
     return 0
+
+
+def _is_active_run(path: Path) -> bool:
+    """Whether ``path`` holds an arm run (its config.toml says ``task = "arm"``)."""
+    from .config import ArmConfig
+    from .runs import RunDir, load_run_config
+
+    rd = RunDir(path).require()
+    return isinstance(load_run_config(rd), ArmConfig)
 
 
 def cmd_report(args: argparse.Namespace) -> int:

@@ -12,6 +12,10 @@ and the task's (for example ``[world]`` and ``[brain]`` for ``task = "foraging"`
     [function]
     name = "gaot_demo"
 
+``task = "arm"`` is an active-learning run of the robot arm (Zhang et al., sec. 2), not a
+search: its top-level keys are :class:`ArmRunSettings` (the method instead of an algorithm)
+and its tables ``[arm]``, ``[active]`` and ``[mlp]`` (:class:`ArmConfig`).
+
 A file may start from a preset with ``extends = "preset-name"``; its tables merge key by key.
 ``--set key=value`` overrides a top-level key, ``--set section.key=value`` a table's key;
 values are TOML (``--set gaot.heuristic_xover=[2,3]``), else taken as strings.
@@ -31,11 +35,17 @@ from typing import Any
 
 import tomli_w
 
+from .active import METHODS, ActiveParams
+from .brains.mlp import MLPParams
 from .evolution import ALGORITHMS
 from .params import Boolean, ConfigError, Interval, Options, Params, Text, param, suggest
 from .tasks import TASKS, ProblemSpec
+from .worlds.arm import ArmParams
 
 __all__ = [
+    "ARM_TASK",
+    "ArmConfig",
+    "ArmRunSettings",
     "Config",
     "RunSettings",
     "EvaluationParams",
@@ -49,7 +59,11 @@ __all__ = [
 
 @dataclass(frozen=True)
 class RunSettings(Params):
-    task: str = param("function", Text(), "what is evolved: function, foraging, transport")
+    task: str = param(
+        "function",
+        Text(),
+        "what is evolved: function, foraging, transport (arm: an active-learning run, below)",
+    )
     description: str = param("", Text(), "one line shown by `evobrains presets`")
     seed: int = param(0, Interval(int, 0, 2**63 - 1), "the run seed: every stream derives from it")
     population: int = param(500, Interval(int, 2, 1_000_000), "individuals per generation")
@@ -109,10 +123,7 @@ class Config:
         return out
 
     def to_toml(self) -> str:
-        head = (
-            f"# evobrains run config (fully resolved){' from ' + self.name if self.name else ''}\n"
-        )
-        return head + tomli_w.dumps(self.to_dict())
+        return _resolved_toml(self.to_dict(), self.name)
 
     def problem_spec(self) -> ProblemSpec:
         return ProblemSpec(
@@ -123,6 +134,80 @@ class Config:
         return Config(
             self.run.replace(**changes), self.algorithm, self.evaluation, self.sections, self.name
         )
+
+
+def _resolved_toml(data: dict[str, Any], name: str) -> str:
+    head = f"# evobrains run config (fully resolved){' from ' + name if name else ''}\n"
+    return head + tomli_w.dumps(data)
+
+
+ARM_TASK = "arm"  # the task of an active-learning run (ArmConfig), beside the TASKS searched
+
+
+@dataclass(frozen=True)
+class ArmRunSettings(Params):
+    """The top-level keys of an arm run (``task = "arm"``)."""
+
+    task: str = param(ARM_TASK, Options((ARM_TASK,)), "an active-learning run of the robot arm")
+    description: str = param("", Text(), "one line shown by `evobrains presets`")
+    seed: int = param(0, Interval(int, 0, 2**63 - 1), "the run seed: every stream derives from it")
+    method: str = param(
+        "active",
+        Options(tuple(METHODS)),
+        "where examples come from and how they are chosen: active (GA children, largest "
+        "error), generate (GA children, at random), pool (the grid targets, largest error), "
+        "passive (the grid targets, at random)",
+    )
+    checkpoint_every: int = param(10, Interval(int, 1, None), "rounds between checkpoints")
+
+
+_ARM_TABLES: dict[str, type[Params]] = {"arm": ArmParams, "active": ActiveParams, "mlp": MLPParams}
+
+
+@dataclass(frozen=True)
+class ArmConfig:
+    """A validated arm run: its settings, the arm, the loop's and the network's params."""
+
+    run: ArmRunSettings
+    arm: ArmParams
+    active: ActiveParams
+    mlp: MLPParams
+    name: str = ""
+
+    def to_dict(self) -> dict[str, Any]:
+        out: dict[str, Any] = dict(self.run.to_dict())
+        out.update(arm=self.arm.to_dict(), active=self.active.to_dict(), mlp=self.mlp.to_dict())
+        return out
+
+    def to_toml(self) -> str:
+        return _resolved_toml(self.to_dict(), self.name)
+
+    def with_run(self, **changes: Any) -> ArmConfig:
+        return ArmConfig(self.run.replace(**changes), self.arm, self.active, self.mlp, self.name)
+
+
+def _arm_config_from_dict(data: Mapping[str, Any], name: str) -> ArmConfig:
+    tables = {k: v for k, v in data.items() if isinstance(v, dict)}
+    top = {k: v for k, v in data.items() if not isinstance(v, dict)}
+    run = ArmRunSettings.from_dict(top)
+    for key in tables:
+        if key not in _ARM_TABLES:
+            raise ConfigError(
+                f"{key}: unknown table{suggest(key, list(_ARM_TABLES))}; allowed tables for "
+                f"task {ARM_TASK!r}: {', '.join(_ARM_TABLES)}"
+            )
+    built = {k: cls.from_dict(tables.get(k), prefix=f"{k}.") for k, cls in _ARM_TABLES.items()}
+    arm, active = built["arm"], built["active"]
+    if active.budget > arm.grid_n**3:
+        raise ConfigError(
+            f"active.budget: got {active.budget}; allowed: at most {arm.grid_n**3} "
+            f"(the targets of a {arm.grid_n}-cell grid)"
+        )
+    if max(active.start) >= arm.grid_n:
+        raise ConfigError(
+            f"active.start: got {list(active.start)}; allowed: each in 0..{arm.grid_n - 1}"
+        )
+    return ArmConfig(run, arm, active, built["mlp"], name)
 
 
 # -- presets -------------------------------------------------------------------------------
@@ -219,15 +304,19 @@ def _apply_overrides(data: dict[str, Any], overrides: Iterable[str]) -> dict[str
 # -- validation ----------------------------------------------------------------------------
 
 
-def config_from_dict(data: Mapping[str, Any], *, name: str = "") -> Config:
-    """Validate a config mapping (already merged); every problem is one ConfigError."""
+def config_from_dict(data: Mapping[str, Any], *, name: str = "") -> Config | ArmConfig:
+    """Validate a config mapping (already merged); every problem is one ConfigError. An arm
+    run (``task = "arm"``) gives an :class:`ArmConfig`, any other task a :class:`Config`."""
     data = dict(data)
+    if data.get("task") == ARM_TASK:
+        return _arm_config_from_dict(data, name)
     tables = {k: v for k, v in data.items() if isinstance(v, dict)}
     top = {k: v for k, v in data.items() if not isinstance(v, dict)}
     run = RunSettings.from_dict(top)
     if run.task not in TASKS:
+        tasks = [*TASKS, ARM_TASK]
         raise ConfigError(
-            f"task: got {run.task!r}{suggest(run.task, list(TASKS))}; allowed: {', '.join(TASKS)}"
+            f"task: got {run.task!r}{suggest(run.task, tasks)}; allowed: {', '.join(tasks)}"
         )
     task = TASKS[run.task]
     algo_params_cls = ALGORITHMS[run.algorithm][0]
@@ -251,7 +340,7 @@ def load_config(
     overrides: Iterable[str] = (),
     *,
     seed: int | None = None,
-) -> Config:
+) -> Config | ArmConfig:
     """A preset name or a TOML path, with ``--set`` overrides and an optional seed."""
     path = Path(source)
     if str(source).endswith(".toml") or path.exists():
@@ -303,6 +392,15 @@ def reference_markdown() -> str:
         out += [f"Task `{task.name}`: {task.summary}.", ""]
         for section, cls in task.sections.items():
             out += table(f"[{section}] (task {task.name})", cls)
+    out += [
+        f"Task `{ARM_TASK}`: an active-learning run of the robot arm (Zhang et al., sec. 2; "
+        "docs/zhang-arm.md): no algorithm, population or `[evaluation]`; its top-level keys "
+        "and tables are these.",
+        "",
+    ]
+    out += table(f"run settings (task {ARM_TASK})", ArmRunSettings)
+    for section, cls in _ARM_TABLES.items():
+        out += table(f"[{section}] (task {ARM_TASK})", cls)
     return "\n".join(out)
 
 

@@ -260,8 +260,9 @@ class ActiveLoop:
             "rng": self.rng.bit_generator.state,
             "teacher_calls": self.teacher.calls,
             "exhausted": self.exhausted,
-            "rounds": self.rounds,
-            "examples": self.examples,
+            # copies: a later round must not change a state already taken
+            "rounds": list(self.rounds),
+            "examples": list(self.examples),
         }
         return arrays, meta
 

@@ -1,19 +1,30 @@
 """Figures of the arm world: the workspace explored (Fig. 5) and the joint-angle space.
 
 Drawn from the grid cells and joint angles of training examples
-(:class:`evobrains.worlds.arm.Arm`); used by the Zhang et al. arm reproduction.
+(:class:`evobrains.worlds.arm.Arm`); used by the Zhang et al. arm reproduction and by the
+report of one arm run (:func:`run_blocks`: learning curves and Fig. 5 from its directory).
 """
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from ..active.analysis import first_arrival_map
+from ..runs import ACTIVE_METRICS_HEADER, RunDir, load_active_result
 from ..worlds.arm import JOINTS, Arm
+from .figures import plt, save_figure
 
-__all__ = ["plot_first_arrival", "plot_joint_pair"]
+__all__ = ["plot_first_arrival", "plot_joint_pair", "run_blocks", "ERRORS"]
+
+# The errors on all grid targets that an arm run's metrics.csv holds, with their axis labels.
+ERRORS = {
+    "bit_error_rate": "bit error rate",
+    "angle_error_deg": "joint-angle error (deg)",
+    "hand_error_mm": "hand error (mm)",
+}
 
 
 def plot_first_arrival(ax: Any, arm: Arm, cells: np.ndarray, *, vmax: float) -> Any:
@@ -59,3 +70,38 @@ def plot_joint_pair(
     ax.set_xlabel(f"{JOINTS[a]} (deg)")
     ax.set_ylabel(f"{JOINTS[b]} (deg)")
     return sc
+
+
+def run_blocks(run_dir: Path, config: Any) -> list[tuple]:
+    """The report blocks of one arm run (an :class:`~evobrains.config.ArmConfig`): learning
+    curves from metrics.csv, and once the run is finished its summary and Fig. 5."""
+    rd = RunDir(run_dir, ACTIVE_METRICS_HEADER)
+    m = rd.metrics()
+    blocks: list[tuple] = [("text", config.run.description or f"arm run: {config.run.method}")]
+    if m["round"].size:
+        fig, axes = plt.subplots(1, len(ERRORS), figsize=(11, 3.2))
+        for ax, (key, label) in zip(axes, ERRORS.items()):
+            ax.plot(m["examples"], m[key], marker=".", ms=3)
+            ax.set_xlabel("training examples")
+            ax.set_ylabel(label)
+            ax.grid(alpha=0.3)
+        fig.tight_layout()
+        paths = save_figure(fig, rd.figures_dir, "learning_curves")
+        blocks += [
+            ("heading", "Learning curves"),
+            ("figure", paths["png"], "Errors on all grid targets after each round, against "
+             "the training examples of that round."),
+        ]  # fmt: skip
+    if (rd.path / "result.json").is_file():
+        result = load_active_result(rd.path)
+        blocks += [("heading", "Result"), ("table", [result.summary()])]
+        arm = Arm(config.arm)
+        cells = arm.grid_indices()[result.example_ids()]
+        fig, ax = plt.subplots(figsize=(4.6, 4.0))
+        im = plot_first_arrival(ax, arm, cells, vmax=len(cells))
+        fig.colorbar(im, ax=ax, label="first example in the column")
+        paths = save_figure(fig, rd.figures_dir, "exploration")
+        caption = ("Fig. 5: the xy projection of the workspace, each column shaded by its "
+                   "first training example (darker = earlier).")  # fmt: skip
+        blocks.append(("figure", paths["png"], caption))
+    return blocks

@@ -16,11 +16,12 @@ from pathlib import Path
 
 import numpy as np
 
+from ..config import ArmConfig
 from ..runs import RunDir, load_run_config
 from ..runs.atomic import WriteFailed
 from ..runs.lock import DirectoryLock
 from ..tasks import build_problem
-from . import foraging, transport
+from . import arm, foraging, transport
 from .figures import plt, save_figure
 from .html import write_html_report
 
@@ -45,6 +46,8 @@ def build_run_report(run_dir: str | Path) -> Path:
 
 def _build(rd: RunDir) -> Path:
     config = load_run_config(rd)
+    if isinstance(config, ArmConfig):  # active learning: rounds and errors, no fitness
+        return _write(rd, arm.run_blocks(rd.path, config))
     m = rd.metrics()
     blocks: list[tuple] = [("text", config.run.description or config.run.task)]
     if m["generation"].size:
@@ -90,7 +93,11 @@ def _build(rd: RunDir) -> Path:
             for name, fig, caption in figures(problem=problem, config=config, genome=genome):
                 paths = save_figure(fig, rd.figures_dir, name)
                 blocks.append(("figure", paths["png"], caption))
-    blocks += [("heading", "Configuration"), ("config", rd.config_path.read_text())]
+    return _write(rd, blocks)
+
+
+def _write(rd: RunDir, blocks: list[tuple]) -> Path:
+    blocks = [*blocks, ("heading", "Configuration"), ("config", rd.config_path.read_text())]
     info = rd.info()
     meta = {k: info[k] for k in ("status", "seed", "wall_s") if k in info}
     return write_html_report(

@@ -2,9 +2,11 @@
 
 ```
 DIR/config.toml       the fully resolved config (re-runnable with `evobrains run DIR/config.toml`)
-DIR/metrics.csv       generation,evaluations,best,mean,std,wall_s
+DIR/metrics.csv       generation,evaluations,best,mean,std,wall_s (an arm run: one row per
+                      round, ACTIVE_METRICS_HEADER)
 DIR/checkpoint/state.npz   the latest checkpoint (see checkpoint.py)
-DIR/best.json         best genome, fitness, decoded structure
+DIR/best.json         best genome, fitness, decoded structure (a search)
+DIR/result.json, DIR/examples.csv   an arm run's result (see active_runner.py)
 DIR/run.json          status, versions, seeds, times
 DIR/figures/          PNG + SVG of the run report
 DIR/report.html       the self-contained report
@@ -26,14 +28,37 @@ from ..params import ConfigError
 from .atomic import append_text, atomic_write_json, atomic_write_text, fsync_file
 from .lock import LOCK_NAME, vacant
 
-__all__ = ["RunDir", "METRICS_HEADER"]
+__all__ = ["RunDir", "METRICS_HEADER", "ACTIVE_METRICS_HEADER"]
 
 METRICS_HEADER = ("generation", "evaluations", "best", "mean", "std", "wall_s")
+# An arm run's rows are rounds of active learning, not generations of a search: it has no
+# fitness to give best/mean/std, so its metrics.csv has a header of its own.
+ACTIVE_METRICS_HEADER = (
+    "round",
+    "examples",
+    "queries",
+    "epochs",
+    "round_epochs",
+    "accepted",
+    "train_loss",
+    "train_max_error",
+    "bit_error_rate",
+    "angle_error_deg",
+    "hand_error_mm",
+    "wall_s",
+)
+_HEADERS = (METRICS_HEADER, ACTIVE_METRICS_HEADER)
+_INT_COLUMNS = {"generation", "evaluations", "round", "examples", "queries", "epochs",
+                "round_epochs", "accepted"}  # fmt: skip
 
 
 class RunDir:
-    def __init__(self, path: str | Path) -> None:
+    """``header``: the columns of metrics.csv (:data:`METRICS_HEADER` for a search,
+    :data:`ACTIVE_METRICS_HEADER` for an arm run)."""
+
+    def __init__(self, path: str | Path, header: tuple[str, ...] = METRICS_HEADER) -> None:
         self.path = Path(path)
+        self.header = header
 
     # -- paths ---------------------------------------------------------------------------
     @property
@@ -62,13 +87,15 @@ class RunDir:
 
     # -- creation ------------------------------------------------------------------------
     @classmethod
-    def create(cls, path: str | Path, config_toml: str) -> RunDir:
+    def create(
+        cls, path: str | Path, config_toml: str, header: tuple[str, ...] = METRICS_HEADER
+    ) -> RunDir:
         """A new run directory; refuses a path that exists and is not an empty folder."""
         path = cls.check_new(path)
         path.mkdir(parents=True, exist_ok=True)
-        rd = cls(path)
+        rd = cls(path, header)
         # config.toml last: with it the folder is a run; without it, still a new one
-        atomic_write_text(rd.metrics_path, ",".join(METRICS_HEADER) + "\n")
+        atomic_write_text(rd.metrics_path, ",".join(header) + "\n")
         atomic_write_text(rd.config_path, config_toml)
         return rd
 
@@ -80,9 +107,9 @@ class RunDir:
         if vacant(path) or not path.is_dir() or (path / "config.toml").exists():
             return vacant(path)
         rest = [p for p in path.iterdir() if p.name != LOCK_NAME and not p.name.startswith(".tmp-")]
-        header = ",".join(METRICS_HEADER)
+        headers = {",".join(h) for h in _HEADERS}
         return [p.name for p in rest] == ["metrics.csv"] and (
-            rest[0].read_text(encoding="utf-8").strip() == header
+            rest[0].read_text(encoding="utf-8").strip() in headers
         )
 
     @staticmethod
@@ -111,7 +138,7 @@ class RunDir:
 
     # -- metrics -------------------------------------------------------------------------
     def append_metrics(self, row: dict[str, Any]) -> None:
-        append_text(self.metrics_path, ",".join(_fmt(row[k]) for k in METRICS_HEADER) + "\n")
+        append_text(self.metrics_path, ",".join(_fmt(row[k]) for k in self.header) + "\n")
 
     def sync_metrics(self) -> None:
         """fsync metrics.csv: a checkpoint written after it never counts on rows that a power
@@ -119,7 +146,8 @@ class RunDir:
         fsync_file(self.metrics_path)
 
     def truncate_metrics(self, last_generation: int) -> None:
-        """Keep rows up to ``last_generation`` (a resume recomputes the rest)."""
+        """Keep rows up to ``last_generation`` (an arm run: round; a resume recomputes the
+        rest)."""
         text = self.metrics_path.read_text(encoding="utf-8")
         lines = text.splitlines()
         keep = [lines[0]]
@@ -129,18 +157,18 @@ class RunDir:
                 g = int(parts[0])
             except ValueError:
                 break  # a torn last line from a crash
-            if len(parts) != len(METRICS_HEADER) or g > last_generation:
+            if len(parts) != len(self.header) or g > last_generation:
                 break
             keep.append(line)
         atomic_write_text(self.metrics_path, "\n".join(keep) + "\n")
 
     def metrics(self) -> dict[str, np.ndarray]:
-        """Columns of metrics.csv as float arrays (generation and evaluations as ints)."""
+        """Columns of metrics.csv as float arrays (counters as ints)."""
         rows = list(csv.DictReader(io.StringIO(self.metrics_path.read_text(encoding="utf-8"))))
         out: dict[str, np.ndarray] = {}
-        for k in METRICS_HEADER:
+        for k in self.header:
             vals = [r[k] for r in rows if r.get(k) not in (None, "")]
-            dtype = np.int64 if k in ("generation", "evaluations") else np.float64
+            dtype = np.int64 if k in _INT_COLUMNS else np.float64
             out[k] = np.array(vals, dtype=dtype)
         return out
 

@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 
 from .. import __version__, seeding
-from ..config import Config, config_from_dict
+from ..config import ArmConfig, Config, config_from_dict
 from ..evaluate import Evaluator, make_evaluator
 from ..evaluate.base import descriptor_count
 from ..evaluate.ray_backend import ClusterLost
@@ -43,7 +43,14 @@ from .lock import DirectoryLock
 from .progress import Progress
 from .rundir import RunDir
 
-__all__ = ["RunResult", "run_experiment", "resume_run", "load_run_config", "RunStopped"]
+__all__ = [
+    "RunResult",
+    "run_experiment",
+    "resume_run",
+    "load_run_config",
+    "run_info",
+    "RunStopped",
+]
 
 
 class RunStopped(RuntimeError):
@@ -91,7 +98,8 @@ def _make_algorithm(config: Config, problem: Problem) -> Any:
     )
 
 
-def load_run_config(run_dir: RunDir) -> Config:
+def load_run_config(run_dir: RunDir) -> Config | ArmConfig:
+    """The run's config.toml, validated (an arm run's is an :class:`ArmConfig`)."""
     import tomllib
 
     try:
@@ -113,6 +121,7 @@ def run_experiment(
     ``stop_after`` stops cleanly after that generation (with a checkpoint), as a kill would
     but without losing work: used by tests and by schedulers with time slots.
     """
+    _refuse_arm(config)
     problem = build_problem(config.problem_spec())  # fails before anything is written
     _check_descriptors(config, problem)
     evaluator = make_evaluator(config.problem_spec(), config.evaluation, problem)
@@ -140,6 +149,14 @@ def run_experiment(
         raise _resumable(e, Path(out_dir)) from None
     finally:
         evaluator.close()
+
+
+def _refuse_arm(config: Config | ArmConfig) -> None:
+    if isinstance(config, ArmConfig):
+        raise ConfigError(
+            "task: got 'arm'; allowed here: a search task (an arm run is run and resumed by "
+            "evobrains.runs.run_active and resume_active, as `evobrains run` and `resume` do)"
+        )
 
 
 def _resumable(e: WriteFailed, path: Path) -> WriteFailed:
@@ -183,6 +200,7 @@ def _resume(
     overrides: dict[str, Any] | None,
 ) -> RunResult:
     config = load_run_config(rd)
+    _refuse_arm(config)
     if backend is not None or overrides:
         ev = config.evaluation.replace(
             **{**(overrides or {}), **({"backend": backend} if backend else {})}
@@ -355,6 +373,14 @@ def _select(config: Config, evaluator: Evaluator, algo: Any) -> tuple | None:
 
 
 def _info(config: Config, *, status: str) -> dict[str, Any]:
+    return run_info(
+        status, seed=config.run.seed, task=config.run.task, algorithm=config.run.algorithm
+    )
+
+
+def run_info(status: str, **fields: Any) -> dict[str, Any]:
+    """What run.json says of any run: its status, the versions and machine, ``fields`` (seed,
+    task, ...) and the time."""
     import numba
 
     return {
@@ -365,8 +391,6 @@ def _info(config: Config, *, status: str) -> dict[str, Any]:
         "numba": numba.__version__,
         "platform": platform.platform(),
         "machine": platform.machine(),
-        "seed": config.run.seed,
-        "task": config.run.task,
-        "algorithm": config.run.algorithm,
+        **fields,
         "time": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
     }

@@ -1,10 +1,20 @@
 import json
+import shutil
+from pathlib import Path
 
 import pytest
 
 from evobrains.experiments.claims import read_claims
 from evobrains.experiments.reproduce import reproduce
 from evobrains.experiments.zhang_arm import driver as zhang_arm
+from evobrains.params import ConfigError
+from evobrains.runs import RunDir, RunStopped, load_run_config, run_active
+
+
+def metrics_without_wall(run_dir):
+    return [
+        line.rsplit(",", 1)[0] for line in (Path(run_dir) / "metrics.csv").read_text().splitlines()
+    ]
 
 
 @pytest.fixture
@@ -55,9 +65,8 @@ def test_reproduce_fair_test_beside_the_settings_as_read(tmp_path, tiny):
     again = tmp_path / "serial"
     reproduce("zhang-arm", again, seeds=2, quick=True, progress=False, workers=1)
     for m in meta["methods"]:
-        a = (out / "runs" / f"{m}-seed1" / "rounds.csv").read_text()
-        b = (again / "runs" / f"{m}-seed1" / "rounds.csv").read_text()
-        assert a == b, m
+        a, b = out / "runs" / f"{m}-seed1", again / "runs" / f"{m}-seed1"
+        assert metrics_without_wall(a) == metrics_without_wall(b), m
 
 
 def test_reproduce_writes_figures_claims_and_report(tmp_path, tiny):
@@ -80,9 +89,11 @@ def test_reproduce_writes_figures_claims_and_report(tmp_path, tiny):
     methods = zhang_arm.methods("as-read")
     for m in methods:
         for s in (0, 1):
-            run = out / "runs" / f"{m}-seed{s}"
-            assert (run / "rounds.csv").read_text().startswith("round,examples,queries,")
+            run = out / "runs" / f"{m}-seed{s}"  # an ordinary arm run directory
+            assert (run / "metrics.csv").read_text().startswith("round,examples,queries,")
             assert len((run / "examples.csv").read_text().splitlines()) == 17
+            assert 'task = "arm"' in (run / "config.toml").read_text()
+            assert (run / "checkpoint" / "state.npz").is_file()
     rows = json.loads((out / "results.json").read_text())
     assert {(r["method"], r["seed"]) for r in rows} == {(m, s) for m in methods for s in (0, 1)}
     assert set(data[1]["measured"]["mean_error_at"]) == {"16"}
@@ -94,27 +105,39 @@ def test_reproduce_writes_figures_claims_and_report(tmp_path, tiny):
     cov = data[2]["measured"]
     assert cov["examples"] == 16 and len(cov["active_training_coverage"]) == 2
 
-    # The report rebuilds from the saved runs alone, with the same claims.
+    # The report rebuilds from the run directories alone, with the same claims; a method run
+    # of a reproduction made before run directories (its own run.json) still reads.
+    old_style = out / "runs" / "generate-seed0"
+    result = json.loads((old_style / "result.json").read_text())
+    shutil.rmtree(old_style)
+    old_style.mkdir()
+    (old_style / "run.json").write_text(json.dumps(result))
     (out / "report.html").unlink()
     assert zhang_arm.build_report(out) == out / "report.html"
     again = read_claims(out / "claims.json")
     assert [(c.id, c.passed) for c in again] == [(c.id, c.passed) for c in claims]
-
-    # A killed reproduction continues: finished method runs are kept, an unfinished one (no
-    # run.json: it is written last) is done again from its start, to the same result.
-    cut = out / "runs" / "pool-seed1"
-    rounds = (cut / "rounds.csv").read_text()
-    (cut / "run.json").unlink()
-    (out / "claims.json").unlink()
-    kept = (out / "runs" / "active-seed0" / "run.json").stat().st_mtime_ns
-    reproduce("zhang-arm", out, seeds=2, quick=True, progress=False, variant="as-read", workers=1)
-    assert (out / "runs" / "active-seed0" / "run.json").stat().st_mtime_ns == kept
-    assert (cut / "rounds.csv").read_text() == rounds
     assert json.loads((out / "claims.json").read_text()) == data
+
+    # A killed reproduction continues: finished method runs are kept, an unfinished one
+    # resumes from its checkpoint, to the same result.
+    cut = out / "runs" / "pool-seed1"
+    metrics = metrics_without_wall(cut)
+    config = load_run_config(RunDir(cut))
+    shutil.rmtree(cut)
+    with pytest.raises(RunStopped):
+        run_active(config, cut, progress="quiet", stop_after=1)
+    (out / "claims.json").unlink()
+    kept = (out / "runs" / "active-seed0" / "result.json").stat().st_mtime_ns
+    reproduce("zhang-arm", out, seeds=2, quick=True, progress=False, variant="as-read", workers=1)
+    assert (out / "runs" / "active-seed0" / "result.json").stat().st_mtime_ns == kept
+    assert metrics_without_wall(cut) == metrics
+    assert json.loads((out / "claims.json").read_text()) == data
+    # A run directory of another config is never mixed in.
+    (cut / "config.toml").write_text(config.with_run(seed=9).to_toml())
+    with pytest.raises(ConfigError, match="holds a run of another config"):
+        reproduce("zhang-arm", out, seeds=2, quick=True, progress=False, variant="as-read")
 
 
 def test_reproduce_refuses_other_backends(tmp_path):
-    from evobrains.params import ConfigError
-
     with pytest.raises(ConfigError, match="--backend: got 'ray'"):
         zhang_arm.reproduce(tmp_path, seeds=1, seed_base=0, quick=True, backend="ray")

@@ -10,24 +10,32 @@ whose fitness is the distance from the training inputs) and ``active-config`` (k
 candidates whose joint angles the training set lacks). It then measures the paper's claims
 (plus one labelled extra claim per variant), draws the learning curves, the Fig. 5 exploration
 map and the configuration-space view, and writes ``claims.json`` and a self-contained
-``report.html``. ``evobrains report DIR`` rebuilds figures, claims and report from the saved
-runs (:func:`build_report`). Walk-through: docs/zhang-arm.md.
+``report.html``. Each method and seed is an ordinary arm run directory,
+``DIR/runs/<method>-seed<s>/`` (:mod:`evobrains.runs.active_runner`: config.toml, metrics.csv,
+checkpoint, result.json), so a continued reproduction keeps the finished runs and resumes the
+others from their checkpoints. ``evobrains report DIR`` rebuilds figures, claims and report
+from the run directories (:func:`build_report`). Walk-through: docs/zhang-arm.md.
 """
 
 from __future__ import annotations
 
-import csv
-import io
 import json
 import os
 import time
 from pathlib import Path
 from typing import Any
 
-from ...active import ActiveParams, ActiveResult, run_method
+from ...active import ActiveParams, ActiveResult
 from ...active.analysis import xy_coverage
 from ...brains.mlp import MLPParams
+from ...config import ArmConfig, ArmRunSettings
 from ...params import ConfigError
+from ...runs.active_runner import (
+    active_run_state,
+    load_active_result,
+    rows_csv,
+    run_or_resume_active,
+)
 from ...runs.atomic import atomic_write_json, atomic_write_text
 from ...worlds.arm import Arm, ArmParams
 from ..claims import Claim, write_claims
@@ -139,6 +147,8 @@ def methods(variant: str) -> dict[str, tuple[str, dict[str, Any], dict[str, Any]
 def _job_params(
     cfg: dict[str, dict[str, Any]], quick: bool, spec: tuple[str, Any, Any]
 ) -> tuple[str, ActiveParams, MLPParams]:
+    """The run's method and params; a named reading (``active-novelty``, ...) becomes its base
+    method with its options written out, so that the run's config.toml says all it ran."""
     method, a_ch, m_ch = spec
     ap = ActiveParams.from_dict(cfg["active"], prefix="active.")
     mp = MLPParams.from_dict(cfg["mlp"], prefix="mlp.")
@@ -148,57 +158,63 @@ def _job_params(
         mp = MLPParams.from_dict(base["mlp"], prefix="mlp.")
     else:
         ap, mp = ap.replace(**a_ch), mp.replace(**m_ch)
+    if method in READINGS:
+        method, changes = READINGS[method]
+        ap = ap.replace(**changes)
     return method, ap, mp
 
 
-def _run_job(args: tuple[str, int, dict[str, Any], bool, tuple[str, Any, Any], str]) -> str:
-    name, seed, cfg, quick, spec, out = args
+def _method_settings(cfg: dict[str, dict[str, Any]], quick: bool, spec: tuple) -> dict:
     method, ap, mp = _job_params(cfg, quick, spec)
-    arm = Arm(ArmParams.from_dict(cfg["arm"], prefix="arm."))
-    res = run_method(method, seed, arm=arm, params=ap, mlp=mp)
-    res.method = name
-    _save_run(Path(out) / "runs" / f"{name}-seed{seed}", res)
+    return {"method": method, "active": ap.to_dict(), "mlp": mp.to_dict()}
+
+
+def _job_config(
+    name: str, seed: int, cfg: dict[str, dict[str, Any]], quick: bool, spec: tuple, variant: str
+) -> ArmConfig:
+    """The run of method ``name`` (a key of :func:`methods`) and ``seed``, as an arm config."""
+    method, ap, mp = _job_params(cfg, quick, spec)
+    run = ArmRunSettings(
+        seed=seed,
+        method=method,
+        description=f"{PAPER} {variant}{' (quick)' if quick else ''}: {name}",
+    )
+    arm = ArmParams.from_dict(cfg["arm"], prefix="arm.")
+    return ArmConfig(run, arm, ap, mp, name=f"{PAPER} {variant}")
+
+
+def _run_dir(out_dir: Path, name: str, seed: int) -> Path:
+    return Path(out_dir) / "runs" / f"{name}-seed{seed}"
+
+
+def _run_job(job: tuple[str, int, ArmConfig, str]) -> str:
+    """One method run into its run directory (run, resumed or kept); its last hand error."""
+    _, _, config, path = job
+    res = run_or_resume_active(config, path, progress="quiet")
     return f"{res.rounds[-1][PRIMARY]:.1f}"
 
 
 # -- running -----------------------------------------------------------------------------------
-def _csv(rows: list[dict[str, Any]]) -> str:
-    buf = io.StringIO()
-    if rows:
-        w = csv.DictWriter(buf, fieldnames=list(rows[0]), lineterminator="\n")
-        w.writeheader()
-        w.writerows(rows)
-    return buf.getvalue()
+def _legacy(path: Path) -> bool:
+    """A method run of a reproduction made before runs were run directories (issue 12): its
+    own run.json with rounds and examples, no config.toml. Kept and read as it is."""
+    if (path / "config.toml").exists() or not (path / "run.json").is_file():
+        return False
+    return "summary" in json.loads((path / "run.json").read_text(encoding="utf-8"))
 
 
-def _save_run(run_dir: Path, res: ActiveResult) -> None:
-    run_dir.mkdir(parents=True, exist_ok=True)
-    atomic_write_text(run_dir / "rounds.csv", _csv(res.rounds))
-    atomic_write_text(run_dir / "examples.csv", _csv(res.examples))
-    atomic_write_json(
-        run_dir / "run.json",
-        {
-            "summary": res.summary(),
-            "rounds": res.rounds,
-            "examples": res.examples,
-            "query_order": res.query_order,
-        },
-    )
-
-
-def _load_run(run_dir: Path) -> ActiveResult:
-    d = json.loads((run_dir / "run.json").read_text(encoding="utf-8"))
-    s = d["summary"]
-    return ActiveResult(
-        method=s["method"],
-        seed=int(s["seed"]),
-        rounds=d["rounds"],
-        examples=d["examples"],
-        queries=int(s["queries"]),
-        teacher_calls=int(s["teacher_calls"]),
-        wall_s=float(s["wall_s"]),
-        query_order=d["query_order"],
-    )
+def _load_run(path: Path, name: str) -> ActiveResult:
+    if _legacy(path):
+        d = json.loads((path / "run.json").read_text(encoding="utf-8"))
+        s = d["summary"]
+        res = ActiveResult(method=s["method"], seed=int(s["seed"]), rounds=d["rounds"],
+                           examples=d["examples"], queries=int(s["queries"]),
+                           teacher_calls=int(s["teacher_calls"]), wall_s=float(s["wall_s"]),
+                           query_order=d["query_order"])  # fmt: skip
+    else:
+        res = load_active_result(path)
+    res.method = name  # the run's config names the base method; the study names the run
+    return res
 
 
 def reproduce(
@@ -234,11 +250,15 @@ def reproduce(
     specs = methods(variant)
     seed_list = [seed_base + i for i in range(seeds)]
     t0 = time.perf_counter()
-    jobs = [(m, s, cfg, quick, specs[m], str(out_dir)) for s in seed_list for m in specs]
-    # a continued reproduction keeps every method run whose run.json (written last) is there;
-    # an unfinished one has no checkpoints and starts again (the same seed: the same result)
+    jobs = [
+        (m, s, _job_config(m, s, cfg, quick, specs[m], variant), str(_run_dir(out_dir, m, s)))
+        for s in seed_list
+        for m in specs
+    ]
+    # a continued reproduction keeps every finished method run; an unfinished one resumes
+    # from its checkpoint (to the same result as a run never stopped)
     done = {(j[0], j[1]) for j in jobs
-            if (out_dir / "runs" / f"{j[0]}-seed{j[1]}" / "run.json").is_file()}  # fmt: skip
+            if _legacy(Path(j[3])) or active_run_state(j[2], j[3]) == "finished"}  # fmt: skip
     todo = [j for j in jobs if (j[0], j[1]) not in done]
     n_workers = workers if workers > 0 else (os.cpu_count() or 1)
     mode = "auto" if progress else "quiet"
@@ -259,14 +279,7 @@ def reproduce(
         "variant_note": VARIANTS[variant]["note"],
         "seeds": seed_list,
         "methods": list(specs),
-        "method_settings": {
-            m: {
-                "method": specs[m][0],
-                "active": _job_params(cfg, quick, specs[m])[1].to_dict(),
-                "mlp": _job_params(cfg, quick, specs[m])[2].to_dict(),
-            }
-            for m in specs
-        },
+        "method_settings": {m: _method_settings(cfg, quick, specs[m]) for m in specs},
         "settings": cfg,
         "run_wall_s": time.perf_counter() - t0,
         "workers": n_workers,
@@ -285,10 +298,8 @@ def build_report(out_dir: str | Path) -> Path:
 
 
 def _load_all(out_dir: Path, meta: dict[str, Any]) -> dict[str, list[ActiveResult]]:
-    return {
-        m: [_load_run(out_dir / "runs" / f"{m}-seed{s}") for s in meta["seeds"]]
-        for m in meta["methods"]
-    }
+    return {m: [_load_run(_run_dir(out_dir, m, s), m) for s in meta["seeds"]]
+            for m in meta["methods"]}  # fmt: skip
 
 
 def _analyse(out_dir: Path, meta: dict[str, Any]) -> tuple[list[Claim], Path]:
@@ -305,7 +316,7 @@ def _analyse(out_dir: Path, meta: dict[str, Any]) -> tuple[list[Claim], Path]:
             s = r.summary()
             s["xy_coverage"] = xy_coverage(cells(r), arm.p.grid_n, min(COVERAGE_AT, ap.budget))
             rows.append(s)
-    atomic_write_text(out_dir / "results.csv", _csv(rows))
+    atomic_write_text(out_dir / "results.csv", rows_csv(rows))
     atomic_write_json(out_dir / "results.json", rows)
     path = figures.write_report(out_dir, runs, measured, claims, rows, arm, ap, meta)
     return claims, path

@@ -220,9 +220,11 @@ def _finished(rd: RunDir) -> bool:
     return (rd.path / RESULT).is_file() and rd.info().get("status") == "finished"
 
 
-def load_active_result(run_dir: str | Path) -> ActiveResult:
-    """The result of a finished arm run, read back from its ``result.json``."""
-    path = Path(run_dir) / RESULT
+def load_active_result(run_dir: str | Path, *, file: str = RESULT) -> ActiveResult:
+    """The result of a finished arm run, read back from its ``result.json`` (``file``: another
+    file of the same shape, such as the run.json of a zhang-arm reproduction made before its
+    runs were run directories)."""
+    path = Path(run_dir) / file
     try:
         d = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, ValueError) as e:

@@ -204,15 +204,7 @@ def _legacy(path: Path) -> bool:
 
 
 def _load_run(path: Path, name: str) -> ActiveResult:
-    if _legacy(path):
-        d = json.loads((path / "run.json").read_text(encoding="utf-8"))
-        s = d["summary"]
-        res = ActiveResult(method=s["method"], seed=int(s["seed"]), rounds=d["rounds"],
-                           examples=d["examples"], queries=int(s["queries"]),
-                           teacher_calls=int(s["teacher_calls"]), wall_s=float(s["wall_s"]),
-                           query_order=d["query_order"])  # fmt: skip
-    else:
-        res = load_active_result(path)
+    res = load_active_result(path, file="run.json" if _legacy(path) else "result.json")
     res.method = name  # the run's config names the base method; the study names the run
     return res
 

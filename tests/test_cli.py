@@ -87,3 +87,7 @@ def test_bench_json_is_one_object_with_kernel_and_baseline():
         assert data[brain]["baseline_agent_steps_per_s"] > 0
     assert data["multinet"]["robot_steps_per_s"] > 0
     assert data["multinet"]["baseline_robot_steps_per_s"] > 0
+    for search in ("paper_ga", "strong_search"):
+        r = data["search"][search]
+        assert r["episodes"] > 0 and r["episodes_per_s"] > 0 and 0.0 <= r["overhead"] < 1.0
+    assert data["machine"]["cpu"]["model"] and data["machine"]["cpu"]["logical_cpus"] >= 1

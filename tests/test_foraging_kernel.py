@@ -108,6 +108,20 @@ def test_bit_identical_threads_and_chunking():
     assert not np.array_equal(one[:, 0], one[:, 1])  # episodes differ by seed
 
 
+def test_padded_blocks_give_each_row_its_own_numbers():
+    """Blocks short of a whole vector are padded with copies; fitness and visit counts of
+    every row are what it gets alone (a block of one row is never padded)."""
+    pr = _problem("lrnn", environment="changing")
+    g = pr.layout.random(np.random.default_rng(4), 11)
+    seeds = seeding.episode_seeds(2, 1, np.arange(11), 1)
+    batch = pr.evaluate_visits(g, seeds)
+    pr.block_size = 1
+    alone = pr.evaluate_visits(g, seeds)
+    for a, b in zip(batch, alone):
+        np.testing.assert_array_equal(a, b)
+    assert np.abs(alone[0]).sum() > 0 and np.abs(alone[1]).sum() > 0
+
+
 def test_ga_loop_improves():
     pr = _problem("ffnn", lifetime=20.0)
     ga = GaotGA(pr.layout, GaotParams(), population=60, generations=6,

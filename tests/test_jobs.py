@@ -43,6 +43,17 @@ def test_local_jobs_are_ordinary_runs(tmp_path):
         assert r.best_fitness == ref.best_fitness
 
 
+def test_worker_processes_give_the_files_of_one_process(tmp_path):
+    jobs = [job(tmp_path / "par", s) for s in (1, 2, 3)]
+    run_jobs(jobs, backend="local", progress=False, workers=2)  # three runs, two processes
+    run_jobs([job(tmp_path / "seq", s) for s in (1, 2, 3)], backend="local", progress=False,
+             workers=1)  # fmt: skip
+    for s in (1, 2, 3):
+        par, seq = tmp_path / "par" / f"s{s}", tmp_path / "seq" / f"s{s}"
+        assert metrics_without_wall(par) == metrics_without_wall(seq)
+        assert best(par) == best(seq)
+
+
 def test_finished_jobs_are_kept_and_stopped_ones_resumed(tmp_path):
     config, path = job(tmp_path, 3)
     ref = run_experiment(config, tmp_path / "ref", progress="quiet")

@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from .bench import BENCHES
+from .bench.machine import cpu_info
 from .params import ConfigError
 
 __all__ = ["main"]
@@ -89,7 +90,7 @@ def _parser() -> argparse.ArgumentParser:
     _backend_args(rp)
     rp.add_argument("--quiet", action="store_true")
 
-    b = sub.add_parser("bench", help="throughput of the compiled kernels")
+    b = sub.add_parser("bench", help="throughput of the kernels and of whole searches")
     b.add_argument("--json", action="store_true", help="print one JSON object")
     b.add_argument("--quick", action="store_true", help="smaller problem sizes")
     b.add_argument("--only", choices=tuple(BENCHES), default=None)
@@ -99,7 +100,13 @@ def _parser() -> argparse.ArgumentParser:
 def _backend_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--backend", choices=("local", "ray"), default=None)
     p.add_argument("--address", default=None, help="ray: 'auto' or HOST:PORT")
-    p.add_argument("--workers", type=int, default=None, help="ray: number of workers")
+    p.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        help="ray: number of workers; reproduce on the local backend: runs side by side "
+        "(default: one per core; 1: one after another)",
+    )
 
 
 def _evaluation_overrides(args: argparse.Namespace) -> list[str]:
@@ -331,6 +338,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
         "platform": env["platform"],
         "processor": env["processor"],
         "cpus": os.cpu_count(),
+        "cpu": cpu_info(),
         "numba": env["numba"],
     }
     if args.json:

@@ -3,10 +3,10 @@
 ``run(json=False, quick=False) -> dict`` is what ``evobrains bench`` calls. For each brain:
 ``agent_steps_per_s`` (all threads, at most 2 here), ``agent_steps_per_s_1thread``,
 ``compile_s`` (first call in this process: cache load or compile), and
-``baseline_agent_steps_per_s``: the same episodes by :func:`baseline_rollout`, one agent per
-``prange`` iteration with scalar libm math, measured in the same run; ``speedup`` is the
-ratio. Timings are the best of ``repeats`` runs (the machine is shared; ratios from the
-same run are what count).
+``baseline_agent_steps_per_s``: the same episodes by :func:`plain_rollout`, the plain
+``prange`` kernel a user would write first (one agent per iteration, scalar loops, libm math),
+measured in the same run; ``speedup`` is the ratio. Timings are the best of ``repeats`` runs
+(the machine is shared; ratios from the same run are what count).
 """
 
 from __future__ import annotations
@@ -25,16 +25,11 @@ from ..kernels import rng
 from ..worlds.foraging import ForagingParams, ForagingProblem
 from ..worlds.foraging_kernel import WorldConsts
 
-__all__ = ["run", "baseline_rollout"]
-
-
-@njit(cache=True)
-def _sig(x: float) -> float:
-    return 1.0 / (1.0 + math.exp(-x))
+__all__ = ["run", "plain_rollout"]
 
 
 @njit(cache=True, parallel=True)
-def baseline_rollout(
+def plain_rollout(
     packed: np.ndarray,
     seeds: np.ndarray,
     lm: np.ndarray,
@@ -44,32 +39,48 @@ def baseline_rollout(
     use_ctx: bool,
     use_mem: bool,
 ) -> np.ndarray:
-    """The plain way: prange over agents, each a scalar loop over time with libm math."""
+    """Fitness (R,) of the episodes ``rollout`` runs, the way a competent user writes them
+    first: ``prange`` over agents, each agent a scalar loop over time; its weights as 2-D
+    views of its packed row, its state in small arrays (swapped, not copied), libm math, the
+    same start, Box-Muller noise from the same xoshiro stream, the same five physics substeps
+    per control step with visits scored at every substep. Nothing in it is slow on purpose;
+    it is not the bit-for-bit twin (that is ``worlds.foraging_ref``): libm's last ulp differs
+    from the kernel's branch-free math, so a few episodes in a thousand end differently."""
     n_in, n_out, H, M = dims
     R = packed.shape[0]
     fit = np.zeros(R)
     for a in prange(R):
         p = packed[a]
+        w_xh = p[off[0] : off[0] + n_in * H].reshape(n_in, H)
+        w_hh = p[off[1] : off[1] + H * H].reshape(H, H)
+        w_mh = p[off[2] : off[2] + M * H].reshape(M, H)
+        w_ho = p[off[3] : off[3] + H * n_out].reshape(H, n_out)
+        w_xm = p[off[4] : off[4] + n_in * M].reshape(n_in, M)
+        w_mm = p[off[5] : off[5] + M * M].reshape(M, M)
+        thr = p[off[6] : off[6] + M]
+        h = p[off[7] : off[7] + H].copy()
+        m = p[off[8] : off[8] + M].copy()
+        hn, mn, x = np.empty(H), np.empty(M), np.zeros(n_in)
         s0, s1, s2, s3 = rng.seed_state(seeds[a])
         u0, s0, s1, s2, s3 = rng.uniform(s0, s1, s2, s3)
         u1, s0, s1, s2, s3 = rng.uniform(s0, s1, s2, s3)
         u2, s0, s1, s2, s3 = rng.uniform(s0, s1, s2, s3)
-        px, py, th = u0 * w.arena, u1 * w.arena, 2 * np.pi * u2
-        c, s = math.cos(th), math.sin(th)  # heading as a unit vector, as in the kernel
-        inside = np.zeros(3)
+        px, py = u0 * w.arena, u1 * w.arena
+        th = 2 * math.pi * u2
+        c, s = math.cos(th), math.sin(th)
+        in0 = (px - lm[0, 0, 0]) ** 2 + (py - lm[0, 0, 1]) ** 2 < w.reach2
+        in1 = (px - lm[0, 1, 0]) ** 2 + (py - lm[0, 1, 1]) ** 2 < w.reach2
+        in2 = (px - lm[0, 2, 0]) ** 2 + (py - lm[0, 2, 1]) ** 2 < w.reach2
+        inside = np.array([in0, in1, in2])
         tact = np.zeros(3)
-        x, h, m = np.zeros(n_in), p[off[7] : off[7] + H].copy(), p[off[8] : off[8] + M].copy()
-        hn, mn, y = np.zeros(H), np.zeros(M), np.zeros(n_out)
-        for j in range(3):
-            inside[j] = (px - lm[0, j, 0]) ** 2 + (py - lm[0, j, 1]) ** 2 < w.reach2
         idx, f, z1 = w.start, 0.0, 0.0
         for t in range(w.steps):
-            ph = (t >= w.t_change1) + (t >= w.t_change2)
+            ph = 0 if t < w.t_change1 else (1 if t < w.t_change2 else 2)
             if t % 2 == 0:
                 v1, s0, s1, s2, s3 = rng.uniform(s0, s1, s2, s3)
                 v2, s0, s1, s2, s3 = rng.uniform(s0, s1, s2, s3)
                 r = math.sqrt(-2.0 * math.log(1.0 - v1))
-                z, z1 = r * math.cos(2 * np.pi * v2), r * math.sin(2 * np.pi * v2)
+                z, z1 = r * math.cos(2 * math.pi * v2), r * math.sin(2 * math.pi * v2)
             else:
                 z = z1
             best, bj, rel = np.inf, -1, 0.0
@@ -79,7 +90,9 @@ def baseline_rollout(
                 if fwd > 0 and fwd * fwd >= w.cos2_half * d2 and d2 < best:
                     best, bj, rel = d2, j, math.atan2(c * dy - s * dx, fwd)
             x[0] = min(max(0.5 + rel * w.inv_view + w.noise_sd * z, 0.0), 1.0) if bj >= 0 else 0.0
-            x[1], x[2], x[3] = bj == 0, bj == 2, bj == 1
+            x[1] = 1.0 if bj == 0 else 0.0
+            x[2] = 1.0 if bj == 2 else 0.0
+            x[3] = 1.0 if bj == 1 else 0.0
             x[4], x[5] = tact[0], tact[1]
             if w.n_tactile == 3:
                 x[6] = tact[2]
@@ -87,30 +100,30 @@ def baseline_rollout(
                 for i in range(M):
                     acc = 0.0
                     for j in range(n_in):
-                        acc += p[off[4] + j * M + i] * x[j]
+                        acc += w_xm[j, i] * x[j]
                     for k in range(M):
-                        acc += p[off[5] + k * M + i] * m[k]
-                    mn[i] = 1.0 if _sig(acc) >= p[off[6] + i] else 0.0
-                m[:] = mn
+                        acc += w_mm[k, i] * m[k]
+                    mn[i] = 1.0 if 1.0 / (1.0 + math.exp(-acc)) >= thr[i] else 0.0
+                m, mn = mn, m
             for k in range(H):
                 acc = 0.0
                 for j in range(n_in):
-                    acc += p[off[0] + j * H + k] * x[j]
+                    acc += w_xh[j, k] * x[j]
                 if use_ctx:
                     for q in range(H):
-                        acc += p[off[1] + q * H + k] * h[q]
+                        acc += w_hh[q, k] * h[q]
                 if use_mem:
                     for i in range(M):
-                        acc += p[off[2] + i * H + k] * m[i]
-                hn[k] = _sig(acc)
-            h[:] = hn
-            for o in range(n_out):
-                acc = 0.0
-                for k in range(H):
-                    acc += p[off[3] + k * n_out + o] * h[k]
-                y[o] = _sig(acc)
-            v = 0.5 * w.max_speed * (y[0] + y[1]) * w.dt
-            om = w.max_speed * (y[1] - y[0]) / w.track * w.dt
+                        acc += w_mh[i, k] * m[i]
+                hn[k] = 1.0 / (1.0 + math.exp(-acc))
+            h, hn = hn, h
+            y0, y1 = 0.0, 0.0
+            for k in range(H):
+                y0 += w_ho[k, 0] * h[k]
+                y1 += w_ho[k, 1] * h[k]
+            y0, y1 = 1.0 / (1.0 + math.exp(-y0)), 1.0 / (1.0 + math.exp(-y1))
+            v = 0.5 * w.max_speed * (y0 + y1) * w.dt
+            om = w.max_speed * (y1 - y0) / w.track * w.dt
             cw, sw = math.cos(om), math.sin(om)
             for _ in range(w.substeps):
                 px = min(max(px + v * c, 0.0), w.arena)
@@ -173,15 +186,15 @@ def run(json: bool = False, quick: bool = False) -> dict[str, Any]:
             pr.evaluate(g[:1], seeds[:1])
             compile_s = time.perf_counter() - t0
             t0 = time.perf_counter()
-            baseline_rollout(*(a[:1] if i < 2 else a for i, a in enumerate(args)))
+            plain_rollout(*(a[:1] if i < 2 else a for i, a in enumerate(args)))
             compile_base = time.perf_counter() - t0
             work = n_agents * world.steps
             fast = _best_time(pr.evaluate, (g, seeds), repeats)
-            base = _best_time(baseline_rollout, args, repeats)
+            base = _best_time(plain_rollout, args, repeats)
             numba.set_num_threads(1)
             fast1 = _best_time(pr.evaluate, (g, seeds), repeats)
-            base1 = _best_time(baseline_rollout, args, repeats)
-            agree = float(np.mean(pr.evaluate(g, seeds)[:, 0] == baseline_rollout(*args)))
+            base1 = _best_time(plain_rollout, args, repeats)
+            agree = float(np.mean(pr.evaluate(g, seeds)[:, 0] == plain_rollout(*args)))
             out["brains"][name] = {
                 "agent_steps_per_s": work / fast,
                 "agent_steps_per_s_1thread": work / fast1,

@@ -219,8 +219,9 @@ def fixed_step(W: np.ndarray, off: np.ndarray, sizes: tuple, x: np.ndarray, h: n
                 for j in range(M):
                     acc += W[rm + j * M, a] * m[j, a]
                 work[H + i, a] = 1.0 if fm.sigmoid(acc) >= W[rt, a] else 0.0
-        for i in range(M):
-            m[i, :] = work[H + i]
+        for i in range(M):  # element loops: a slice copy costs more than its work at small B
+            for a in range(B):
+                m[i, a] = work[H + i, a]
     for k in range(H):
         rx, rc, rm = off[0] + k, off[1] + k, off[2] + k
         for a in range(B):
@@ -235,7 +236,8 @@ def fixed_step(W: np.ndarray, off: np.ndarray, sizes: tuple, x: np.ndarray, h: n
                     acc += W[rm + j * H, a] * m[j, a]
             work[k, a] = fm.sigmoid(acc)
     for k in range(H):
-        h[k, :] = work[k]
+        for a in range(B):
+            h[k, a] = work[k, a]
     for o in range(n_out):
         ro = off[3] + o
         for a in range(B):

@@ -5,7 +5,11 @@ drivers call for their arms and seeds. Each job is an ordinary run
 (:func:`evobrains.runs.run_experiment`) with the local backend, so a job's run directory holds
 the same numbers whichever backend ran it:
 
-- ``backend="local"``: the jobs run in turn in this process;
+- ``backend="local"``: the jobs run side by side in ``workers`` processes of this machine (0:
+  one per core), each with one numba thread: a run of the paper's GA evaluates a few dozen
+  rows a generation, too few to keep two threads busy, so whole runs in parallel are what
+  use the cores (one job, or one core: in this process, with all threads). A run's numbers do
+  not depend on the process or the thread count, so the files are the same either way;
 - ``backend="ray"``: every job is one Ray task (one CPU). The task runs into a scratch folder
   on its worker and sends the run directory's files back, and this process writes them into
   ``run_dir``; so the cluster needs no shared file system. A task whose worker or node is lost
@@ -23,6 +27,7 @@ the Ray results too, when this process writes them back.
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import sys
 import tempfile
@@ -105,6 +110,48 @@ def _read_files(root: Path) -> dict[str, bytes]:
         for p in sorted(root.rglob("*"))
         if p.is_file() and p.name != LOCK_NAME and not p.name.startswith(".tmp-")
     }
+
+
+def _local_worker_start() -> None:
+    import numba
+
+    numba.set_num_threads(1)  # the pool's processes share the cores between them
+
+
+def _local_job(config_toml: str, name: str, path: str) -> str:
+    """One job in a pool process: the run writes its own directory, as in this process."""
+    config = config_from_dict(tomllib.loads(config_toml), name=name)
+    _run_here(config, Path(path), progress="quiet")
+    return path
+
+
+def _run_in_processes(
+    jobs: list[tuple[Config, Path]], states: list[str], *, bar: Progress, workers: int
+) -> list[RunResult]:
+    import multiprocessing
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+
+    todo = [i for i, st in enumerate(states) if st != "finished"]
+    # spawn: a forked child of a process whose numba threads have started can hang
+    ctx = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(min(workers, len(todo)), mp_context=ctx,
+                             initializer=_local_worker_start) as pool:  # fmt: skip
+        pending = {
+            pool.submit(_local_job, jobs[i][0].to_toml(), jobs[i][0].name, str(jobs[i][1])): i
+            for i in todo
+        }
+        try:
+            while pending:
+                done, _ = wait(list(pending), return_when=FIRST_COMPLETED)
+                for fut in done:
+                    i = pending.pop(fut)
+                    fut.result()  # a failed run raises here, with its own message
+                    bar.update(1, done=jobs[i][1].name)
+        except BaseException:
+            for fut in pending:
+                fut.cancel()
+            raise
+    return [_finished(p) for _, p in jobs]
 
 
 def _job_task(
@@ -217,11 +264,12 @@ def run_jobs(
     address: str = "",
     workers: int = 0,
 ) -> list[RunResult]:
-    """Run whole runs, in the order given; one RunResult per job, in that order.
+    """Run whole runs; one RunResult per job, in the order given.
 
-    ``backend``: 'local' (one after another here) or 'ray' (concurrent Ray tasks, one CPU
-    each). ``address``: a Ray cluster ('auto' or HOST:PORT); with none ('') a local Ray
-    instance with ``workers`` CPUs (0 = all) is started and stopped. Each job's run directory
+    ``backend``: 'local' (``workers`` processes here, 0 = one per core; 1: one after another
+    in this process) or 'ray' (concurrent Ray tasks, one CPU each). ``address``: a Ray cluster
+    ('auto' or HOST:PORT); with none ('') a local Ray instance with ``workers`` CPUs (0 = all)
+    is started and stopped. Each job's run directory
     holds numbers only; build reports with :func:`evobrains.report.build_run_report`.
     ``progress`` shows which runs are done and an ETA over the runs.
     """
@@ -246,6 +294,9 @@ def run_jobs(
             )
         if backend == "ray":
             return _run_on_ray(jobs, bar=bar, address=address or "", workers=workers)
+        n_proc = workers or (os.cpu_count() or 1)
+        if n_proc > 1 and len(jobs) - finished > 1:
+            return _run_in_processes(jobs, states, bar=bar, workers=n_proc)
         results = []
         for (config, path), state in zip(jobs, states):
             # one run at a time: its own progress bar when there is a terminal to show it

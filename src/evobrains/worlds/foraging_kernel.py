@@ -307,7 +307,8 @@ def _run_block(
             for a in range(n):
                 draw_noise(a, r0, r1, r2, r3, z, spare)
         else:
-            z[:] = spare
+            for a in range(n):
+                z[a] = spare[a]
         # -- sensing: nearest landmark in the view cone, its colour, tactile units
         sense(0, n, px, py, hc, hs, z, tact, fx, fy, wx, wy, nx, ny, w, x)
         for a in range(n):
@@ -388,7 +389,23 @@ def rollout(
     (:func:`~evobrains.brains._common.sizes_tag`): one compilation (cached on disk) per shape."""
     sizes = sizes_tag(dims, use_ctx, use_mem)
     st = np.zeros((0, 4), np.int64) if stats is None else stats
-    return _rollout(packed, seeds, lm, w, off, sizes, block, rec, tr_f, tr_i, acts, st)
+    return _rollout(packed, seeds, lm, w, off, sizes, block, rec, tr_f, tr_i, acts, st,
+                    simd_lanes())  # fmt: skip
+
+
+_LANES: list[int] = []
+
+
+def simd_lanes() -> int:
+    """Doubles per vector register of this CPU (8 with AVX-512, else 4): the paper's GA asks
+    for a dozen rows at a time, and a block that is not a whole number of vectors runs its
+    last rows as scalar code, at several times a lane's cost."""
+    if not _LANES:
+        from llvmlite import binding
+
+        feats = binding.get_host_cpu_features()
+        _LANES.append(8 if feats.get("avx512f", False) else 4)
+    return _LANES[0]
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
@@ -405,8 +422,11 @@ def _rollout(
     tr_i: np.ndarray,
     acts: np.ndarray,
     st: np.ndarray,
+    lanes: int,
 ) -> np.ndarray:
-    """:func:`rollout`, compiled for the sizes in the type of ``sizes``."""
+    """:func:`rollout`, compiled for the sizes in the type of ``sizes``. A block that is not
+    a whole number of ``lanes`` (but for one or two rows) is padded with copies of its first
+    row, whose results are dropped (an agent's numbers never depend on its neighbours)."""
     R = packed.shape[0]
     fit = np.zeros(R)
     nb = (R + block - 1) // block
@@ -417,7 +437,25 @@ def _rollout(
         hi = min(lo + block, R)
         ac = acts[lo:hi] if replay else acts
         sb = st[lo:hi] if counted else st
-        if rec:
+        n = hi - lo
+        full = ((n + lanes - 1) // lanes) * lanes
+        # a lone scalar row costs less than a vector of copies (measured: 4 lanes, AVX2)
+        if n % lanes > lanes // 4 and not rec and not replay:
+            pk = np.empty((full, packed.shape[1]))
+            sd = np.empty(full, np.uint64)
+            for r in range(full):
+                src = lo + r if r < n else lo
+                pk[r] = packed[src]
+                sd[r] = seeds[src]
+            fb = np.zeros(full)
+            sp = np.zeros((full, 4), np.int64) if counted else st
+            _run_block(pk, sd, lm, w, off, sizes, fb, rec, tr_f, tr_i, acts, sp)
+            for r in range(n):
+                fit[lo + r] = fb[r]
+                if counted:
+                    for c in range(4):
+                        st[lo + r, c] = sp[r, c]
+        elif rec:
             _run_block(packed[lo:hi], seeds[lo:hi], lm, w, off, sizes, fit[lo:hi], rec,
                        tr_f[lo:hi], tr_i[lo:hi], ac, sb)  # fmt: skip
         else:

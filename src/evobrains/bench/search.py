@@ -1,0 +1,108 @@
+"""Whole-search throughput: episodes per second of real generations through the run
+machinery (ask/tell, evaluation, bookkeeping, metrics, checkpoints), against the kernel alone
+on the same number of episodes.
+
+``run(json=False, quick=False) -> dict`` is what ``evobrains bench`` calls. Two searches:
+
+* ``paper_ga``: preset ``foraging-lrnn-changing``, GAOT's GA, population 500, one episode per
+  evaluation, lazy (only new rows are evaluated);
+* ``strong_search``: preset ``foraging-lrnn-changing-strong``, MAP-Elites, 500 rows of 3
+  episodes a generation with behaviour descriptors, and the held-out selection at the end.
+
+For each: ``episodes`` the run evaluated (selection included), ``wall_s``, ``episodes_per_s``,
+``kernel_episodes_per_s`` (the same episodes of random genomes through the problem's
+``evaluate``/``evaluate_descriptors`` in one call, the same threads) and ``overhead``: the
+share of the search's wall time spent outside the kernel, ``1 - kernel time / wall``.
+"""
+
+from __future__ import annotations
+
+import json as _json
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..config import load_config
+from ..runs.runner import run_experiment
+from ..tasks import build_problem
+
+__all__ = ["run", "SEARCHES"]
+
+# name -> (preset, overrides at full scale, overrides in quick mode)
+SEARCHES: dict[str, tuple[str, tuple[str, ...], tuple[str, ...]]] = {
+    "paper_ga": (
+        "foraging-lrnn-changing",
+        ("generations=30",),
+        ("generations=3", "population=100"),
+    ),  # fmt: skip
+    "strong_search": (
+        "foraging-lrnn-changing-strong",
+        ("generations=4", "map_elites.initial=500"),
+        (
+            "generations=2",
+            "population=100",
+            "map_elites.initial=100",
+            "evaluation.select_top=5",
+            "evaluation.select_episodes=5",
+        ),  # fmt: skip
+    ),
+}
+
+
+def _kernel_time(problem: Any, episodes: int, descriptors: bool) -> float:
+    """Seconds the problem's batched evaluation takes for ``episodes`` episodes of random
+    genomes (one episode each: the per-episode cost does not depend on the genome)."""
+    g = problem.layout.random(np.random.default_rng(0), episodes)
+    seeds = np.arange(episodes, dtype=np.uint64)[:, None]
+    fn = problem.evaluate_descriptors if descriptors else problem.evaluate
+    fn(g[:2], seeds[:2])  # compiled (or loaded from the cache) before the clock starts
+    t0 = time.perf_counter()
+    fn(g, seeds)
+    return time.perf_counter() - t0
+
+
+def measure(name: str, quick: bool = False) -> dict[str, Any]:
+    preset, full, small = SEARCHES[name]
+    cfg = load_config(preset, small if quick else full, seed=0)
+    problem = build_problem(cfg.problem_spec())
+    with tempfile.TemporaryDirectory(prefix="evobrains-bench-") as tmp:
+        warm = load_config(preset, [*(small if quick else full), "generations=1"], seed=0)
+        run_experiment(warm, Path(tmp) / "warm", progress="quiet")  # compile outside the clock
+        t0 = time.perf_counter()
+        res = run_experiment(cfg, Path(tmp) / "run", progress="quiet")
+        wall = time.perf_counter() - t0
+    ev = cfg.evaluation
+    episodes = res.evaluations * ev.episodes + (ev.select_top * ev.select_episodes
+                                                if ev.select_top else 0)  # fmt: skip
+    kernel = _kernel_time(problem, episodes, descriptors=name == "strong_search")
+    return {
+        "preset": preset,
+        "population": cfg.run.population,
+        "generations": res.generations,
+        "evaluations": res.evaluations,
+        "episodes_per_evaluation": ev.episodes,
+        "episodes": episodes,
+        "wall_s": wall,
+        "episodes_per_s": episodes / wall,
+        "evaluations_per_s": res.evaluations / wall,
+        "kernel_episodes_per_s": episodes / kernel,
+        "overhead": max(0.0, 1.0 - kernel / wall),
+    }
+
+
+def run(json: bool = False, quick: bool = False) -> dict[str, Any]:
+    out = {name: measure(name, quick) for name in SEARCHES}
+    if json:
+        print(_json.dumps(out, indent=2))
+    else:
+        for name, r in out.items():
+            print(
+                f"search {name}: {r['episodes']} episodes in {r['wall_s']:.1f} s = "
+                f"{r['episodes_per_s']:.0f} episodes/s (kernel alone "
+                f"{r['kernel_episodes_per_s']:.0f}/s); outside the kernel "
+                f"{100 * r['overhead']:.0f} %"
+            )
+    return out

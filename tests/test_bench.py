@@ -1,0 +1,47 @@
+"""The benchmark's parts: the plain baseline computes the kernel's episodes, the CPU is named."""
+
+import numpy as np
+
+from evobrains.bench.foraging import plain_rollout
+from evobrains.bench.machine import cpu_info
+from evobrains.brains import PACKED_BRAINS, BrainParams
+from evobrains.worlds.foraging import ForagingParams, ForagingProblem
+
+CPUINFO = """processor\t: 0
+vendor_id\t: AuthenticAMD
+cpu family\t: 23
+model\t\t: 1
+model name\t: AMD EPYC 7551 32-Core Processor
+stepping\t: 2
+flags\t\t: fpu sse sse4_2 avx avx2 fma
+
+processor\t: 1
+model name\t: another
+"""
+
+
+def test_cpu_info_reads_the_first_processor():
+    info = cpu_info(CPUINFO)
+    assert info["model"] == "AMD EPYC 7551 32-Core Processor"
+    assert info["vendor"] == "AuthenticAMD" and info["family_model_stepping"] == "23/1/2"
+    assert info["simd"] == ["sse4_2", "avx", "avx2", "fma"] and info["vector_bits"] == 256
+    assert cpu_info(CPUINFO.replace("fma", "fma avx512f"))["vector_bits"] == 512
+    assert cpu_info("")["model"]  # no /proc/cpuinfo: the platform's name
+
+
+def test_plain_baseline_runs_the_kernels_episodes():
+    """Same start, noise, sensing, brain, substeps and visit rules: the fitness agrees with
+    the kernel's but for episodes where libm's last ulp tips a threshold."""
+    world = ForagingParams(environment="changing", lifetime=10.0)
+    for name in PACKED_BRAINS:
+        pr = ForagingProblem(world, BrainParams(name=name), 0)
+        g = pr.layout.random(np.random.default_rng(1), 64)
+        seeds = np.arange(64, dtype=np.uint64)
+        pk = pr.packing
+        packed = np.ascontiguousarray(pr.brain.pack(g, pr.layout, pk))
+        plain = plain_rollout(packed, seeds, pr.landmarks, pr.consts, pk.offsets,
+                              (pk.n_in, pk.n_out, pk.H, pk.M), pr.brain.USES_CONTEXT,
+                              pr.brain.USES_MEMORY)  # fmt: skip
+        kernel = pr.evaluate(g, seeds[:, None])[:, 0]
+        assert np.abs(kernel).sum() > 0
+        assert np.mean(plain == kernel) >= 0.95, name

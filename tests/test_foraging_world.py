@@ -175,3 +175,16 @@ def test_task_presets_and_describe():
     assert d["brain"] == "lrnn" and len(d["w_ih"]) == 6 and len(d["w_ih"][0]) == d["n_hidden"]
     with pytest.raises(ConfigError, match="world.view_angle"):
         load_config("foraging-ffnn-fixed", ["world.view_angle=0"])
+
+
+def test_batched_traces_are_the_single_episode_traces():
+    """One rollout of three episodes gives each episode's trace as a rollout of one does."""
+    pr = ForagingProblem(ForagingParams(lifetime=5.0, environment="changing"),
+                         BrainParams(name="lrnn"), 1)  # fmt: skip
+    g = pr.layout.random(np.random.default_rng(3), 1)[0]
+    many = pr.traces(g, [5, 9, 11])
+    for seed, tr in zip((5, 9, 11), many):
+        one = pr.trace(g, seed)
+        assert one.keys() == tr.keys()
+        for k in one:
+            np.testing.assert_array_equal(np.asarray(one[k]), np.asarray(tr[k]))

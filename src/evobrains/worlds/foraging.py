@@ -331,15 +331,25 @@ class ForagingProblem:
         """One episode's trace; see docs: pose (T, 3) x, y, heading; inputs (T, n_in);
         hidden (T, n_hidden); memory (T, n_memory); outputs (T, 2); reward, goal, visit
         (T,); landmarks (T, 3, 2); t (T,); fitness (float)."""
-        tb = self.trace_batch(None if genome is None else np.atleast_2d(genome), [seed],
-                              policy=policy)  # fmt: skip
-        out = {k: (v[0] if k not in ("t", "landmarks") else v) for k, v in tb.items()}
-        out["fitness"] = float(out["fitness"])
-        if policy == "brain":
-            d = self.brain.decode(genome, self.layout)
-            out["hidden"] = out["hidden"][:, : d["n_hidden"]]
-            out["memory"] = out["memory"][:, : d["n_memory"]]
-        out["landmark_names"] = list(LANDMARKS)
+        return self.traces(genome, [seed], policy=policy)[0]
+
+    def traces(self, genome: np.ndarray | None, seeds: Any, *,
+               policy: str = "brain") -> list[dict[str, Any]]:  # fmt: skip
+        """:meth:`trace` of one genome on each of ``seeds``, from one batched rollout (a
+        rollout of one agent costs nearly what a vector of them does)."""
+        s = np.asarray(seeds, dtype=np.uint64).reshape(-1)
+        g = None if genome is None else np.repeat(np.atleast_2d(genome), s.size, axis=0)
+        tb = self.trace_batch(g, s, policy=policy)
+        d = self.brain.decode(genome, self.layout) if policy == "brain" else None
+        out = []
+        for r in range(s.size):
+            tr = {k: (v[r] if k not in ("t", "landmarks") else v) for k, v in tb.items()}
+            tr["fitness"] = float(tr["fitness"])
+            if d is not None:
+                tr["hidden"] = tr["hidden"][:, : d["n_hidden"]]
+                tr["memory"] = tr["memory"][:, : d["n_memory"]]
+            tr["landmark_names"] = list(LANDMARKS)
+            out.append(tr)
         return out
 
     def reference_trace(self, genome: np.ndarray | None, seed: int, *,

@@ -123,14 +123,14 @@ def collect(out_dir: Path, arms: tuple, seeds: list[int], *, episodes: int) -> d
             best = rd.best()
             genome = np.array(best["genome"], dtype=np.float64)
             ts = held_out_seeds(s, episodes)
-            traces = [problem.trace(genome, int(k)) for k in ts]
+            traces = problem.traces(genome, ts)
             for tr in traces:
                 tr["seq_pos"] = _seq_pos(tr)
             per_episode = [episode_stats(tr) for tr in traces]
             stats = _mean_stats(per_episode)
             stats.update(_pooled(per_episode))
             slow = build_problem(_variant(config, control_period=HARDWARE_PERIOD).problem_spec())
-            slow_stats = _mean_stats([episode_stats(slow.trace(genome, int(k))) for k in ts])
+            slow_stats = _mean_stats([episode_stats(tr) for tr in slow.traces(genome, ts)])
             bounds = {
                 pol: float(problem.evaluate_policy(pol, ts).mean()) for pol in ("scripted", "idle")
             }

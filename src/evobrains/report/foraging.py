@@ -200,20 +200,26 @@ def animate(
     fig, ax = plt.subplots(figsize=(4, 4), layout="constrained")
     pose, T = trace["pose"], trace["pose"].shape[0]
     frames = list(range(0, T, every))
+    lms = trace["landmarks"]
+    draw_arena(ax, size, lms[0], f"{label}, t = {trace['t'][0]:.1f} s")
+    fig.canvas.draw()  # lay out once: the frames move artists, the axes stay where they are
+    fig.set_layout_engine("none")
+    squares, rings = ax.collections[:3], ax.patches[:3]
+    (trail,) = ax.plot([], [], color="0.5", lw=0.8)
+    robot = ax.scatter([pose[0, 0]], [pose[0, 1]], s=60, color="k", zorder=5)
+    (heading,) = ax.plot([], [], color="k", lw=1.5)
 
     def draw(t: int) -> None:
-        ax.clear()
-        draw_arena(ax, size, trace["landmarks"][t], f"{label}, t = {trace['t'][t]:.1f} s")
-        ax.plot(
-            pose[max(0, t - 200) : t + 1, 0], pose[max(0, t - 200) : t + 1, 1], color="0.5", lw=0.8
-        )
+        ax.set_title(f"{label}, t = {trace['t'][t]:.1f} s", fontsize=9)
+        for j in range(3):  # the landmarks as they are at t (the changing world moves them)
+            squares[j].set_offsets([lms[t][j]])
+            rings[j].set_center(tuple(lms[t][j]))
+        lo = max(0, t - 200)
+        trail.set_data(pose[lo : t + 1, 0], pose[lo : t + 1, 1])
+        robot.set_offsets([pose[t, :2]])
         h = pose[t, 2]
-        ax.scatter([pose[t, 0]], [pose[t, 1]], s=60, color="k", zorder=5)
-        ax.plot(
-            [pose[t, 0], pose[t, 0] + 0.25 * np.cos(h)],
-            [pose[t, 1], pose[t, 1] + 0.25 * np.sin(h)],
-            color="k",
-            lw=1.5,
+        heading.set_data(
+            [pose[t, 0], pose[t, 0] + 0.25 * np.cos(h)], [pose[t, 1], pose[t, 1] + 0.25 * np.sin(h)]
         )
 
     anim = FuncAnimation(fig, draw, frames=frames)

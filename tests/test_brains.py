@@ -165,3 +165,13 @@ def test_registry_holds_every_brain_and_elman_is_an_alias_of_grnn():
     assert set(PACKED_BRAINS) <= set(BRAINS)
     assert BrainParams(name="elman").name == "grnn"
     assert BrainParams.from_dict({"name": "elman"}).name == "grnn"
+
+
+@pytest.mark.parametrize("name", ["ffnn", "grnn", "lrnn"])
+def test_cached_one_row_masks_are_the_computed_ones(name):
+    lay = BRAINS[name].layout(7, 2)
+    g = lay.random(np.random.default_rng(5), 300)
+    direct = np.asarray(lay.active(lay, g), dtype=bool)
+    for row in (*range(300), *range(300)):  # the second pass reads the cache
+        np.testing.assert_array_equal(lay.active_mask(g[row : row + 1])[0], direct[row])
+    assert 0 < len(lay._masks) < 300  # structures recur

@@ -62,13 +62,18 @@ class GenomeLayout:
     """Segments in order, with per-gene bounds and an optional functional-gene rule.
 
     ``active(layout, genomes) -> (N, G) bool`` says which genes the phenotype of each row
-    uses; without it every gene is functional.
+    uses; without it every gene is functional. ``active_key(layout, row) -> tuple``, when
+    given, is what the mask of one genome ``row`` (G,) depends on (its decoded structural
+    genes): one-row masks are then cached by it, since GAOT's operators ask for one row's
+    mask per call and the same few structures recur.
     """
 
     segments: tuple[Segment, ...]
     active: ActiveFn | None = None
     name: str = ""
+    active_key: Callable[[GenomeLayout, np.ndarray], tuple] | None = None
     _slices: dict = field(init=False, repr=False, compare=False)
+    _masks: dict = field(init=False, repr=False, compare=False, default_factory=dict)
 
     def __post_init__(self) -> None:
         names = [s.name for s in self.segments]
@@ -128,6 +133,17 @@ class GenomeLayout:
         g = np.atleast_2d(np.asarray(genomes, dtype=np.float64))
         if self.active is None:
             return np.ones(g.shape, dtype=bool)
+        if self.active_key is not None and g.shape[0] == 1:
+            key = self.active_key(self, g[0])
+            hit = self._masks.get(key)
+            if hit is None:
+                if len(self._masks) >= 4096:
+                    self._masks.clear()
+                hit = self._masks[key] = self._compute_mask(g)
+            return hit.copy()
+        return self._compute_mask(g)
+
+    def _compute_mask(self, g: np.ndarray) -> np.ndarray:
         mask = np.asarray(self.active(self, g), dtype=bool)
         if mask.shape != g.shape:
             raise ValueError(f"active mask has shape {mask.shape}, expected {g.shape}")

@@ -16,6 +16,7 @@ keeps the padded kernel bit-identical to a reference that loops over the used un
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -89,6 +90,24 @@ class Packing:
 def unit_mask(count: np.ndarray, maximum: int) -> np.ndarray:
     """(N, maximum) bool: unit k is used when k < count."""
     return np.arange(maximum)[None, :] < np.asarray(count).reshape(-1, 1)
+
+
+def structure_key(lay: Any, row: np.ndarray, counts: tuple, flags: str = "") -> tuple:
+    """The decoded structure of one genome ``row``: the unit counts of the structural
+    segments ``counts`` (``clip(ceil(x), lo, hi)``, as ``decode_int``) and which genes of
+    segment ``flags`` are >= 0.5; in plain Python, since it is asked once per operator call."""
+    key = []
+    for name in counts:
+        lo, hi = lay.segment(name).int_range
+        key.append(min(max(math.ceil(float(row[lay.slice(name)][0])), lo), hi))
+    if flags:
+        key.extend(bool(v >= 0.5) for v in row[lay.slice(flags)].tolist())
+    return tuple(key)
+
+
+def hidden_count_key(lay: Any, row: np.ndarray) -> tuple:
+    """All a feed-forward or Elman active mask depends on: the hidden-unit count."""
+    return structure_key(lay, row, ("n_hidden",))
 
 
 def hidden_units(lay: Any, g: np.ndarray) -> np.ndarray:

@@ -22,6 +22,7 @@ from ._common import (
     Packing,
     feedforward_decode,
     feedforward_masks,
+    hidden_count_key,
     hidden_units,
     unit_mask,
 )
@@ -40,7 +41,7 @@ def layout(n_inputs: int = 7, n_outputs: int = 2, *, max_hidden: int = 5,
         Segment("w_ho", (H, n_outputs), -W, W, help="hidden -> output weights"),
         Segment("n_hidden", (1,), 0.0, float(H), int_range=(1, H), help="hidden units"),
     )
-    return GenomeLayout(segs, active=_active, name="ffnn")
+    return GenomeLayout(segs, active=_active, name="ffnn", active_key=hidden_count_key)
 
 
 def _active(lay: GenomeLayout, g: np.ndarray) -> np.ndarray:

@@ -25,6 +25,7 @@ from ._common import (
     Packing,
     feedforward_decode,
     feedforward_masks,
+    hidden_count_key,
     hidden_units,
     unit_mask,
 )
@@ -45,7 +46,7 @@ def layout(n_inputs: int = 7, n_outputs: int = 2, *, max_hidden: int = 5,
         Segment("h0", (H,), 0.0, 1.0, help="initial context values"),
         Segment("n_hidden", (1,), 0.0, float(H), int_range=(1, H), help="hidden units"),
     )
-    return GenomeLayout(segs, active=_active, name="grnn")
+    return GenomeLayout(segs, active=_active, name="grnn", active_key=hidden_count_key)
 
 
 def _active(lay: GenomeLayout, g: np.ndarray) -> np.ndarray:

@@ -35,6 +35,7 @@ from ._common import (
     feedforward_decode,
     feedforward_masks,
     hidden_units,
+    structure_key,
     unit_mask,
 )
 
@@ -65,7 +66,7 @@ def layout(n_inputs: int = 7, n_outputs: int = 2, *, max_hidden: int = 5,
         Segment("n_hidden", (1,), 0.0, float(H), int_range=(1, H), help="hidden units"),
         Segment("n_memory", (1,), 0.0, float(M), int_range=(1, M), help="memory units"),
     )
-    return GenomeLayout(segs, active=_active, name="lrnn")
+    return GenomeLayout(segs, active=_active, name="lrnn", active_key=_active_key)
 
 
 def _units(lay: GenomeLayout, g: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -75,6 +76,11 @@ def _units(lay: GenomeLayout, g: np.ndarray) -> tuple[np.ndarray, np.ndarray, np
     mem = unit_mask(lay.decode_int(g, "n_memory")[:, 0], M)
     con = mem & (lay.get(g, "connect") >= 0.5)
     return hid, mem, con
+
+
+def _active_key(lay: GenomeLayout, row: np.ndarray) -> tuple:
+    """What :func:`_active` reads: unit counts and which memory units are connected."""
+    return structure_key(lay, row, ("n_hidden", "n_memory"), "connect")
 
 
 def _active(lay: GenomeLayout, g: np.ndarray) -> np.ndarray:

@@ -198,7 +198,7 @@ def cmd_resume(args: argparse.Namespace) -> int:
             args.dir,
             backend=args.backend,
             address=args.address,
-            workers=args.workers,
+            workers=_workers(args),
             progress=not args.quiet,
         )
         _print_claims(claims, Path(args.dir))
@@ -279,10 +279,18 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         arms=None if args.arms is None else tuple(a.strip() for a in args.arms.split(",")),
         compare=args.compare,
         address=args.address or "",
-        workers=args.workers or 0,
+        workers=_workers(args),
     )
     _print_claims(claims, out)
     return 0
+
+
+def _workers(args: argparse.Namespace) -> int:
+    """``--workers``, or by default on the local backend one process per core (whole runs side
+    by side), on Ray 0 (all the cluster's CPUs)."""
+    if args.workers is not None:
+        return args.workers
+    return 0 if args.backend == "ray" else (os.cpu_count() or 1)
 
 
 def _print_claims(claims: list, out: Path) -> None:

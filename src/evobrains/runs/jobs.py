@@ -5,11 +5,13 @@ drivers call for their arms and seeds. Each job is an ordinary run
 (:func:`evobrains.runs.run_experiment`) with the local backend, so a job's run directory holds
 the same numbers whichever backend ran it:
 
-- ``backend="local"``: the jobs run side by side in ``workers`` processes of this machine (0:
-  one per core), each with one numba thread: a run of the paper's GA evaluates a few dozen
-  rows a generation, too few to keep two threads busy, so whole runs in parallel are what
-  use the cores (one job, or one core: in this process, with all threads). A run's numbers do
-  not depend on the process or the thread count, so the files are the same either way;
+- ``backend="local"``: the jobs run side by side in ``workers`` processes of this machine
+  (0 or 1: one after another in this process; the CLI passes one per core), each with one
+  numba thread (spawned processes: a script that calls this with ``workers`` >= 2 needs the
+  ``if __name__ == "__main__":`` guard, as every ``multiprocessing`` program does): a run of
+  the paper's GA evaluates a few dozen rows a generation, too few to keep two threads busy,
+  so whole runs in parallel are what use the cores (one job: in this process, all threads).
+  A run's numbers do not depend on the process or the thread count: the files are the same;
 - ``backend="ray"``: every job is one Ray task (one CPU). The task runs into a scratch folder
   on its worker and sends the run directory's files back, and this process writes them into
   ``run_dir``; so the cluster needs no shared file system. A task whose worker or node is lost
@@ -27,7 +29,6 @@ the Ray results too, when this process writes them back.
 from __future__ import annotations
 
 import json
-import os
 import shutil
 import sys
 import tempfile
@@ -266,8 +267,8 @@ def run_jobs(
 ) -> list[RunResult]:
     """Run whole runs; one RunResult per job, in the order given.
 
-    ``backend``: 'local' (``workers`` processes here, 0 = one per core; 1: one after another
-    in this process) or 'ray' (concurrent Ray tasks, one CPU each). ``address``: a Ray cluster
+    ``backend``: 'local' (``workers`` processes here; 0 or 1: one after another in this
+    process) or 'ray' (concurrent Ray tasks, one CPU each). ``address``: a Ray cluster
     ('auto' or HOST:PORT); with none ('') a local Ray instance with ``workers`` CPUs (0 = all)
     is started and stopped. Each job's run directory
     holds numbers only; build reports with :func:`evobrains.report.build_run_report`.
@@ -294,7 +295,7 @@ def run_jobs(
             )
         if backend == "ray":
             return _run_on_ray(jobs, bar=bar, address=address or "", workers=workers)
-        n_proc = workers or (os.cpu_count() or 1)
+        n_proc = workers or 1
         if n_proc > 1 and len(jobs) - finished > 1:
             return _run_in_processes(jobs, states, bar=bar, workers=n_proc)
         results = []

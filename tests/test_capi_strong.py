@@ -20,6 +20,19 @@ def test_strong_variant_is_the_strong_preset():
     assert a == b
 
 
+def test_strong_variant_maps_memory_where_a_brain_has_it():
+    from evobrains.interop import problem_for
+
+    for arm in driver.ARMS:
+        cfg = load_config(arm.preset, driver.arm_overrides(arm, "strong"), seed=0)
+        names = problem_for(cfg, seed=0).descriptor_names
+        assert cfg.algorithm.descriptors == len(names) == 2
+        first = "in_order_visits" if arm.brain == "ffnn" else "memory_information"
+        assert names == (first, "nest_alternation"), arm.id
+    paper = load_config("foraging-ffnn-fixed", driver.arm_overrides(driver.ARMS[0], "paper"))
+    assert paper.to_dict() == load_config("foraging-ffnn-fixed").to_dict()
+
+
 def test_unknown_arm_is_one_clear_error(tmp_path):
     with pytest.raises(ConfigError, match=r"--arms: got 'changing-lrn'; allowed: .*changing-lrnn"):
         driver.reproduce(tmp_path, seeds=1, seed_base=0, quick=True, arms=("changing-lrn",))

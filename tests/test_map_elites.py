@@ -142,6 +142,29 @@ def test_sparse_steps_touch_a_share_of_the_genes():
     assert 0.03 < changed < 0.07
 
 
+def test_zero_rate_removes_a_share_of_the_touched_genes():
+    lay = GenomeLayout((Segment("x", (400,), -1.0, 1.0), Segment("t", (100,), 0.5, 1.0)))
+    base = dict(bins=2, initial=1, iso_sigma=0.1, line_sigma=0.0, gene_rate=0.1)
+
+    def children(**kw):
+        a = MapElites(lay, MapElitesParams(**base, **kw), population=50, generations=1,
+                      rng=np.random.default_rng(3))  # fmt: skip
+        g0 = a.ask().genomes[0]
+        a.tell(np.zeros(1), np.zeros((1, 2)))
+        return g0, a.ask().genomes[:45]
+
+    g0, kids = children(zero_rate=0.5)
+    touched = kids != g0
+    x, t = kids[:, :400], kids[:, 400:]
+    zeroed = (x == 0.0).mean()  # half of the 10 % touched: about 5 % of the genes
+    assert 0.035 < zeroed < 0.065
+    assert 0.07 < touched[:, :400].mean() < 0.13  # zeroing is a kind of touch, no extra
+    assert np.all(t >= 0.5) and np.any(t == 0.5)  # 0 clipped into a box without 0
+    _, plain = children()
+    _, off = children(zero_rate=0.0)
+    assert np.array_equal(plain, off) and not np.any(plain[:, :400] == 0.0)
+
+
 def test_a_lucky_child_waits_for_its_confirming_scores():
     a = _algo(initial=1, reevaluate=0.0, confirm=2)
     assert a.confirm_capacity == 2  # 10 rows: at most 2 children x 2 confirmations

@@ -29,3 +29,72 @@ def test_visit_counts_match_traces():
         else:
             assert alt == flat[r, 3] / flat[r, 2]
     assert flat[:, 2].sum() > 100  # the certificate's episodes exercise the alternation count
+
+
+def _mutual_information_ratio(pattern: np.ndarray, goal: np.ndarray) -> float:
+    """The readable twin: I(pattern; goal) / H(goal) from the empirical distribution."""
+    n = pattern.size
+    pairs, cnt = np.unique(np.stack([pattern, goal]), axis=1, return_counts=True)
+    pm = {p: np.mean(pattern == p) for p in np.unique(pattern)}
+    pg = {q: np.mean(goal == q) for q in np.unique(goal)}
+    mi = sum(c / n * np.log((c / n) / (pm[p] * pg[q])) for (p, q), c in zip(pairs.T, cnt))
+    hg = -sum(v * np.log(v) for v in pg.values())
+    return 0.0 if hg <= 1e-12 else float(mi / hg)
+
+
+def test_memory_goal_counts_match_traces():
+    from evobrains.experiments.capi_doya_2005.certificates import lrnn_certificate
+    from evobrains.worlds.foraging import memory_information
+
+    pr = problem_for("foraging-lrnn-changing", seed=3)
+    rng = np.random.default_rng(1)
+    g = np.vstack([pr.layout.random(rng, 30), lrnn_certificate()[None].repeat(3, axis=0)])
+    seeds = rng.integers(0, 2**63, size=(g.shape[0], 2), dtype=np.uint64)
+    f, counts = pr.evaluate_visits(g, seeds, memory=True)
+    f4, counts4 = pr.evaluate_visits(g, seeds)
+    assert np.array_equal(f, f4) and np.array_equal(counts[..., :4], counts4)
+    assert counts.shape[2] == 4 + 4 * 2**5
+    tb = pr.trace_batch(np.repeat(g, 2, axis=0), seeds.reshape(-1))
+    flat = counts.reshape(g.shape[0] * 2, -1)
+    for r in range(flat.shape[0]):
+        bits = (tb["memory"][r] >= 0.5).astype(int)  # unused units stay 0 in the trace
+        pattern = (bits * (1 << np.arange(bits.shape[1]))).sum(axis=1)
+        want = np.zeros((32, 4), np.int64)
+        np.add.at(want, (pattern, tb["goal"][r]), 1)
+        assert np.array_equal(flat[r, 4:].reshape(32, 4), want)
+        got = float(memory_information(flat[r]))
+        assert abs(got - _mutual_information_ratio(pattern, tb["goal"][r])) < 1e-9
+    # the certificate's two flip-flops tell the goal; pooled over its episodes: 1
+    cert = memory_information(counts[-3:].sum(axis=(0, 1)))
+    assert cert > 0.999
+    assert np.median(memory_information(counts[:30].sum(axis=1))) < 0.5
+
+
+def test_behaviour_table_chooses_the_descriptors(tmp_path):
+    import pytest
+
+    from evobrains.config import load_config
+    from evobrains.params import ConfigError
+    from evobrains.worlds.foraging import memory_information
+
+    (tmp_path / "m.toml").write_text(
+        'extends = "foraging-lrnn-changing-strong"\n[map_elites]\ndescriptors = 3\n'
+        '[behaviour]\ndescriptors = ["memory_information", "nest_alternation", '
+        '"in_order_visits"]\n'
+    )
+    pr3 = problem_for(load_config(tmp_path / "m.toml"), seed=2)
+    pr2 = problem_for("foraging-lrnn-changing-strong", seed=2)
+    assert pr2.descriptor_names == ("nest_alternation", "in_order_visits")
+    rng = np.random.default_rng(4)
+    g = pr2.layout.random(rng, 12)
+    seeds = rng.integers(0, 2**63, size=(12, 3), dtype=np.uint64)
+    f2, d2 = pr2.evaluate_descriptors(g, seeds)
+    f3, d3 = pr3.evaluate_descriptors(g, seeds)
+    _, counts = pr3.evaluate_visits(g, seeds, memory=True)
+    assert np.array_equal(f2, f3) and np.array_equal(d3[:, 1:], d2)
+    assert np.array_equal(d3[:, 0], memory_information(counts.sum(axis=1)))
+    (tmp_path / "bad.toml").write_text(
+        'extends = "foraging-lrnn-changing"\n[behaviour]\ndescriptors = ["in_order"]\n'
+    )
+    with pytest.raises(ConfigError, match="behaviour.descriptors: got"):
+        load_config(tmp_path / "bad.toml")

@@ -173,6 +173,8 @@ class ListOf(Constraint):
 
     def describe(self) -> str:
         n = f"{self.length} " if self.length is not None else ""
+        if self.length is None and self.min_length > 0:
+            n = f"at least {self.min_length} "
         return f"a list of {n}items, each {self.item.describe()}"
 
 

@@ -8,10 +8,13 @@ The archive is a grid over behaviour descriptors, each in [0, 1]; a cell keeps t
 genome whose descriptors fall in it. A generation asks for ``population`` rows: children
 ``x_i + iso_sigma * range * N(0, I) + line_sigma * (x_j - x_i) * N(0, 1)`` for two elites
 drawn uniformly, clipped to the genome's box, and re-scores of elites. With ``gene_rate``
-< 1 the isotropic step touches only that share of the genes (a sparse mutation). A child enters its
-cell when the cell is empty or the child is fitter. Stepping stones the objective alone
-would discard (for Capi & Doya's foraging: controllers that alternate at the nest but score
-little) stay in the archive, so the search can climb from them.
+< 1 the isotropic step touches only that share of the genes (a sparse mutation). With
+``zero_rate`` > 0 that share of the touched genes is set to 0 instead, clipped to the box
+(connection removal: a Gaussian step almost never lands on 0, so without it a network can
+only get denser). A child enters its cell when the cell is empty or the child is fitter.
+Stepping stones the objective alone would discard (for Capi & Doya's foraging: controllers
+that alternate at the nest but score little, or store the sequence's phase before they use
+it) stay in the archive, so the search can climb from them.
 
 Noisy fitness keeps lucky elites (a child scored on a few lucky episodes beats the true
 best of its cell). With ``reevaluate`` > 0, that share of each generation's rows re-scores
@@ -50,6 +53,12 @@ class MapElitesParams(ArchiveParams):
         Interval(float, 0, 1, closed="right"),
         "share of genes the isotropic step touches (1: all, as Iso+LineDD; small: sparse)",
     )
+    zero_rate: float = param(
+        0.0,
+        Interval(float, 0, 1),
+        "share of the touched genes set to 0 (clipped to the box) instead of stepped: "
+        "connection removal, so networks can get sparser as well as denser",
+    )
 
 
 class MapElites(ArchiveSearch):
@@ -64,7 +73,13 @@ class MapElites(ArchiveSearch):
         b = self.archive.genomes[filled[rng.integers(filled.size, size=n)]]
         span = self.layout.high - self.layout.low
         iso = rng.standard_normal(a.shape) * (p.iso_sigma * span)
+        touched = None
         if p.gene_rate < 1.0:  # sparse steps keep most of an elite's logic intact
-            iso *= rng.random(a.shape) < p.gene_rate
+            touched = rng.random(a.shape) < p.gene_rate
+            iso *= touched
         line = rng.standard_normal((n, 1)) * p.line_sigma * (b - a)
-        return np.clip(a + iso + line, self.layout.low, self.layout.high)
+        child = a + iso + line
+        if p.zero_rate > 0.0:  # drawn only when asked: zero_rate = 0 keeps the stream
+            zero = rng.random(a.shape) < p.zero_rate
+            child[zero & (touched if touched is not None else True)] = 0.0
+        return np.clip(child, self.layout.low, self.layout.high)

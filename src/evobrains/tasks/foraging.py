@@ -2,7 +2,9 @@
 
 Config tables: ``[world]`` (:class:`~evobrains.worlds.foraging.ForagingParams`) and
 ``[brain]`` (:class:`~evobrains.brains.BrainParams`: ``name = "ffnn" | "grnn" | "lrnn"``,
-``"elman"`` accepted for ``"grnn"``). The fixed landmark layout comes from the run seed
+``"elman"`` accepted for ``"grnn"``) and ``[behaviour]``
+(:class:`~evobrains.worlds.foraging.BehaviourParams`: the descriptors a quality-diversity
+search maps). The fixed landmark layout comes from the run seed
 (``seeding.world_seed``), so every worker that rebuilds the problem from the same config sees
 the same arena.
 """
@@ -12,14 +14,17 @@ from __future__ import annotations
 from typing import Any
 
 from ..brains import BrainParams
-from ..worlds.foraging import ForagingParams, ForagingProblem
+from ..worlds.foraging import BehaviourParams, ForagingParams, ForagingProblem
 from .base import Task
 
 __all__ = ["build", "check", "TASK"]
 
 
 def build(sections: dict[str, Any], seed: int) -> ForagingProblem:
-    return ForagingProblem(sections["world"], sections["brain"], seed)
+    behaviour = sections.get("behaviour", BehaviourParams())
+    return ForagingProblem(
+        sections["world"], sections["brain"], seed, descriptors=behaviour.descriptors
+    )
 
 
 def check(config: Any) -> None:
@@ -31,7 +36,7 @@ def check(config: Any) -> None:
 TASK = Task(
     name="foraging",
     summary="Capi & Doya 2005: Cyber Rodent food-nest-water-nest foraging (ffnn, grnn, lrnn)",
-    sections={"world": ForagingParams, "brain": BrainParams},
+    sections={"world": ForagingParams, "brain": BrainParams, "behaviour": BehaviourParams},
     build=build,
     check=check,
 )

@@ -13,13 +13,15 @@ import numpy as np
 
 from ..brains import BRAINS, BrainParams, Packing
 from ..genome import check_genomes
-from ..params import Boolean, ConfigError, Interval, Options, Params, param
+from ..params import Boolean, ConfigError, Interval, ListOf, Options, Params, param
 from ..seeding import world_seed
 from . import foraging_ref
-from .foraging_kernel import FOOD, NEST, POLICIES, WATER, WorldConsts, rollout
+from .foraging_kernel import FOOD, N_VISIT_STATS, NEST, POLICIES, WATER, WorldConsts, rollout
 
 __all__ = [
     "ForagingParams",
+    "BehaviourParams",
+    "DESCRIPTORS",
     "ForagingProblem",
     "make_world",
     "place_landmarks",
@@ -27,6 +29,7 @@ __all__ = [
     "COLOURS",
     "episode_stats",
     "nest_alternation",
+    "memory_information",
     "FOOD",
     "WATER",
     "NEST",
@@ -105,6 +108,26 @@ class ForagingParams(Params):
             )
         if self.steps < 1 or self.steps > 10_000_000:
             self._fail("lifetime", self.lifetime, "1 to 1e7 control periods")
+
+
+DESCRIPTORS = ("nest_alternation", "in_order_visits", "memory_information")
+
+
+@dataclass(frozen=True)
+class BehaviourParams(Params):
+    """The ``[behaviour]`` table: what a quality-diversity search's archive is a map of."""
+
+    descriptors: tuple = param(
+        ("nest_alternation", "in_order_visits"),
+        ListOf(Options(DESCRIPTORS), min_length=1),
+        "behaviour descriptors, in axis order (ForagingProblem.evaluate_descriptors)",
+    )
+
+    def _check_fields(self) -> None:
+        names = list(self.descriptors)
+        for i, name in enumerate(names):
+            if name in names[:i]:
+                self._fail("descriptors", names, "each descriptor once")
 
 
 def place_landmarks(p: ForagingParams, rng: np.random.Generator) -> np.ndarray:
@@ -196,12 +219,22 @@ class ForagingProblem:
     With ``environment = "changing"`` food and water swap (or relocate) at step T/3 and
     change back at 2T/3.
 
+    ## Behaviour descriptors (quality-diversity searches)
+    ``evaluate_descriptors`` gives the ``descriptors`` named, each in [0, 1], pooled over a
+    genome's episodes: ``nest_alternation`` (alternating nest departures / departures after
+    the first), ``in_order_visits`` (per episode / ``DESCRIPTOR_VISITS``, clipped) and
+    ``memory_information`` (what the memory units' states tell of the goal:
+    :func:`memory_information`).
+
     ## Arguments
-    ``ForagingProblem(world: ForagingParams, brain: BrainParams, seed=0, block_size=128)``.
+    ``ForagingProblem(world: ForagingParams, brain: BrainParams, seed=0, block_size=128,
+    descriptors=("nest_alternation", "in_order_visits"))``.
     """
 
     def __init__(self, world: ForagingParams, brain: BrainParams, seed: int = 0, *,
-                 block_size: int = 128) -> None:  # fmt: skip
+                 block_size: int = 128,
+                 descriptors: tuple = BehaviourParams.descriptors) -> None:  # fmt: skip
+        self.descriptor_names = BehaviourParams(descriptors=tuple(descriptors)).descriptors
         self.world, self.brain_params, self.seed = world, brain, seed
         self.brain = BRAINS[brain.name]
         self.n_inputs, self.n_outputs = world.n_inputs, 2
@@ -255,36 +288,46 @@ class ForagingProblem:
         fit, _ = self._rollout_counts(genomes, seeds, counted=False)
         return fit
 
-    def evaluate_visits(self, genomes: np.ndarray, seeds: np.ndarray) -> tuple:
+    def evaluate_visits(self, genomes: np.ndarray, seeds: np.ndarray, *,
+                        memory: bool = False) -> tuple:  # fmt: skip
         """Fitness (N, K) and visit counts (N, K, 4) int64 of N genomes over K episodes:
         [in order, out of order, nest departures after the first, those that alternate]
         (``foraging_kernel.visit_stats``). The counts come from the same compiled rollout
-        as :meth:`evaluate`, at its speed, for searches that use behaviour descriptors."""
-        return self._rollout_counts(genomes, seeds, counted=True)
+        as :meth:`evaluate`, at its speed, for searches that use behaviour descriptors.
+        With ``memory``, the counts have ``4 + 4 * 2**M`` columns: then the control steps
+        per (memory pattern, goal) pair (``foraging_kernel.memory_goal_stats``; see
+        :func:`memory_information`)."""
+        return self._rollout_counts(genomes, seeds, counted=True, memory=memory)
 
-    def _rollout_counts(self, genomes: np.ndarray, seeds: np.ndarray, *, counted: bool) -> tuple:
-        """(N, K) fitness and, when ``counted``, (N, K, 4) visit counts (else None)."""
+    def _rollout_counts(self, genomes: np.ndarray, seeds: np.ndarray, *, counted: bool,
+                        memory: bool = False) -> tuple:  # fmt: skip
+        """(N, K) fitness and, when ``counted``, (N, K, C) visit counts (else None)."""
         g = check_genomes(genomes, self.layout)
         s = self._seeds(seeds, g.shape[0])
         N, K = s.shape
         packed = np.repeat(self.brain.pack(g, self.layout, self.packing), K, axis=0)
-        counts = np.zeros((N * K, 4), np.int64) if counted else None
+        C = N_VISIT_STATS + (4 << self.packing.M if memory else 0)
+        counts = np.zeros((N * K, C), np.int64) if counted else None
         fit, _, _ = self._run(packed, s.reshape(-1), "brain", False, stats=counts)
-        return fit.reshape(N, K), None if counts is None else counts.reshape(N, K, 4)
-
-    descriptor_names = ("nest_alternation", "in_order_visits")
+        return fit.reshape(N, K), None if counts is None else counts.reshape(N, K, C)
 
     def evaluate_descriptors(self, genomes: np.ndarray, seeds: np.ndarray) -> tuple:
-        """Fitness (N, K) and behaviour descriptors (N, 2) in [0, 1], pooled over the K
-        episodes, for quality-diversity searches: the nest alternation (alternating
-        departures / departures after the first; 0 with none) and the in-order visits per
-        episode / ``DESCRIPTOR_VISITS`` (clipped). The F-N-W-N sequence is alternation 1
-        at many visits; a reactive loop, alternation 0."""
-        fit, counts = self.evaluate_visits(genomes, seeds)
+        """Fitness (N, K) and behaviour descriptors (N, D) in [0, 1], pooled over the K
+        episodes, for quality-diversity searches: ``descriptor_names`` in order (by
+        default the nest alternation, 0 with no departures, and the in-order visits per
+        episode / ``DESCRIPTOR_VISITS``, clipped). The F-N-W-N sequence is alternation 1 at
+        many visits; a reactive loop, alternation 0."""
+        memory = "memory_information" in self.descriptor_names
+        fit, counts = self.evaluate_visits(genomes, seeds, memory=memory)
         c = counts.sum(axis=1)
-        alt = np.where(c[:, 2] > 0, c[:, 3] / np.maximum(c[:, 2], 1), 0.0)
-        visits = np.minimum(c[:, 0] / fit.shape[1] / DESCRIPTOR_VISITS, 1.0)
-        return fit, np.stack([alt, visits], axis=1)
+        values = {
+            "nest_alternation": lambda: np.where(
+                c[:, 2] > 0, c[:, 3] / np.maximum(c[:, 2], 1), 0.0
+            ),
+            "in_order_visits": lambda: np.minimum(c[:, 0] / fit.shape[1] / DESCRIPTOR_VISITS, 1.0),
+            "memory_information": lambda: memory_information(c),
+        }
+        return fit, np.stack([values[name]() for name in self.descriptor_names], axis=1)
 
     def evaluate_policy(self, policy: str, seeds: np.ndarray, *,
                         actions: np.ndarray | None = None) -> np.ndarray:  # fmt: skip
@@ -385,6 +428,25 @@ def nest_alternation(visited: np.ndarray) -> float:
     if dest.size < 2:
         return float("nan")
     return float(np.mean(dest[1:] != dest[:-1]))
+
+
+def memory_information(counts: np.ndarray) -> np.ndarray:
+    """What the memory units hold about the sequence: the mutual information between the
+    memory pattern and the goal, over the control steps counted in ``counts`` (..., 4 + 4 *
+    2**M) (:meth:`ForagingProblem.evaluate_visits` with ``memory=True``, summed over the
+    episodes to pool), as a share of the goal's entropy: 1 when the pattern tells the goal
+    (the certificate's two flip-flops), 0 when it tells nothing (constant memory, or memory
+    that follows something else). Its plug-in estimate from the counts: a stepping stone's
+    measure for searches (a controller that stores the phase before it uses it)."""
+    c = np.asarray(counts, dtype=np.float64)[..., N_VISIT_STATS:]
+    joint = c.reshape(*c.shape[:-1], -1, 4)  # (..., patterns, goal)
+    n = joint.sum(axis=(-2, -1), keepdims=True)
+    p = joint / np.maximum(n, 1.0)
+    pm, pg = p.sum(axis=-1, keepdims=True), p.sum(axis=-2, keepdims=True)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        mi = np.where(p > 0, p * np.log(p / (pm * pg)), 0.0).sum(axis=(-2, -1))
+        hg = -np.where(pg > 0, pg * np.log(pg), 0.0).sum(axis=(-2, -1))
+    return np.where(hg > 1e-12, np.clip(mi / np.where(hg > 1e-12, hg, 1.0), 0.0, 1.0), 0.0)
 
 
 def episode_stats(trace: dict[str, Any]) -> dict[str, float]:

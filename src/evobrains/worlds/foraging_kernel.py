@@ -258,6 +258,22 @@ def visit_stats(j: int, goal: int, prev: np.ndarray, last_dest: np.ndarray, st: 
         prev[a] = j
 
 
+N_VISIT_STATS = 4  # the columns of visit_stats; memory_goal_stats fills the rest
+
+
+@njit(cache=True, inline="always")
+def memory_goal_stats(M: int, goal: int, m: np.ndarray, st: np.ndarray, a: int) -> None:
+    """Count this step's (memory pattern, goal) pair into ``st[a, 4:]``: the pattern is the
+    memory units' states read as bits (>= 0.5: 1; unit i is bit i), the goal the landmark the
+    sequence asks for while the controller decides; column ``4 + 4 * pattern + goal`` (goal
+    3 unused). What the memory holds about the sequence, for descriptors
+    (``foraging.memory_information``)."""
+    pattern = 0
+    for i in range(M):
+        pattern += (1 << i) if m[i, a] >= 0.5 else 0
+    st[a, N_VISIT_STATS + 4 * pattern + goal] += 1
+
+
 # -- driver 1: the brain rollout ---------------------------------------------------------------
 @njit(cache=True, error_model="numpy")
 def _run_block(
@@ -361,6 +377,9 @@ def _run_block(
         if want_stats:
             for a in range(n):
                 visit_stats(visit[a], goal[a], prev, last_dest, st, a)
+            if st.shape[1] > N_VISIT_STATS:
+                for a in range(n):
+                    memory_goal_stats(M, goal[a], m, st, a)
 
 
 def rollout(
@@ -383,7 +402,9 @@ def rollout(
     phases ``lm`` (3, 3, 2). With ``rec``, fills ``tr_f`` (R, T, 3 + n_in + H + M + n_out +
     1) and ``tr_i`` (R, T, 2); else they may be empty. ``acts`` (R, T, 2): the wheel outputs
     of the ``replay`` policy (clipped to [0, 1]); else it may be empty. ``stats`` (R, 4)
-    int64, zeroed, receives the visit counts of :func:`visit_stats` when given.
+    int64, zeroed, receives the visit counts of :func:`visit_stats` when given; with
+    ``4 + 4 * 2**M`` columns also the (memory pattern, goal) step counts of
+    :func:`memory_goal_stats`.
 
     The compiled kernel (:func:`_rollout`) gets the brain's sizes as a type
     (:func:`~evobrains.brains._common.sizes_tag`): one compilation (cached on disk) per shape."""
@@ -448,12 +469,12 @@ def _rollout(
                 pk[r] = packed[src]
                 sd[r] = seeds[src]
             fb = np.zeros(full)
-            sp = np.zeros((full, 4), np.int64) if counted else st
+            sp = np.zeros((full, st.shape[1]), np.int64) if counted else st
             _run_block(pk, sd, lm, w, off, sizes, fb, rec, tr_f, tr_i, acts, sp)
             for r in range(n):
                 fit[lo + r] = fb[r]
                 if counted:
-                    for c in range(4):
+                    for c in range(st.shape[1]):
                         st[lo + r, c] = sp[r, c]
         elif rec:
             _run_block(packed[lo:hi], seeds[lo:hi], lm, w, off, sizes, fit[lo:hi], rec,

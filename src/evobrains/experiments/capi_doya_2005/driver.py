@@ -46,17 +46,23 @@ STRONG_PRESET = "foraging-lrnn-changing-strong"
 STRONG_OVERRIDES = (
     'algorithm="map_elites"',
     "population=500",
-    "generations=3000",
+    "generations=1000",
     "map_elites.bins=20",
     "map_elites.initial=1000",
     "map_elites.iso_sigma=0.1",
     "map_elites.gene_rate=0.05",
     "map_elites.line_sigma=0.0",
     "map_elites.reevaluate=0.1",
+    'behaviour.descriptors=["memory_information", "nest_alternation"]',
     "evaluation.episodes=3",
     "evaluation.select_top=30",
     "evaluation.select_episodes=20",
 )
+# a feed-forward brain has no memory to map (its memory_information is always 0, which would
+# leave its archive a single row of cells): it maps its in-order visits instead
+STRONG_BRAIN_OVERRIDES = {
+    "ffnn": ('behaviour.descriptors=["in_order_visits", "nest_alternation"]',),
+}
 # named variants: overrides for every arm; "paper" is the faithful configuration
 VARIANTS: dict[str, tuple[str, ...]] = {
     "paper": (),
@@ -82,8 +88,8 @@ VARIANTS: dict[str, tuple[str, ...]] = {
         "gaot.unif_mutation=40",
     ),
     # beyond the paper: the strong search (preset foraging-lrnn-changing-strong): MAP-Elites
-    # over nest alternation x in-order visits with sparse mutations, elites re-scored, the
-    # reported genome chosen on held-out selection episodes; 4.5 M episodes per run
+    # over what the memory holds x nest alternation with sparse mutations, elites re-scored,
+    # the reported genome chosen on held-out selection episodes; 1.5 M episodes per run
     "strong": STRONG_OVERRIDES,
 }
 VARIANT_NOTES = {
@@ -97,9 +103,10 @@ VARIANT_NOTES = {
         "generations (about 10x robust's compute)"
     ),
     "strong": (
-        "beyond the paper: MAP-Elites over nest alternation x in-order visits, sparse "
-        "mutations, re-scored elites, the reported genome chosen on 20 held-out selection "
-        "episodes; 4.5 M episodes per run (about 850x the paper)"
+        "beyond the paper: MAP-Elites over what the memory units hold (FFNN: in-order "
+        "visits) x nest alternation, sparse mutations, re-scored elites, the reported genome "
+        "chosen on 20 held-out selection episodes; 1.5 M episodes per run (about 280x the "
+        "paper)"
     ),
 }
 DEFAULT_VARIANT = "paper"
@@ -149,6 +156,13 @@ def _compare_info(compare: str | None) -> dict[str, Any]:
                           "reproduction directory (with remeasured.json)")  # fmt: skip
     other = arm_seeds(path)
     return {"compare": str(path.resolve()), "compare_variant": other.get("variant", "paper")}
+
+
+def arm_overrides(arm: Arm, variant: str, quick: bool = False) -> list[str]:
+    """The overrides of one arm's runs: the arm's own, the variant's (with the strong
+    variant's per-brain descriptors), then the quick budget, which wins over the variant's."""
+    per_brain = STRONG_BRAIN_OVERRIDES.get(arm.brain, ()) if variant == "strong" else ()
+    return [*arm.overrides, *VARIANTS[variant], *per_brain, *(QUICK_OVERRIDES if quick else ())]
 
 
 def select_arms(names: tuple[str, ...] | None) -> tuple[Arm, ...]:
@@ -202,7 +216,7 @@ def reproduce(
     jobs = []
     for arm in chosen:
         for s in seed_list:
-            config = load_config(arm.preset, [*arm.overrides, *overrides], seed=s)
+            config = load_config(arm.preset, arm_overrides(arm, variant, quick), seed=s)
             jobs.append((config, run_dir_of(out_dir, arm, s)))
     atomic_write_json(
         out_dir / "reproduce.json",

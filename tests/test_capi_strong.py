@@ -33,6 +33,29 @@ def test_strong_variant_maps_memory_where_a_brain_has_it():
     assert paper.to_dict() == load_config("foraging-ffnn-fixed").to_dict()
 
 
+def test_seed_levels_by_hand():
+    from evobrains.experiments.capi_doya_2005.levels import seed_levels, seed_levels_summary
+
+    runs = [
+        {"arm": "changing-lrnn", "seed": 1, "fitness": 15.0, "nest_alternation": 0.9,
+         "episodes": 100},
+        {"arm": "changing-lrnn", "seed": 0, "fitness": 18.0, "nest_alternation": 0.89,
+         "episodes": 300},
+        {"arm": "changing-lrnn", "seed": 2, "fitness": 11.9, "nest_alternation": 1.0,
+         "episodes": 200},
+        {"arm": "fixed-ffnn", "seed": 0, "fitness": 20.0, "nest_alternation": float("nan"),
+         "episodes": 50},
+    ]  # fmt: skip
+    rows = seed_levels(runs)
+    assert [(r["arm"], r["seed"], r["level"]) for r in rows] == [
+        ("changing-lrnn", 0, "intermediate"), ("changing-lrnn", 1, "bar"),
+        ("changing-lrnn", 2, "below"), ("fixed-ffnn", 0, "below"),
+    ]  # fmt: skip
+    text = seed_levels_summary(rows)
+    assert "changing-lrnn: 1 of 3 seeds at the bar" in text and "2 at least at the inter" in text
+    assert "median 200 episodes" in text and "fixed-ffnn: 0 of 1" in text
+
+
 def test_unknown_arm_is_one_clear_error(tmp_path):
     with pytest.raises(ConfigError, match=r"--arms: got 'changing-lrn'; allowed: .*changing-lrnn"):
         driver.reproduce(tmp_path, seeds=1, seed_base=0, quick=True, arms=("changing-lrn",))
@@ -65,3 +88,4 @@ def test_quick_strong_subset(tmp_path):
     page = (out / "report.html").read_text()
     assert "What each brain can represent" in page and "<details>" in page
     assert "Not measured" in page and "changing-order" in page
+    assert "Per seed: the level each search reached" in page and "of 2 seeds at the bar" in page

@@ -257,6 +257,7 @@ def build_report(
     write_claims(out_dir / "claims.json", claims)
     again = measure.remeasured(data)
     atomic_write_json(out_dir / "remeasured.json", again)
+    data["remeasured"] = again
     other = levels.read_remeasured(info.get("compare"))
     data["levels"] = levels.measure_levels(info["seeds"], data["episodes"], again, other)
     data["level_names"] = {

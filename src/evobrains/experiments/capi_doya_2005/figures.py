@@ -282,14 +282,21 @@ def write_report(
         )
     blocks: list[tuple] = [("text", intro)]
     if "levels" in data:
-        from .levels import levels_table, order_summary
+        from .levels import levels_table, order_summary, seed_levels, seed_levels_summary
 
+        per_seed = seed_levels(data.get("remeasured", []))
         blocks += [
             ("heading", "What each brain can represent, and what search finds"),
             *[("figure", png, cap) for name, png, cap in figs if name == "levels"],
             ("table", levels_table(data["levels"], data["level_names"])),
             ("text", order_summary(data["levels"], data["level_names"])),
         ]
+        if per_seed:
+            blocks += [
+                ("heading", "Per seed: the level each search reached"),
+                ("text", seed_levels_summary(per_seed)),
+                ("table", per_seed),
+            ]
         figs = [f for f in figs if f[0] != "levels"]
     blocks += [("heading", "Claims"), ("claims", claims)]
     if data.get("not_measured"):

@@ -25,7 +25,15 @@ from ...tasks import build_problem
 from ..claims import nanmean
 from .certificates import CERTIFICATES
 
-__all__ = ["measure_levels", "levels_table", "levels_figure", "order_summary"]
+__all__ = [
+    "measure_levels",
+    "levels_table",
+    "levels_figure",
+    "order_summary",
+    "seed_levels",
+    "seed_levels_summary",
+    "LEVELS",
+]
 
 ENVS = ("fixed", "changing")
 BRAINS = ("ffnn", "grnn", "lrnn")
@@ -141,4 +149,47 @@ def order_summary(levels: dict[str, Any], names: dict[str, str]) -> str:
             parts.append(f"{label}: LRNN > GRNN > FFNN {'holds' if holds else 'does not hold'} "
                          f"({vals})")  # fmt: skip
         lines.append(f"{env.capitalize()} environment. " + "; ".join(parts) + ".")
+    return "\n\n".join(lines)
+
+
+# issue 11's levels of one run's best on the test episodes: (name, least fitness, least
+# nest alternation), highest first; "bar" is the sequence followed, "intermediate" progress
+LEVELS = (("bar", 15.0, 0.9), ("intermediate", 12.0, 0.7))
+
+
+def _level(fitness: float, alternation: float | None) -> str:
+    for name, f_min, a_min in LEVELS:
+        if alternation is not None and fitness >= f_min and alternation >= a_min:
+            return name
+    return "below"
+
+
+def seed_levels(remeasured: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """One row per run of ``remeasured.json``: its best's test fitness and nest alternation,
+    the level they reach (:data:`LEVELS`) and the episodes its search spent."""
+    rows = []
+    for r in sorted(remeasured, key=lambda r: (r["arm"], r["seed"])):
+        alt = r.get("nest_alternation")
+        alt = None if alt is None or not np.isfinite(alt) else float(alt)
+        rows.append({
+            "arm": r["arm"], "seed": r["seed"], "fitness": round(float(r["fitness"]), 2),
+            "nest alternation": "-" if alt is None else round(alt, 2),
+            "level": _level(float(r["fitness"]), alt), "episodes": int(r["episodes"]),
+        })  # fmt: skip
+    return rows
+
+
+def seed_levels_summary(rows: list[dict[str, Any]]) -> str:
+    """Per arm: how many seeds reach each level, in one line each."""
+    lines = []
+    for arm in dict.fromkeys(r["arm"] for r in rows):
+        mine = [r for r in rows if r["arm"] == arm]
+        bar = sum(r["level"] == "bar" for r in mine)
+        mid = sum(r["level"] in ("bar", "intermediate") for r in mine)
+        lines.append(
+            f"{arm}: {bar} of {len(mine)} seeds at the bar (fitness >= 15 with nest "
+            f"alternation >= 0.9), {mid} at least at the intermediate level (>= 12 with "
+            f">= 0.7); median {int(np.median([r['episodes'] for r in mine])):,} episodes "
+            "searched per seed."
+        )
     return "\n\n".join(lines)

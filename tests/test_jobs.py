@@ -100,3 +100,62 @@ def test_cli_without_ray_is_one_line(monkeypatch, tmp_path, capsys):
     assert rc == 2 and len(err) == 1
     assert "pip install 'evobrains[ray]'" in err[0]
     assert not (tmp_path / "d").exists()  # nothing half-written
+
+
+def _children(pid):
+    """Live (not zombie) pool workers whose parent is ``pid``, from /proc."""
+    out = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+            cmd = (stat.parent / "cmdline").read_bytes()
+        except OSError:
+            continue
+        if int(fields[1]) == pid and fields[0] != "Z" and b"spawn_main" in cmd:
+            out.append(int(stat.parent.name))
+    return out
+
+
+def _alive(pid):
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return state != "Z"
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads /proc")
+def test_workers_leave_when_the_command_is_killed(tmp_path):
+    import subprocess
+    import time
+
+    script = (
+        "from pathlib import Path\n"
+        "from evobrains.config import load_config\n"
+        "from evobrains.runs import run_jobs\n"
+        f"out = Path({str(tmp_path)!r})\n"
+        "jobs = [(load_config('gaot-demo', ['generations=100000'], seed=s), out / f's{s}')\n"
+        "        for s in (1, 2)]\n"
+        "if __name__ == '__main__':\n"
+        "    run_jobs(jobs, backend='local', progress=False, workers=2)\n"
+    )
+    (tmp_path / "long.py").write_text(script)
+    proc = subprocess.Popen([sys.executable, str(tmp_path / "long.py")])
+    try:
+        deadline = time.time() + 120
+        workers = []
+        while time.time() < deadline and len(workers) < 2:
+            time.sleep(0.2)
+            workers = _children(proc.pid)
+        assert len(workers) == 2, "the pool's two workers did not start"
+        while not list(tmp_path.rglob("metrics.csv")) and time.time() < deadline:
+            time.sleep(0.2)  # they are running jobs now
+        proc.kill()
+        proc.wait()
+        deadline = time.time() + 20
+        while time.time() < deadline and any(_alive(w) for w in workers):
+            time.sleep(0.2)
+        assert not any(_alive(w) for w in workers), "workers outlived the killed command"
+    finally:
+        if proc.poll() is None:
+            proc.kill()

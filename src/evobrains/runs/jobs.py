@@ -29,6 +29,7 @@ the Ray results too, when this process writes them back.
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import sys
 import tempfile
@@ -113,10 +114,29 @@ def _read_files(root: Path) -> dict[str, bytes]:
     }
 
 
-def _local_worker_start() -> None:
+def _local_worker_start(parent: int) -> None:
     import numba
 
     numba.set_num_threads(1)  # the pool's processes share the cores between them
+    _exit_with_parent(parent)  # the pid from the parent: it may have died before we got here
+
+
+def _exit_with_parent(parent: int, period_s: float = 0.5) -> None:
+    """Leave when the process ``parent`` that started this one dies: a killed reproduction
+    must not leave workers finishing (and writing) its runs, or idling, behind it. A
+    reparented process sees a new parent id (POSIX); the run directories stay as a kill
+    leaves them, ready for ``evobrains resume``."""
+    import threading
+
+    if os.getppid() != parent:
+        os._exit(1)
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(period_s)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="exit-with-parent", daemon=True).start()
 
 
 def _local_job(config_toml: str, name: str, path: str) -> str:
@@ -136,7 +156,8 @@ def _run_in_processes(
     # spawn: a forked child of a process whose numba threads have started can hang
     ctx = multiprocessing.get_context("spawn")
     with ProcessPoolExecutor(min(workers, len(todo)), mp_context=ctx,
-                             initializer=_local_worker_start) as pool:  # fmt: skip
+                             initializer=_local_worker_start,
+                             initargs=(os.getpid(),)) as pool:  # fmt: skip
         pending = {
             pool.submit(_local_job, jobs[i][0].to_toml(), jobs[i][0].name, str(jobs[i][1])): i
             for i in todo

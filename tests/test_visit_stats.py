@@ -83,7 +83,7 @@ def test_behaviour_table_chooses_the_descriptors(tmp_path):
         '"in_order_visits"]\n'
     )
     pr3 = problem_for(load_config(tmp_path / "m.toml"), seed=2)
-    pr2 = problem_for("foraging-lrnn-changing-strong", seed=2)
+    pr2 = problem_for("foraging-lrnn-changing", seed=2)  # the default pair
     assert pr2.descriptor_names == ("nest_alternation", "in_order_visits")
     rng = np.random.default_rng(4)
     g = pr2.layout.random(rng, 12)

@@ -81,5 +81,7 @@ class MapElites(ArchiveSearch):
         child = a + iso + line
         if p.zero_rate > 0.0:  # drawn only when asked: zero_rate = 0 keeps the stream
             zero = rng.random(a.shape) < p.zero_rate
-            child[zero & (touched if touched is not None else True)] = 0.0
+            if touched is not None:
+                zero &= touched
+            child[zero] = 0.0
         return np.clip(child, self.layout.low, self.layout.high)

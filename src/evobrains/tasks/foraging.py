@@ -21,9 +21,8 @@ __all__ = ["build", "check", "TASK"]
 
 
 def build(sections: dict[str, Any], seed: int) -> ForagingProblem:
-    behaviour = sections.get("behaviour", BehaviourParams())
     return ForagingProblem(
-        sections["world"], sections["brain"], seed, descriptors=behaviour.descriptors
+        sections["world"], sections["brain"], seed, descriptors=sections["behaviour"].descriptors
     )
 
 

@@ -320,14 +320,8 @@ class ForagingProblem:
         memory = "memory_information" in self.descriptor_names
         fit, counts = self.evaluate_visits(genomes, seeds, memory=memory)
         c = counts.sum(axis=1)
-        values = {
-            "nest_alternation": lambda: np.where(
-                c[:, 2] > 0, c[:, 3] / np.maximum(c[:, 2], 1), 0.0
-            ),
-            "in_order_visits": lambda: np.minimum(c[:, 0] / fit.shape[1] / DESCRIPTOR_VISITS, 1.0),
-            "memory_information": lambda: memory_information(c),
-        }
-        return fit, np.stack([values[name]() for name in self.descriptor_names], axis=1)
+        cols = [_descriptor(name, c, fit.shape[1]) for name in self.descriptor_names]
+        return fit, np.stack(cols, axis=1)
 
     def evaluate_policy(self, policy: str, seeds: np.ndarray, *,
                         actions: np.ndarray | None = None) -> np.ndarray:  # fmt: skip
@@ -430,6 +424,15 @@ def nest_alternation(visited: np.ndarray) -> float:
     return float(np.mean(dest[1:] != dest[:-1]))
 
 
+def _descriptor(name: str, c: np.ndarray, episodes: int) -> np.ndarray:
+    """Descriptor ``name`` (:data:`DESCRIPTORS`) of each row of pooled counts ``c`` (N, C)."""
+    if name == "nest_alternation":
+        return np.where(c[:, 2] > 0, c[:, 3] / np.maximum(c[:, 2], 1), 0.0)
+    if name == "in_order_visits":
+        return np.minimum(c[:, 0] / episodes / DESCRIPTOR_VISITS, 1.0)
+    return memory_information(c)
+
+
 def memory_information(counts: np.ndarray) -> np.ndarray:
     """What the memory units hold about the sequence: the mutual information between the
     memory pattern and the goal, over the control steps counted in ``counts`` (..., 4 + 4 *
@@ -446,7 +449,7 @@ def memory_information(counts: np.ndarray) -> np.ndarray:
     with np.errstate(divide="ignore", invalid="ignore"):
         mi = np.where(p > 0, p * np.log(p / (pm * pg)), 0.0).sum(axis=(-2, -1))
         hg = -np.where(pg > 0, pg * np.log(pg), 0.0).sum(axis=(-2, -1))
-    return np.where(hg > 1e-12, np.clip(mi / np.where(hg > 1e-12, hg, 1.0), 0.0, 1.0), 0.0)
+    return np.where(hg > 1e-12, np.clip(mi / np.maximum(hg, 1e-12), 0.0, 1.0), 0.0)
 
 
 def episode_stats(trace: dict[str, Any]) -> dict[str, float]:

@@ -305,6 +305,7 @@ def _run_block(
     v, cw, sw = np.zeros(n), np.zeros(n), np.zeros(n)
     rew, visit, goal = np.zeros(n), np.zeros(n, np.int64), np.zeros(n, np.int64)
     want_stats = st.shape[0] > 0
+    memory_stats = st.shape[1] > N_VISIT_STATS
     prev, last_dest = np.full(n, -1, np.int64), np.full(n, -1, np.int64)
     for a in range(n):  # start: seed, random position and heading (sec. 3.2)
         start_agent(a, seeds[a], lm, w, px, py, hc, hs, r0, r1, r2, r3, inside)
@@ -377,8 +378,7 @@ def _run_block(
         if want_stats:
             for a in range(n):
                 visit_stats(visit[a], goal[a], prev, last_dest, st, a)
-            if st.shape[1] > N_VISIT_STATS:
-                for a in range(n):
+                if memory_stats:
                     memory_goal_stats(M, goal[a], m, st, a)
 
 

@@ -12,6 +12,9 @@ Each brain decodes its genome into this common *packed* row: every matrix padded
 maxima of hidden and memory units, with zeros for the connections its phenotype lacks. So
 one compiled kernel serves every brain, and a padded zero adds an exact 0.0 to a sum, which
 keeps the padded kernel bit-identical to a reference that loops over the used units only.
+The packed row also holds each memory threshold as a bound on the net input
+(:func:`threshold_input`), so the kernels decide a memory unit without its sigmoid, with the
+same result on every input.
 """
 
 from __future__ import annotations
@@ -31,14 +34,61 @@ __all__ = [
     "fixed_step",
     "sizes_tag",
     "tag_size",
+    "threshold_input",
     "unit_mask",
     "WEIGHT_RANGE",
 ]
 
 WEIGHT_RANGE = 10.0  # sec. 2.2: input weights in [-10, 10], self [0, 10], lateral [-10, 0]
 
-# The packed row: (name, shape) in order; sizes use n_in, n_out, H (max hidden), M (max memory)
-_PACKED = ("w_ih", "w_ch", "w_mh", "w_ho", "w_im", "w_mm", "thresh", "h0", "m0")
+# The packed row: (name, shape) in order; sizes use n_in, n_out, H (max hidden), M (max memory).
+# ``thresh_input`` is derived at packing, never given: see :func:`threshold_input`.
+_PACKED = ("w_ih", "w_ch", "w_mh", "w_ho", "w_im", "w_mm", "thresh", "h0", "m0", "thresh_input")
+
+
+@njit(cache=True, error_model="numpy")
+def _ordered(x: float) -> np.int64:
+    """An int64 key in the order of the doubles (-0.0 and +0.0 share key 0)."""
+    b = fm.f64_as_i64(x)
+    return b if b >= 0 else -(b & np.int64(0x7FFFFFFFFFFFFFFF))
+
+
+@njit(cache=True, error_model="numpy")
+def _from_ordered(k: np.int64) -> float:
+    return fm.i64_as_f64(k) if k >= 0 else fm.i64_as_f64((-k) | np.int64(-0x8000000000000000))
+
+
+@njit(cache=True, error_model="numpy")
+def _threshold_inputs(t: np.ndarray, out: np.ndarray) -> None:
+    for i in range(t.size):
+        if fm.sigmoid(-800.0) >= t.flat[i]:  # fires at any input (fm.exp clamps at -708)
+            out.flat[i] = -np.inf
+        elif fm.sigmoid(800.0) < t.flat[i]:  # never fires (an absent unit: 2.0)
+            out.flat[i] = np.inf
+        else:  # bisect on the doubles: sigmoid(lo) < t <= sigmoid(hi)
+            lo, hi = _ordered(-800.0), _ordered(800.0)
+            while hi > lo + 1:
+                mid = (lo >> 1) + (hi >> 1) + (lo & hi & 1)  # no overflow: keys span 2**63
+                if fm.sigmoid(_from_ordered(mid)) >= t.flat[i]:
+                    hi = mid
+                else:
+                    lo = mid
+            out.flat[i] = _from_ordered(hi)
+
+
+def threshold_input(thresh: np.ndarray) -> np.ndarray:
+    """The smallest net input ``a`` (a double) with ``fm.sigmoid(a) >= thresh``, elementwise
+    (-inf: any input fires; +inf: none does).
+
+    A binary memory unit fires when the sigmoid of its net input reaches its threshold
+    (eq. 3). ``fm.sigmoid`` is non-decreasing (tested), so that is ``net >= threshold_input``
+    exactly: the kernel compares the sum with this bound and skips the unit's exp and
+    division, 5 of an LRNN's 12 sigmoids a step. Found by bisection on the doubles at
+    packing, about 60 sigmoids per unit."""
+    t = np.ascontiguousarray(thresh, dtype=np.float64)
+    out = np.empty_like(t)
+    _threshold_inputs(t, out)
+    return out
 
 
 @dataclass(frozen=True)
@@ -55,6 +105,7 @@ class Packing:
         return {
             "w_ih": (i, H), "w_ch": (H, H), "w_mh": (M, H), "w_ho": (H, o),
             "w_im": (i, M), "w_mm": (M, M), "thresh": (M,), "h0": (H,), "m0": (M,),
+            "thresh_input": (M,),
         }  # fmt: skip
 
     @property
@@ -69,7 +120,10 @@ class Packing:
 
     def pack(self, parts: dict[str, np.ndarray], n: int) -> np.ndarray:
         """(n, size) rows from (n, *shape) blocks; missing blocks are zeros, except
-        ``thresh``, whose default 2.0 keeps an absent memory unit always off."""
+        ``thresh``, whose default 2.0 keeps an absent memory unit always off; and
+        ``thresh_input``, which is always :func:`threshold_input` of ``thresh``."""
+        if "thresh_input" in parts:
+            raise ValueError("thresh_input: derived from thresh, not given")
         out = np.zeros((n, self.size))
         off = self.offsets
         for k, name in enumerate(self.shapes()):
@@ -77,6 +131,8 @@ class Packing:
                 out[:, off[k] : off[k + 1]] = np.asarray(parts[name]).reshape(n, -1)
             elif name == "thresh":
                 out[:, off[k] : off[k + 1]] = 2.0
+        t, b = _PACKED.index("thresh"), _PACKED.index("thresh_input")
+        out[:, off[b] : off[b + 1]] = threshold_input(out[:, off[t] : off[t + 1]])
         return out
 
     def unpack(self, row: np.ndarray) -> dict[str, np.ndarray]:
@@ -171,10 +227,10 @@ def block_step(
                 acc[a] = 0.0
             _matvec_add(W, off[4], n_in, M, i, x, acc)
             _matvec_add(W, off[5], M, M, i, m, acc)
-            thr = W[off[6] + i]
+            bound = W[off[9] + i]  # sigmoid(acc) >= thresh, as acc >= threshold_input
             new = work[H + i]
             for a in range(B):
-                new[a] = 1.0 if fm.sigmoid(acc[a]) >= thr[a] else 0.0
+                new[a] = 1.0 if acc[a] >= bound[a] else 0.0
         for i in range(M):
             m[i, :] = work[H + i]
     for k in range(H):
@@ -230,14 +286,14 @@ def fixed_step(W: np.ndarray, off: np.ndarray, sizes: tuple, x: np.ndarray, h: n
     B = x.shape[1]
     if use_mem:  # memory first: the hidden layer reads this step's memory (fidelity.md)
         for i in range(M):
-            rx, rm, rt = off[4] + i, off[5] + i, off[6] + i
+            rx, rm, rb = off[4] + i, off[5] + i, off[9] + i
             for a in range(B):
                 acc = 0.0
                 for j in range(n_in):
                     acc += W[rx + j * M, a] * x[j, a]
                 for j in range(M):
                     acc += W[rm + j * M, a] * m[j, a]
-                work[H + i, a] = 1.0 if fm.sigmoid(acc) >= W[rt, a] else 0.0
+                work[H + i, a] = 1.0 if acc >= W[rb, a] else 0.0  # threshold_input
         for i in range(M):  # element loops: a slice copy costs more than its work at small B
             for a in range(B):
                 m[i, a] = work[H + i, a]

@@ -17,7 +17,7 @@ from llvmlite import ir
 from numba import njit, types
 from numba.extending import intrinsic
 
-__all__ = ["exp", "log", "sincos", "sin", "cos", "atan2", "sigmoid"]
+__all__ = ["exp", "log", "sincos", "sin", "cos", "atan2", "sigmoid", "f64_as_i64", "i64_as_f64"]
 
 
 @intrinsic
@@ -39,6 +39,8 @@ def _i64_as_f64(typingctx, x):  # noqa: ANN001, ANN202
 
     return sig, codegen
 
+
+f64_as_i64, i64_as_f64 = _f64_as_i64, _i64_as_f64  # bit casts, for callers that order doubles
 
 _LN2_HI = 6.93147180369123816490e-01  # fdlibm's split of ln 2: hi has trailing zero bits
 _LN2_LO = 1.90821492927058770002e-10

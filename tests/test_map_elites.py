@@ -218,3 +218,103 @@ def test_confirmation_resumes_bit_identically_with_a_queue():
     assert resumed.queued_at_stop > 0  # the checkpoint held children waiting
     for k in ("genomes", "fitness", "counts", "descriptors"):
         assert np.array_equal(getattr(full.archive, k), getattr(resumed.archive, k))
+
+
+# -- restarts: independent searches in one run ------------------------------------------------
+def _restarting(cls=MapElites, **kw):
+    if cls is MapElites:
+        params = MapElitesParams(**{"bins": 4, "initial": 8, "restarts": 3, **kw})
+    else:
+        from evobrains.evolution.cma_me import CmaMeParams
+
+        params = CmaMeParams(bins=4, initial=8, emitters=2, sigma0=0.2, restarts=3, **kw)
+    return cls(LAY, params, population=10, generations=6, rng=np.random.default_rng(0))
+
+
+def test_restarts_split_the_generations_and_start_fresh_archives():
+    a = _restarting()
+    sizes, fresh_at = [], []
+    while not a.done:
+        before = int(a.searches_done)
+        req = a.ask()
+        sizes.append(req.genomes.shape[0])
+        if int(a.searches_done) > before:  # this request starts a new search
+            fresh_at.append(req.generation)
+            kept = a.pool_fitness[before].copy()
+        a.tell(*_objective(req.genomes))
+        if fresh_at and req.generation == fresh_at[-1]:
+            # the new archive holds only the random start; the old one is in the pool
+            assert a.archive.filled.size <= 8
+            assert np.isfinite(kept).sum() >= 1
+    # generations 0..6: search 0 is 0-2, search 1 starts at 3 (2 = 6 // 3), search 2 at 5
+    assert fresh_at == [3, 5]
+    assert sizes == [8, 10, 10, 8, 10, 8, 10]
+    assert a.evaluations == 3 * 8 + 4 * 10 and int(a.searches_done) == 2
+
+
+def test_restart_candidates_and_best_span_every_search():
+    a = _restarting()
+    while not a.done:
+        req = a.ask()
+        a.tell(*_objective(req.genomes))
+    cands = a.candidates(2)
+    assert cands.shape == (6, 2)  # the 2 fittest of each of the 3 archives
+    fits = [a.pool_fitness[0], a.pool_fitness[1], a.archive.fitness]
+    for k, f in enumerate(fits):
+        top = np.sort(f[np.isfinite(f)])[::-1][:2]
+        got = _objective(cands[2 * k : 2 * k + 2])[0]
+        # each search's candidates are its own two fittest elites, fittest first (an
+        # elite's stored fitness is its score: no re-scores with reevaluate's noise-free
+        # objective change it)
+        assert np.allclose(got, top)
+    assert a.best()[1] == max(float(f[np.isfinite(f)].max()) for f in fits)
+
+
+@pytest.mark.parametrize("cls", ["map_elites", "cma_me"])
+def test_restarts_resume_bit_identically_across_a_restart(cls):
+    from evobrains.evolution.cma_me import CmaMe
+
+    klass = MapElites if cls == "map_elites" else CmaMe
+
+    def run(stop):
+        a = _restarting(klass)
+        while not a.done:
+            if stop is not None and a.started and a.generation == stop:
+                arrays, meta = a.state()
+                a = klass.from_state(LAY, a.params, arrays, meta, population=10, generations=6)
+                stop = None
+            req = a.ask()
+            a.tell(*_objective(req.genomes))
+        return a
+
+    full = run(None)
+    for stop in (2, 3):  # just before the second search starts, and just after
+        resumed = run(stop)
+        for k in ("genomes", "fitness", "counts"):
+            assert np.array_equal(getattr(full.archive, k), getattr(resumed.archive, k))
+            assert np.array_equal(getattr(full, f"pool_{k}"), getattr(resumed, f"pool_{k}"))
+
+
+def test_restarts_are_checked():
+    from evobrains.params import ConfigError
+
+    with pytest.raises(ConfigError, match=r"map_elites.restarts: got 7; allowed: at most"):
+        MapElites(LAY, MapElitesParams(restarts=7), population=10, generations=6,
+                  rng=np.random.default_rng(0))  # fmt: skip
+    a = _algo()  # a checkpoint written without restarts does not load as one with them
+    a.tell(*_objective(a.ask().genomes))
+    arrays, meta = a.state()
+    with pytest.raises(ValueError, match="no pool_genomes"):
+        MapElites.from_state(LAY, MapElitesParams(bins=4, initial=8, restarts=2), arrays, meta,
+                             population=10, generations=5)  # fmt: skip
+
+
+def test_one_search_keeps_the_checkpoint_format():
+    # restarts = 1 (the default) writes the archive alone, as before restarts existed, so
+    # older checkpoints load and resume
+    a = _algo(restarts=1)
+    a.tell(*_objective(a.ask().genomes))
+    arrays, meta = a.state()
+    assert set(arrays) == {"genomes", "fitness", "descriptors", "counts"}
+    b = MapElites.from_state(LAY, a.params, arrays, meta, population=10, generations=5)
+    assert np.array_equal(b.ask().genomes, a.ask().genomes)

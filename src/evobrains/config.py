@@ -98,6 +98,14 @@ class EvaluationParams(Params):
     select_episodes: int = param(
         20, Interval(int, 1, 10_000), "episodes of that selection (never the test episodes)"
     )
+    select_gate: str = param(
+        "",
+        Text(),
+        "a behaviour descriptor of the task ('': none): candidates whose value, pooled over "
+        "the selection episodes, reaches select_gate_min come first (fittest of them "
+        "reported; the fittest of all if none reaches it)",
+    )
+    select_gate_min: float = param(0.9, Interval(float, 0, 1), "the gate's minimum value")
 
 
 _TOP = RunSettings.field_names()

@@ -10,6 +10,13 @@ fresh scores into elites' means after the fact; ``confirm`` stops luck at the do
 that would enter is scored ``confirm`` more times in the next generation, and enters only if
 the mean of all its scores (and descriptors) still earns the cell (adaptive sampling,
 Justesen, Risi & Mouret 2019, "MAP-Elites for noisy domains by adaptive sampling").
+
+A deceptive task's searches settle in different basins, and one that has settled rarely
+leaves (Capi & Doya's foraging: controllers that follow the layout's geometry instead of the
+sequence). ``restarts`` runs that many independent searches one after another in a run, each
+from a fresh archive of ``initial`` random genomes, the generations shared evenly; finished
+archives are kept (``pool_*`` arrays), and the run's candidates are the fittest of every
+search, so the held-out selection chooses among them.
 """
 
 from __future__ import annotations
@@ -18,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..params import Interval, Params, param
+from ..params import ConfigError, Interval, Params, param
 from .base import (
     EvalRequest,
     GenerationStats,
@@ -53,6 +60,12 @@ class ArchiveParams(Params):
         Interval(int, 0, 100),
         "extra scores a child must get before it enters the archive (0: enters at once); the "
         "children that would gain most are confirmed, at most half of a generation's rows",
+    )
+    restarts: int = param(
+        1,
+        Interval(int, 1, 1000),
+        "independent searches one after another, each from a fresh archive of 'initial' "
+        "random genomes, the generations shared evenly; candidates come from every search",
     )
 
 
@@ -150,6 +163,8 @@ class ArchiveSearch:
     # children waiting for their confirming scores (fixed capacity, so they checkpoint as
     # arrays of one shape): genome, first score, first descriptors; ``queue_size`` are in use
     queue_arrays = ("queue_genomes", "queue_fitness", "queue_descriptors", "queue_size")
+    # the archives of finished searches (``restarts`` > 1), slot k holding search k
+    pool_arrays = tuple(f"pool_{k}" for k in ARRAYS) + ("searches_done",)
 
     def __init__(self, layout: object, params: object, *, population: int, generations: int,
                  rng: np.random.Generator) -> None:  # fmt: skip
@@ -166,6 +181,19 @@ class ArchiveSearch:
         self.queue_fitness = np.zeros(cap)
         self.queue_descriptors = np.zeros((cap, params.descriptors))
         self.queue_size = np.zeros((), np.int64)
+        R = params.restarts
+        if R > max(generations, 1):
+            raise ConfigError(
+                f"{self.name}.restarts: got {R}; allowed: at most the run's generations "
+                f"({generations}), so that every search has one"
+            )
+        a = self.archive
+        self.pool_genomes = np.zeros((R - 1, *a.genomes.shape))
+        self.pool_fitness = np.full((R - 1, *a.fitness.shape), -np.inf)
+        self.pool_descriptors = np.zeros((R - 1, *a.descriptors.shape))
+        self.pool_counts = np.zeros((R - 1, *a.counts.shape), np.int64)
+        self.searches_done = np.zeros((), np.int64)
+        self._fresh = False  # the pending request is a new search's random start
 
     @property
     def confirm_capacity(self) -> int:
@@ -182,6 +210,36 @@ class ArchiveSearch:
     def _learn(self, children: np.ndarray, status: np.ndarray, gain: np.ndarray) -> None:
         return None
 
+    def _new_search(self) -> None:
+        """A restart: forget what was learnt from the previous search's archive."""
+        return None
+
+    # -- restarts ---------------------------------------------------------------------------
+    def _next_search_due(self) -> bool:
+        """Search k + 1 starts after generation (k + 1) * generations // restarts."""
+        k = int(self.searches_done)
+        if k + 1 >= self.params.restarts:
+            return False
+        return self.generation >= (k + 1) * self.generations // self.params.restarts
+
+    def _start_next_search(self) -> EvalRequest:
+        k = int(self.searches_done)
+        for name in ARRAYS:
+            getattr(self, f"pool_{name}")[k] = getattr(self.archive, name)
+        self.archive = GridArchive(self.params.bins, self.params.descriptors, self.layout.size)
+        self.queue_size = np.zeros((), np.int64)
+        self.searches_done = np.array(k + 1, np.int64)
+        self._new_search()
+        g = self.layout.random(self.rng, self.params.initial)
+        self._fresh = True
+        return EvalRequest(g, np.arange(g.shape[0]), self.generation + 1, 0)
+
+    def _archives(self) -> list[tuple[np.ndarray, np.ndarray]]:
+        """(genomes, fitness) of every search's archive so far, empty cells at -inf."""
+        done = int(self.searches_done)
+        pool = [(self.pool_genomes[k], self.pool_fitness[k]) for k in range(done)]
+        return [*pool, (self.archive.genomes, self.archive.fitness)]
+
     # -- ask / tell -------------------------------------------------------------------------
     @property
     def done(self) -> bool:
@@ -195,6 +253,9 @@ class ArchiveSearch:
         if not self.started:
             g = self.layout.random(self.rng, self.params.initial)
             self._pending = EvalRequest(g, np.arange(g.shape[0]), 0, 0)
+            return self._pending
+        if self._next_search_due():
+            self._pending = self._start_next_search()
             return self._pending
         filled = self.archive.filled
         n_re = min(int(round(self.params.reevaluate * self.population)), filled.size)
@@ -223,6 +284,7 @@ class ArchiveSearch:
             raise ValueError("fitness: values must be finite")
         self._pending = None
         self.evaluations += n
+        fresh, self._fresh = self._fresh, False
         n_re, n_q, c = self._reeval.size, int(self.queue_size), self.params.confirm
         n_kids = n - n_re - n_q * c
         if n_re:
@@ -233,7 +295,7 @@ class ArchiveSearch:
             self.archive.insert(self.queue_genomes[:n_q], fq / (c + 1), dq / (c + 1), c + 1)
             self.queue_size = np.zeros((), np.int64)
         kids, fk, dk = req.genomes[:n_kids], f[:n_kids], d[:n_kids]
-        if self.started and c:
+        if self.started and c and not fresh:
             status, gain = self.archive.judge(fk, dk)
             cand = np.flatnonzero(status != NOT_ADDED)
             keep = cand[np.argsort(-gain[cand], kind="stable")[: self.confirm_capacity]]
@@ -244,7 +306,8 @@ class ArchiveSearch:
         else:
             status, gain = self.archive.insert(kids, fk, dk)
         if self.started:
-            self._learn(kids, status, gain)
+            if not fresh:
+                self._learn(kids, status, gain)
             self.generation += 1
         self._reeval = np.zeros(0, np.int64)
         self.started = True
@@ -256,17 +319,23 @@ class ArchiveSearch:
                                float(f.mean()), float(f.std()))  # fmt: skip
 
     def best(self) -> tuple[np.ndarray, float]:
-        return self.archive.best()
+        """The fittest elite of every search so far (by its mean score)."""
+        g, f = max(self._archives(), key=lambda a: float(a[1].max()))
+        i = int(np.argmax(f))
+        return g[i].copy(), float(f[i])
 
     def elites(self) -> dict[str, np.ndarray]:
+        """The present search's archive (with restarts, the last search's)."""
         return self.archive.elites()
 
     def candidates(self, k: int) -> np.ndarray:
-        """The ``k`` fittest elites (by their mean score), fittest first: what a run
-        re-scores on held-out episodes to choose the genome it reports."""
-        f = self.archive.filled
-        top = f[np.argsort(-self.archive.fitness[f], kind="stable")[:k]]
-        return self.archive.genomes[top].copy()
+        """The ``k`` fittest elites (by their mean score) of each search, fittest first:
+        what a run re-scores on held-out episodes to choose the genome it reports."""
+        out = []
+        for g, f in self._archives():
+            filled = np.flatnonzero(np.isfinite(f))
+            out.append(g[filled[np.argsort(-f[filled], kind="stable")[:k]]])
+        return np.vstack(out).copy()
 
     # -- checkpoint -------------------------------------------------------------------------
     def state(self) -> tuple[dict[str, np.ndarray], dict]:
@@ -274,9 +343,15 @@ class ArchiveSearch:
         if self._pending is not None:
             raise RuntimeError("state() is only defined between generations")
         arrays = self.archive.arrays()
-        extra = self.state_arrays + (self.queue_arrays if self.params.confirm else ())
-        arrays.update({k: np.array(getattr(self, k)) for k in extra})
+        arrays.update({k: np.array(getattr(self, k)) for k in self._extra_arrays(self.params)})
         return arrays, checkpoint_meta(self)
+
+    @classmethod
+    def _extra_arrays(cls, params: ArchiveParams) -> tuple[str, ...]:
+        """State beyond the archive; the optional parts only when in use, so checkpoints
+        written without them load as before."""
+        return (cls.state_arrays + (cls.queue_arrays if params.confirm else ())
+                + (cls.pool_arrays if params.restarts > 1 else ()))  # fmt: skip
 
     @classmethod
     def from_state(cls, layout: object, params: object, arrays: dict[str, np.ndarray],
@@ -284,7 +359,9 @@ class ArchiveSearch:
         rng = generator_from(cls, meta)
         algo = cls(layout, params, population=population, generations=generations, rng=rng)
         algo.archive.load(arrays)
-        for k in cls.state_arrays + (cls.queue_arrays if params.confirm else ()):
+        for k in cls._extra_arrays(params):
+            if k not in arrays:
+                raise ValueError(f"checkpoint has no {k}: it was not written with these settings")
             want = np.shape(getattr(algo, k))
             if np.shape(arrays[k]) != want:
                 raise ValueError(f"checkpoint {k} has shape {np.shape(arrays[k])}, expected {want}")

@@ -80,6 +80,9 @@ class CmaMe(ArchiveSearch):
         self.p_c[e] = 0.0
         self.age[e] = 0
 
+    def _new_search(self) -> None:
+        self.age[:] = -1  # every emitter starts again at an elite of the new archive
+
     def _children(self, n: int) -> np.ndarray:
         # small dense algebra: BLAS threads only fight the kernel's (measured 5.2 s vs
         # 0.09 s per generation on 2 cores with the rollout running)

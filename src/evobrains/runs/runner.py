@@ -85,8 +85,25 @@ def _check_descriptors(config: Config, problem: Problem) -> None:
         )
 
 
+def _check_selection(config: Config, problem: Problem) -> None:
+    """A selection gate names one of the task's descriptors and needs a selection."""
+    gate = config.evaluation.select_gate
+    if not gate:
+        return
+    names = tuple(getattr(problem, "descriptor_names", ()))
+    if gate not in names:
+        allowed = ", ".join(repr(n) for n in names) or "none: the task has no descriptors"
+        raise ConfigError(f"evaluation.select_gate: got {gate!r}; allowed: '', {allowed}")
+    if config.evaluation.select_top < 1:
+        raise ConfigError(
+            f"evaluation.select_gate: got {gate!r} with select_top = 0; allowed: a gate only "
+            "with a selection (select_top >= 1)"
+        )
+
+
 def _make_algorithm(config: Config, problem: Problem) -> Any:
     _check_descriptors(config, problem)
+    _check_selection(config, problem)
     cls = ALGORITHMS[config.run.algorithm][1]
     rng = seeding.generator(config.run.seed, seeding.ALGORITHM)
     return cls(
@@ -124,6 +141,7 @@ def run_experiment(
     _refuse_arm(config)
     problem = build_problem(config.problem_spec())  # fails before anything is written
     _check_descriptors(config, problem)
+    _check_selection(config, problem)
     evaluator = make_evaluator(config.problem_spec(), config.evaluation, problem)
     try:
         RunDir.check_new(out_dir)
@@ -334,7 +352,7 @@ def _loop(
             raise
     genome, fitness = algo.best()
     extra: dict[str, Any] = {}
-    chosen = _select(config, evaluator, algo)
+    chosen = _select(config, evaluator, algo, problem)
     if chosen is not None:  # the reported genome and its fitness are the selection's
         genome, fitness, extra = chosen
         extra["archive_best_fitness"] = algo.best()[1]
@@ -354,21 +372,38 @@ def _loop(
     return RunResult(rd.path, genome, fitness, algo.generation, algo.evaluations, wall)
 
 
-def _select(config: Config, evaluator: Evaluator, algo: Any) -> tuple | None:
+def _select(config: Config, evaluator: Evaluator, algo: Any, problem: Problem) -> tuple | None:
     """With ``evaluation.select_top = k`` and an algorithm that offers candidates: re-score
     its k best on ``select_episodes`` held-out selection episodes (the same for each, never
     the test episodes) and keep the best mean. A lucky score on a few episodes is how
-    archives mislead; choosing the reported genome is part of the search."""
+    archives mislead; choosing the reported genome is part of the search. With
+    ``select_gate``, the candidates whose descriptor reaches ``select_gate_min`` on those
+    episodes come first: a deceptive task's fittest candidate can be one that does not do
+    the task's step the gate measures (Capi & Doya: one that does not alternate at the nest)."""
     ev = config.evaluation
     if ev.select_top < 1 or not hasattr(algo, "candidates"):
         return None
     cands = algo.candidates(ev.select_top)
     seeds = np.repeat(seeding.selection_seeds(config.run.seed, ev.select_episodes)[None],
                       cands.shape[0], axis=0)  # fmt: skip
-    scores = np.asarray(evaluator(cands, seeds), dtype=np.float64).mean(axis=1)
-    k = int(np.argmax(scores))
-    info = {"candidates": int(cands.shape[0]), "episodes": ev.select_episodes, "rank": k,
-            "scores": [float(v) for v in scores]}  # fmt: skip
+    info: dict[str, Any] = {"candidates": int(cands.shape[0]), "episodes": ev.select_episodes}
+    if ev.select_gate:
+        fit, desc = evaluator(cands, seeds, descriptors=True)
+        scores = np.asarray(fit, dtype=np.float64).mean(axis=1)
+        names = tuple(problem.descriptor_names)
+        value = np.asarray(desc, dtype=np.float64)[:, names.index(ev.select_gate)]
+        passed = value >= ev.select_gate_min
+        k = int(np.argmax(np.where(passed, scores, -np.inf) if passed.any() else scores))
+        info["gate"] = {
+            "descriptor": ev.select_gate,
+            "minimum": ev.select_gate_min,
+            "passed": int(passed.sum()),
+            "values": [float(v) for v in value],
+        }
+    else:
+        scores = np.asarray(evaluator(cands, seeds), dtype=np.float64).mean(axis=1)
+        k = int(np.argmax(scores))
+    info.update(rank=k, scores=[float(v) for v in scores])
     return cands[k], float(scores[k]), {"selection": info}
 
 

@@ -16,6 +16,7 @@ generation number :data:`TEST_GENERATION`, which no run reaches.
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 __all__ = [
     "ALGORITHM",
@@ -76,11 +77,91 @@ def episode_seeds(
     the batch it is computed in.
     """
     ids = np.asarray(ids, dtype=np.int64).reshape(-1)
-    out = np.empty((ids.size, episodes), dtype=np.uint64)
-    for r, ident in enumerate(ids):
+    if ids.size and (ids.min() < 0 or ids.max() >= 2**32 or episodes > 2**32):
+        out = np.empty((ids.size, episodes), dtype=np.uint64)
+        for r, ident in enumerate(ids):  # counters of more than one word: numpy's own way
+            for k in range(episodes):
+                ss = stream(seed, EPISODE, generation, phase, int(ident), k)
+                out[r, k] = ss.generate_state(1, dtype=np.uint64)[0]
+        return out
+    prefix = [*_words(_check_seed(seed)), *_words(EPISODE), *_words(int(generation)),
+              *_words(int(phase))]  # fmt: skip
+    return _episode_seeds(np.array(prefix, dtype=np.uint64), ids.astype(np.uint64), episodes)
+
+
+def _words(x: int) -> list[int]:
+    """A non-negative int as SeedSequence takes it: 32-bit words, least significant first
+    (0 is one word)."""
+    if x < 0:
+        raise ValueError(f"counter: got {x}; allowed: an integer >= 0")
+    out = []
+    while x > 0:
+        out.append(x & 0xFFFFFFFF)
+        x >>= 32
+    return out or [0]
+
+
+# numpy's SeedSequence (O'Neill's seed_seq hash; numpy/random/bit_generator.pyx), compiled:
+# an episode seed is SeedSequence(entropy).generate_state(1, uint64)[0], one per (row,
+# episode), and building thousands of SeedSequence objects a generation cost 5-8 % of a
+# search's wall time. tests/test_seeding.py holds it equal to numpy's on random entropy.
+_INIT_A, _MULT_A, _INIT_B, _MULT_B = 0x43B0D7E5, 0x931E8875, 0x8B51F9DD, 0x58F38DED
+_MIX_L, _MIX_R, _M32 = 0xCA01F9DD, 0x4973F715, 0xFFFFFFFF
+
+
+@njit(cache=True, inline="always")
+def _hashmix(v: np.uint64, h: np.uint64) -> tuple[np.uint64, np.uint64]:
+    v = (v ^ h) & np.uint64(_M32)
+    h = (h * np.uint64(_MULT_A)) & np.uint64(_M32)
+    v = (v * h) & np.uint64(_M32)
+    return v ^ (v >> np.uint64(16)), h
+
+
+@njit(cache=True, inline="always")
+def _mix(x: np.uint64, y: np.uint64) -> np.uint64:
+    r = (np.uint64(_MIX_L) * x - np.uint64(_MIX_R) * y) & np.uint64(_M32)
+    return r ^ (r >> np.uint64(16))
+
+
+@njit(cache=True)
+def seed_sequence_u64(entropy: np.ndarray) -> np.uint64:
+    """``SeedSequence(list(entropy)).generate_state(1, np.uint64)[0]`` for 32-bit words
+    ``entropy`` (held in uint64), pool size 4, no spawn key."""
+    pool = np.zeros(4, np.uint64)
+    h = np.uint64(_INIT_A)
+    n = entropy.size
+    for i in range(4):
+        pool[i], h = _hashmix(entropy[i] if i < n else np.uint64(0), h)
+    for s in range(4):
+        for d in range(4):
+            if s != d:
+                v, h = _hashmix(pool[s], h)
+                pool[d] = _mix(pool[d], v)
+    for s in range(4, n):
+        for d in range(4):
+            v, h = _hashmix(entropy[s], h)
+            pool[d] = _mix(pool[d], v)
+    hb = np.uint64(_INIT_B)
+    out = np.uint64(0)
+    for i in range(2):  # two 32-bit words, little-endian, make the uint64
+        v = pool[i] ^ hb
+        hb = (hb * np.uint64(_MULT_B)) & np.uint64(_M32)
+        v = (v * hb) & np.uint64(_M32)
+        out |= (v ^ (v >> np.uint64(16))) << np.uint64(32 * i)
+    return out
+
+
+@njit(cache=True)
+def _episode_seeds(prefix: np.ndarray, ids: np.ndarray, episodes: int) -> np.ndarray:
+    p = prefix.size
+    ent = np.empty(p + 2, np.uint64)
+    ent[:p] = prefix
+    out = np.empty((ids.size, episodes), np.uint64)
+    for r in range(ids.size):
+        ent[p] = ids[r]
         for k in range(episodes):
-            ss = stream(seed, EPISODE, generation, phase, int(ident), k)
-            out[r, k] = ss.generate_state(1, dtype=np.uint64)[0]
+            ent[p + 1] = np.uint64(k)
+            out[r, k] = seed_sequence_u64(ent)
     return out
 
 

@@ -13,6 +13,7 @@ the other.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
@@ -43,7 +44,7 @@ class Segment:
 
     @property
     def size(self) -> int:
-        return int(np.prod(self.shape, dtype=np.int64))
+        return math.prod(self.shape)
 
     def __post_init__(self) -> None:
         if not self.name.isidentifier():
@@ -73,6 +74,7 @@ class GenomeLayout:
     name: str = ""
     active_key: Callable[[GenomeLayout, np.ndarray], tuple] | None = None
     _slices: dict = field(init=False, repr=False, compare=False)
+    _bounds: tuple = field(init=False, repr=False, compare=False)
     _masks: dict = field(init=False, repr=False, compare=False, default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -84,19 +86,26 @@ class GenomeLayout:
             slices[s.name] = slice(start, start + s.size)
             start += s.size
         object.__setattr__(self, "_slices", slices)
+        # built once: the operators clip every child to them (read-only, so shared safely)
+        lo = np.concatenate([np.full(s.size, s.low, dtype=np.float64) for s in self.segments])
+        hi = np.concatenate([np.full(s.size, s.high, dtype=np.float64) for s in self.segments])
+        lo.flags.writeable = hi.flags.writeable = False
+        object.__setattr__(self, "_bounds", (start, lo, hi))
 
     # -- shape and bounds ---------------------------------------------------------------
     @property
     def size(self) -> int:
-        return sum(s.size for s in self.segments)
+        return self._bounds[0]
 
     @property
     def low(self) -> np.ndarray:
-        return np.concatenate([np.full(s.size, s.low, dtype=np.float64) for s in self.segments])
+        """(G,) lower bounds, read-only."""
+        return self._bounds[1]
 
     @property
     def high(self) -> np.ndarray:
-        return np.concatenate([np.full(s.size, s.high, dtype=np.float64) for s in self.segments])
+        """(G,) upper bounds, read-only."""
+        return self._bounds[2]
 
     @property
     def names(self) -> list[str]:

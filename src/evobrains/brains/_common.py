@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -108,10 +109,11 @@ class Packing:
             "thresh_input": (M,),
         }  # fmt: skip
 
-    @property
+    @cached_property
     def offsets(self) -> np.ndarray:
-        """int64 start of each block, in the order of ``_PACKED``, then the total size."""
-        sizes = [int(np.prod(s)) for s in self.shapes().values()]
+        """int64 start of each block, in the order of ``_PACKED``, then the total size
+        (computed once: every pack and rollout reads it)."""
+        sizes = [math.prod(s) for s in self.shapes().values()]
         return np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
 
     @property

@@ -48,6 +48,55 @@ def test_memory_code_accuracy_perfect_and_uninformative():
     assert r["accuracy"] == pytest.approx(r["baseline"])
 
 
+def _readable_memory_code_accuracy(traces, key="goal"):
+    """The twin of claims.memory_code_accuracy: a Counter table, fitted and scored by loops."""
+    from collections import Counter
+
+    def labels(tr):
+        return tr["goal"] if key == "goal" else tr["seq_pos"]
+
+    def patterns(tr):
+        return [tuple(r) for r in (tr["memory"] >= 0.5).astype(int)]
+
+    half = max(1, len(traces) // 2)
+    acc, base = [], []
+    for fit_on, test_on in [(traces[:half], traces[half:]), (traces[half:], traces[:half])]:
+        if not fit_on or not test_on:
+            continue
+        table = {}
+        for tr in fit_on:
+            for p, y in zip(patterns(tr), labels(tr), strict=True):
+                table.setdefault(p, Counter())[int(y)] += 1
+        prior = Counter(int(y) for tr in fit_on for y in labels(tr)).most_common(1)[0][0]
+        hits = base_hits = total = 0
+        for tr in test_on:
+            for p, y in zip(patterns(tr), labels(tr), strict=True):
+                hits += (table[p].most_common(1)[0][0] if p in table else prior) == y
+                base_hits += prior == y
+                total += 1
+        acc.append(hits / total)
+        base.append(base_hits / total)
+    return {"accuracy": float(np.mean(acc)), "baseline": float(np.mean(base))}
+
+
+@pytest.mark.parametrize(
+    "n_traces, steps, units, key",
+    [(1, 30, 2, "goal"), (4, 50, 3, "goal"), (5, 40, 5, "phase"), (20, 12, 1, "goal")],
+)
+def test_memory_code_accuracy_matches_its_readable_twin(n_traces, steps, units, key):
+    # short traces and few patterns: many ties, unseen patterns in the scored half
+    rng = np.random.default_rng(n_traces * 100 + units)
+    for _ in range(20):
+        trs = []
+        for _ in range(n_traces):
+            g = rng.integers(0, 3, steps)
+            tr = synthetic_trace(g, -np.ones(steps, int), rng.random((steps, units)) ** 3)
+            tr["seq_pos"] = rng.integers(0, 4, steps)
+            trs.append(tr)
+        got, want = an.memory_code_accuracy(trs, key=key), _readable_memory_code_accuracy(trs, key)
+        np.testing.assert_equal(got, want)  # NaN for NaN: one trace leaves no fold
+
+
 def test_sequence_position_tells_the_two_nests_apart():
     tr = {"goal": np.array([0, 2, 2, 1, 2, 0])}
     assert an._seq_pos(tr).tolist() == [0, 1, 1, 2, 3, 0]

@@ -8,7 +8,6 @@ report can be rebuilt without re-running evolution and always gives the same num
 
 from __future__ import annotations
 
-from collections import Counter
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -59,17 +58,30 @@ def memory_code_accuracy(traces: list[dict[str, Any]], *, key: str = "goal") -> 
     A lookup table memory pattern -> most frequent ``key`` is fitted on the first half of the
     episodes and scored on the second half (cross-fitted both ways); the baseline always
     predicts the most frequent target. ``key="phase"`` scores the position in the F-N-W-N
-    cycle (4 classes: the nest after food differs from the nest after water).
+    cycle (4 classes: the nest after food differs from the nest after water). A tie goes to
+    the label seen first (``collections.Counter.most_common``'s order; the readable twin
+    is in tests/test_capi_doya.py).
     """
 
-    def labels(tr: dict[str, Any]) -> np.ndarray:
-        if key == "goal":
-            return tr["goal"]
-        return tr["seq_pos"]
+    def codes(trs: list[dict[str, Any]]) -> tuple[np.ndarray, np.ndarray]:
+        """(pattern as an integer, label) of every step, in order."""
+        if not trs:
+            return np.zeros(0, np.int64), np.zeros(0, np.int64)
+        m = np.concatenate([np.atleast_2d(tr["memory"]).reshape(len(tr["goal"]), -1)
+                            for tr in trs])  # fmt: skip
+        bits = (m >= 0.5).astype(np.int64) << np.arange(m.shape[1], dtype=np.int64)
+        y = np.concatenate([tr["goal"] if key == "goal" else tr["seq_pos"] for tr in trs])
+        return bits.sum(axis=1), np.asarray(y, dtype=np.int64)
 
-    def patterns(tr: dict[str, Any]) -> list[tuple]:
-        m = (tr["memory"] >= 0.5).astype(int)
-        return [tuple(r) for r in m]
+    def most_common(keys: np.ndarray, y: np.ndarray, n_keys: int, n_y: int) -> np.ndarray:
+        """(n_keys,) the most frequent label per key, ties to the first seen (-1: unseen)."""
+        flat = keys * n_y + y
+        count = np.bincount(flat, minlength=n_keys * n_y).reshape(n_keys, n_y)
+        first = np.full(n_keys * n_y, y.size, np.int64)
+        np.minimum.at(first, flat, np.arange(y.size))
+        first = first.reshape(n_keys, n_y)
+        best = np.where(count == count.max(axis=1, keepdims=True), first, y.size + 1)
+        return np.where(count.max(axis=1) > 0, np.argmin(best, axis=1), -1)
 
     half = max(1, len(traces) // 2)
     folds = [(traces[:half], traces[half:]), (traces[half:], traces[:half])]
@@ -77,20 +89,15 @@ def memory_code_accuracy(traces: list[dict[str, Any]], *, key: str = "goal") -> 
     for fit_on, test_on in folds:
         if not fit_on or not test_on:
             continue
-        table: dict[tuple, Counter] = {}
-        for tr in fit_on:
-            for p, y in zip(patterns(tr), labels(tr)):
-                table.setdefault(p, Counter())[int(y)] += 1
-        prior = Counter(int(y) for tr in fit_on for y in labels(tr)).most_common(1)[0][0]
-        hits = total = base_hits = 0
-        for tr in test_on:
-            for p, y in zip(patterns(tr), labels(tr)):
-                guess = table[p].most_common(1)[0][0] if p in table else prior
-                hits += guess == y
-                base_hits += prior == y
-                total += 1
-        acc.append(hits / total)
-        base.append(base_hits / total)
+        pf, yf = codes(fit_on)
+        pt, yt = codes(test_on)
+        n_keys = int(max(pf.max(), pt.max())) + 1
+        n_y = int(max(yf.max(), yt.max())) + 1
+        prior = int(most_common(np.zeros_like(yf), yf, 1, n_y)[0])
+        table = most_common(pf, yf, n_keys, n_y)
+        guess = np.where(table[pt] >= 0, table[pt], prior)
+        acc.append(float(np.mean(guess == yt)))
+        base.append(float(np.mean(yt == prior)))
     return {"accuracy": float(np.mean(acc)), "baseline": float(np.mean(base))}
 
 

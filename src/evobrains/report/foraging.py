@@ -194,12 +194,15 @@ def activations_figure(tr: dict[str, Any], *, changing: bool = True) -> Any:
 def animate(
     trace: dict[str, Any], path: Path, *, every: int = 20, size: float = 5.0, label: str = "LRNN"
 ) -> Path:
-    """A GIF of one episode: the robot, its trail, and the landmarks as they move."""
-    from matplotlib.animation import FuncAnimation, PillowWriter
+    """A GIF of one episode: the robot, its trail, and the landmarks as they move.
 
-    fig, ax = plt.subplots(figsize=(4, 4), layout="constrained")
+    The axes, ticks and labels are drawn once as a background; each frame restores it and
+    draws only what moves (blitting), since laying out the tick labels again was most of a
+    frame's cost (15 s for 100 frames of 240 x 240 pixels; now about 1 s)."""
+    from PIL import Image
+
+    fig, ax = plt.subplots(figsize=(4, 4), layout="constrained", dpi=60)
     pose, T = trace["pose"], trace["pose"].shape[0]
-    frames = list(range(0, T, every))
     lms = trace["landmarks"]
     draw_arena(ax, size, lms[0], f"{label}, t = {trace['t'][0]:.1f} s")
     fig.canvas.draw()  # lay out once: the frames move artists, the axes stay where they are
@@ -208,8 +211,13 @@ def animate(
     (trail,) = ax.plot([], [], color="0.5", lw=0.8)
     robot = ax.scatter([pose[0, 0]], [pose[0, 1]], s=60, color="k", zorder=5)
     (heading,) = ax.plot([], [], color="k", lw=1.5)
-
-    def draw(t: int) -> None:
+    moving = sorted([*squares, *rings, trail, robot, heading, ax.title], key=lambda a: a.zorder)
+    for art in moving:
+        art.set_animated(True)
+    fig.canvas.draw()
+    background = fig.canvas.copy_from_bbox(fig.bbox)
+    images = []
+    for t in range(0, T, every):
         ax.set_title(f"{label}, t = {trace['t'][t]:.1f} s", fontsize=9)
         for j in range(3):  # the landmarks as they are at t (the changing world moves them)
             squares[j].set_offsets([lms[t][j]])
@@ -221,12 +229,15 @@ def animate(
         heading.set_data(
             [pose[t, 0], pose[t, 0] + 0.25 * np.cos(h)], [pose[t, 1], pose[t, 1] + 0.25 * np.sin(h)]
         )
-
-    anim = FuncAnimation(fig, draw, frames=frames)
-    tmp = path.with_name(f".tmp-{path.name}")
-    anim.save(tmp, writer=PillowWriter(fps=12), dpi=60)
-    tmp.replace(path)
+        fig.canvas.restore_region(background)
+        for art in moving:
+            ax.draw_artist(art)
+        images.append(Image.fromarray(np.asarray(fig.canvas.buffer_rgba())).convert("RGB"))
     plt.close(fig)
+    tmp = path.with_name(f".tmp-{path.name}")
+    images[0].save(tmp, format="GIF", save_all=True, append_images=images[1:],
+                   duration=int(1000 / 12), loop=0)  # fmt: skip
+    tmp.replace(path)
     return path
 
 

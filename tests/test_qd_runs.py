@@ -103,6 +103,7 @@ def test_restarts_in_a_run_resume_bit_identically(tmp_path):
     [
         ("evaluation.select_gate='alternation'", "evaluation.select_gate: got 'alternation'"),
         ("evaluation.select_gate_min=1.5", "evaluation.select_gate_min: got 1.5"),
+        ("map_elites.restarts=7", "map_elites.restarts: got 7; allowed: at most the run's"),
     ],
 )
 def test_a_bad_gate_is_one_clear_error(tmp_path, override, message):

@@ -101,6 +101,17 @@ def _check_selection(config: Config, problem: Problem) -> None:
         )
 
 
+def _check_restarts(config: Config) -> None:
+    """Every search of a run with restarts gets a generation (checked before a directory is
+    made; the algorithm checks it again for callers that build it themselves)."""
+    restarts = getattr(config.algorithm, "restarts", 1)
+    if restarts > max(config.run.generations, 1):
+        raise ConfigError(
+            f"{config.run.algorithm}.restarts: got {restarts}; allowed: at most the run's "
+            f"generations ({config.run.generations}), so that every search has one"
+        )
+
+
 def _make_algorithm(config: Config, problem: Problem) -> Any:
     _check_descriptors(config, problem)
     _check_selection(config, problem)
@@ -142,6 +153,7 @@ def run_experiment(
     problem = build_problem(config.problem_spec())  # fails before anything is written
     _check_descriptors(config, problem)
     _check_selection(config, problem)
+    _check_restarts(config)
     evaluator = make_evaluator(config.problem_spec(), config.evaluation, problem)
     try:
         RunDir.check_new(out_dir)

@@ -22,12 +22,14 @@ VARIANTS = {
                                 "environment": "changing"},
     "90ms": {"control_period": 0.09, "lifetime": 18.0},
     "nest-start-narrow-view": {"sequence_start": "nest", "view_angle": 60.0},
+    "training-swaps": {"environment": "changing", "training_swaps": 5},
 }  # fmt: skip
 
 
-def _problem(brain, seed=3, **world):
+def _problem(brain, seed=3, training_swaps=0, **world):
     world.setdefault("lifetime", 10.0)  # T = 200 steps
-    return ForagingProblem(ForagingParams(**world), BrainParams(name=brain), seed)
+    return ForagingProblem(ForagingParams(**world), BrainParams(name=brain), seed,
+                           training_swaps=training_swaps)  # fmt: skip
 
 
 def _active_rows(pr, n_pool=300, n_pick=4):

@@ -188,3 +188,19 @@ def test_batched_traces_are_the_single_episode_traces():
         assert one.keys() == tr.keys()
         for k in one:
             np.testing.assert_array_equal(np.asarray(one[k]), np.asarray(tr[k]))
+
+
+def test_training_swaps_alternate_the_layout_in_training_specs_only():
+    from evobrains.tasks import build_problem
+
+    cfg = load_config("foraging-lrnn-changing", ["training.swaps=5", "world.lifetime=20"])
+    train, test = (build_problem(cfg.problem_spec(training=t)) for t in (True, False))
+    T = train.consts.steps
+    assert train.consts.swaps == 5 and test.consts.swaps == 0
+    g = train.layout.random(np.random.default_rng(0), 1)[0]
+    food = [p.trace(g, 7)["landmarks"][:, 0] for p in (train, test)]  # food's place per step
+    moved = [np.flatnonzero(np.any(f[1:] != f[:-1], axis=1)) + 1 for f in food]
+    assert moved[0].tolist() == [-(-k * T // 6) for k in range(1, 6)]  # five, evenly spaced
+    assert moved[1].tolist() == [T // 3, (2 * T) // 3]  # the paper's: at T/3, back at 2T/3
+    with pytest.raises(ConfigError, match="training.swaps: got 2; allowed: 0 unless"):
+        TASKS["foraging"].check(load_config("foraging-lrnn-fixed", ["training.swaps=2"]))

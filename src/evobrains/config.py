@@ -133,9 +133,14 @@ class Config:
     def to_toml(self) -> str:
         return _resolved_toml(self.to_dict(), self.name)
 
-    def problem_spec(self) -> ProblemSpec:
+    def problem_spec(self, *, training: bool = False) -> ProblemSpec:
+        """The problem's plain data: the test world, or with ``training`` the world of the
+        search's own evaluations (its task's training tables applied)."""
         return ProblemSpec(
-            self.run.task, {k: v.to_dict() for k, v in self.sections.items()}, self.run.seed
+            self.run.task,
+            {k: v.to_dict() for k, v in self.sections.items()},
+            self.run.seed,
+            training,
         )
 
     def with_run(self, **changes: Any) -> Config:

@@ -67,7 +67,7 @@ def _kernel_time(problem: Any, episodes: int, descriptors: bool) -> float:
 def measure(name: str, quick: bool = False) -> dict[str, Any]:
     preset, full, small = SEARCHES[name]
     cfg = load_config(preset, small if quick else full, seed=0)
-    problem = build_problem(cfg.problem_spec())
+    problem = build_problem(cfg.problem_spec(training=True))
     with tempfile.TemporaryDirectory(prefix="evobrains-bench-") as tmp:
         warm = load_config(preset, [*(small if quick else full), "generations=1"], seed=0)
         run_experiment(warm, Path(tmp) / "warm", progress="quiet")  # compile outside the clock

@@ -150,11 +150,12 @@ def run_experiment(
     but without losing work: used by tests and by schedulers with time slots.
     """
     _refuse_arm(config)
-    problem = build_problem(config.problem_spec())  # fails before anything is written
+    spec = config.problem_spec(training=True)  # the search's own episodes
+    problem = build_problem(spec)  # fails before anything is written
     _check_descriptors(config, problem)
     _check_selection(config, problem)
     _check_restarts(config)
-    evaluator = make_evaluator(config.problem_spec(), config.evaluation, problem)
+    evaluator = make_evaluator(spec, config.evaluation, problem)
     try:
         RunDir.check_new(out_dir)
         with DirectoryLock(out_dir, what="run directory"):
@@ -236,8 +237,9 @@ def _resume(
             **{**(overrides or {}), **({"backend": backend} if backend else {})}
         )
         config = Config(config.run, config.algorithm, ev, config.sections, config.name)
-    problem = build_problem(config.problem_spec())
-    evaluator = make_evaluator(config.problem_spec(), config.evaluation, problem)
+    spec = config.problem_spec(training=True)
+    problem = build_problem(spec)
+    evaluator = make_evaluator(spec, config.evaluation, problem)
     try:
         cls = ALGORITHMS[config.run.algorithm][1]
         wall_before = 0.0

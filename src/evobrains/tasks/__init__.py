@@ -31,4 +31,6 @@ def build_problem(spec: ProblemSpec) -> Problem:
     sections = {
         k: cls.from_dict(spec.sections.get(k), prefix=f"{k}.") for k, cls in task.sections.items()
     }
+    if not spec.training:  # the test world: training-only tables at their defaults
+        sections.update({k: task.sections[k]() for k in task.training_sections})
     return task.build(sections, spec.seed)

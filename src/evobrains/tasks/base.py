@@ -30,3 +30,6 @@ class Task:
     sections: dict[str, type[Params]]
     build: Callable[[dict[str, Params], int], Problem]
     check: Callable[[Any], None] = _no_check
+    # tables that shape a search's training episodes only: a spec that is not a training
+    # one (tests, claims, reports) builds its problem with their defaults
+    training_sections: tuple[str, ...] = ()

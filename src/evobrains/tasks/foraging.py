@@ -2,9 +2,11 @@
 
 Config tables: ``[world]`` (:class:`~evobrains.worlds.foraging.ForagingParams`) and
 ``[brain]`` (:class:`~evobrains.brains.BrainParams`: ``name = "ffnn" | "grnn" | "lrnn"``,
-``"elman"`` accepted for ``"grnn"``) and ``[behaviour]``
+``"elman"`` accepted for ``"grnn"``), ``[behaviour]``
 (:class:`~evobrains.worlds.foraging.BehaviourParams`: the descriptors a quality-diversity
-search maps). The fixed landmark layout comes from the run seed
+search maps) and ``[training]`` (:class:`~evobrains.worlds.foraging.TrainingParams`: how a
+search's training episodes differ from the test world; read only when the spec is a
+training one, ``ProblemSpec.training``). The fixed landmark layout comes from the run seed
 (``seeding.world_seed``), so every worker that rebuilds the problem from the same config sees
 the same arena.
 """
@@ -14,7 +16,8 @@ from __future__ import annotations
 from typing import Any
 
 from ..brains import BrainParams
-from ..worlds.foraging import BehaviourParams, ForagingParams, ForagingProblem
+from ..params import ConfigError
+from ..worlds.foraging import BehaviourParams, ForagingParams, ForagingProblem, TrainingParams
 from .base import Task
 
 __all__ = ["build", "check", "TASK"]
@@ -22,20 +25,35 @@ __all__ = ["build", "check", "TASK"]
 
 def build(sections: dict[str, Any], seed: int) -> ForagingProblem:
     return ForagingProblem(
-        sections["world"], sections["brain"], seed, descriptors=sections["behaviour"].descriptors
+        sections["world"],
+        sections["brain"],
+        seed,
+        descriptors=sections["behaviour"].descriptors,
+        training_swaps=sections["training"].swaps,
     )
 
 
 def check(config: Any) -> None:
     """Cross-section rules before anything is compiled or run: building the problem places
     the landmarks (a ConfigError when the placement rule cannot be met) and the layout."""
+    swaps = config.sections["training"].swaps
+    if swaps and config.sections["world"].environment != "changing":
+        raise ConfigError(
+            f"training.swaps: got {swaps}; allowed: 0 unless world.environment = 'changing'"
+        )
     build(config.sections, config.run.seed)
 
 
 TASK = Task(
     name="foraging",
     summary="Capi & Doya 2005: Cyber Rodent food-nest-water-nest foraging (ffnn, grnn, lrnn)",
-    sections={"world": ForagingParams, "brain": BrainParams, "behaviour": BehaviourParams},
+    sections={
+        "world": ForagingParams,
+        "brain": BrainParams,
+        "behaviour": BehaviourParams,
+        "training": TrainingParams,
+    },
+    training_sections=("training",),
     build=build,
     check=check,
 )

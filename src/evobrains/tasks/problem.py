@@ -41,3 +41,4 @@ class ProblemSpec:
     task: str
     sections: dict[str, dict[str, Any]]
     seed: int
+    training: bool = False  # the search's own episodes: the task's training tables apply

@@ -21,6 +21,7 @@ from .foraging_kernel import FOOD, N_VISIT_STATS, NEST, POLICIES, WATER, WorldCo
 __all__ = [
     "ForagingParams",
     "BehaviourParams",
+    "TrainingParams",
     "DESCRIPTORS",
     "ForagingProblem",
     "make_world",
@@ -130,6 +131,22 @@ class BehaviourParams(Params):
                 self._fail("descriptors", names, "each descriptor once")
 
 
+@dataclass(frozen=True)
+class TrainingParams(Params):
+    """The ``[training]`` table (beyond the paper): how training episodes differ from the
+    test world. Only a search's own evaluations read it (``ProblemSpec.training``); the
+    selection of the reported genome uses it too, the test episodes, claims and reports
+    never do."""
+
+    swaps: int = param(
+        0,
+        Interval(int, 0, 1000),
+        "changing environment: food and water swap this many times in a training episode, "
+        "evenly spaced (0: as the test world, at T/3 and back at 2T/3); a controller that "
+        "follows the layout instead of the sequence errs once a swap",
+    )
+
+
 def place_landmarks(p: ForagingParams, rng: np.random.Generator) -> np.ndarray:
     """(3, 2) food, water, nest centres: uniform in the arena (each square inside it) with
     every pairwise distance in [min_distance, max_distance] (sec. 3.1), by rejection."""
@@ -157,10 +174,13 @@ def _relocate(p: ForagingParams, base: np.ndarray, rng: np.random.Generator) -> 
     raise ConfigError("world.change: got 'relocate'; allowed: an arena with room to relocate")
 
 
-def make_world(world: ForagingParams, seed: int = 0) -> tuple[np.ndarray, WorldConsts]:
+def make_world(world: ForagingParams, seed: int = 0, *,
+               swaps: int = 0) -> tuple[np.ndarray, WorldConsts]:  # fmt: skip
     """The landmark phases ``(3, 3, 2)`` (before T/3, to 2T/3, after) of run ``seed``'s
     layout ``world.layout_index``, and the kernel's constants: what every driver of the
-    compiled world (rollout, ``world_step``) reads."""
+    compiled world (rollout, ``world_step``) reads. With ``swaps`` (changing environment;
+    training episodes, ``[training] swaps``) the first two phases alternate instead, changing
+    ``swaps`` times, evenly spaced (``foraging_kernel.layout_phase``)."""
     rng = np.random.default_rng(world_seed(seed, world.layout_index))
     base = place_landmarks(world, rng)
     second = base[[WATER, FOOD, NEST]] if world.change == "swap" else _relocate(world, base, rng)
@@ -178,6 +198,7 @@ def make_world(world: ForagingParams, seed: int = 0) -> tuple[np.ndarray, WorldC
         t_change1=T // 3 if changing else T + 1, t_change2=(2 * T) // 3 if changing else T + 1,
         n_tactile=world.tactile_units, nest_reward=1.0 if world.nest_reward else 0.0,
         start=0 if world.sequence_start == "food" else 3, policy=0,
+        swaps=swaps if changing else 0,
     )  # fmt: skip
     return landmarks, consts
 
@@ -228,12 +249,14 @@ class ForagingProblem:
 
     ## Arguments
     ``ForagingProblem(world: ForagingParams, brain: BrainParams, seed=0, block_size=128,
-    descriptors=("nest_alternation", "in_order_visits"))``.
+    descriptors=("nest_alternation", "in_order_visits"), training_swaps=0)``; with
+    ``training_swaps`` > 0 (changing environment) the problem is a search's training world,
+    food and water swapping that many times an episode (``TrainingParams``).
     """
 
     def __init__(self, world: ForagingParams, brain: BrainParams, seed: int = 0, *,
-                 block_size: int = 128,
-                 descriptors: tuple = BehaviourParams.descriptors) -> None:  # fmt: skip
+                 block_size: int = 128, descriptors: tuple = BehaviourParams.descriptors,
+                 training_swaps: int = 0) -> None:  # fmt: skip
         self.descriptor_names = BehaviourParams(descriptors=tuple(descriptors)).descriptors
         self.world, self.brain_params, self.seed = world, brain, seed
         self.brain = BRAINS[brain.name]
@@ -244,7 +267,7 @@ class ForagingProblem:
         M = brain.max_memory if self.brain.USES_MEMORY else 1
         self.packing = Packing(self.n_inputs, 2, brain.max_hidden, M)
         self.block_size = int(block_size)
-        self.landmarks, self.consts = make_world(world, seed)
+        self.landmarks, self.consts = make_world(world, seed, swaps=training_swaps)
 
     # -- evaluation --------------------------------------------------------------------
     def _run(self, packed: np.ndarray, seeds: np.ndarray, policy: str, rec: bool,
@@ -348,7 +371,9 @@ class ForagingProblem:
         pk, T = self.packing, self.consts.steps
         cut = np.cumsum([3, pk.n_in, pk.H, pk.M, pk.n_out])
         c = self.consts
-        phase = (np.arange(T) >= c.t_change1).astype(int) + (np.arange(T) >= c.t_change2)
+        steps = np.arange(T)
+        phase = ((steps * (c.swaps + 1) // T) % 2 if c.swaps > 0
+                 else (steps >= c.t_change1).astype(int) + (steps >= c.t_change2))  # fmt: skip
         return {
             "fitness": fit,
             "t": np.arange(T) * self.world.control_period,

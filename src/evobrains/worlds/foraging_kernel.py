@@ -70,6 +70,7 @@ class WorldConsts(NamedTuple):
     steps: int  # control steps per episode
     t_change1: int  # first control step of layout phase 1 (steps + 1: never)
     t_change2: int  # first control step of layout phase 2
+    swaps: int  # > 0: phases 0 and 1 alternate, changing this many times, evenly spaced
     n_tactile: int  # 3 (food, water, nest) or 2 (food, water)
     nest_reward: float  # 1.0: nest visits rewarded +-1; 0.0: unrewarded
     start: int  # initial index into SEQUENCE
@@ -90,7 +91,11 @@ def clip(v: float, lo: float, hi: float) -> float:
 
 @njit(cache=True, inline="always")
 def layout_phase(t: int, w: WorldConsts) -> int:
-    """0 before ``t_change1``, 1 before ``t_change2``, then 2: the row of ``lm`` in use."""
+    """0 before ``t_change1``, 1 before ``t_change2``, then 2: the row of ``lm`` in use; with
+    ``swaps`` (training episodes with more changes), 0 and 1 in turn: a change at each
+    step where ``t * (swaps + 1) // steps`` grows."""
+    if w.swaps > 0:
+        return ((t * (w.swaps + 1)) // w.steps) & 1
     return (1 if t >= w.t_change1 else 0) + (1 if t >= w.t_change2 else 0)
 
 

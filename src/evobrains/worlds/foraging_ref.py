@@ -78,7 +78,10 @@ def episode(net: dict[str, Any] | None, seed: int, lm: np.ndarray, w: WorldConst
     out = {k: [] for k in ("pose", "inputs", "hidden", "memory", "outputs", "reward")}
     out.update(visit=[], goal=[])
     for t in range(w.steps):
-        ph = (t >= w.t_change1) + (t >= w.t_change2)
+        if w.swaps > 0:  # training episodes with more swaps: phases 0 and 1 in turn
+            ph = (t * (w.swaps + 1) // w.steps) % 2
+        else:
+            ph = (t >= w.t_change1) + (t >= w.t_change2)
         if t % 2 == 0:
             u1, s = _uniform(s)
             u2, s = _uniform(s)

@@ -318,3 +318,30 @@ def test_one_search_keeps_the_checkpoint_format():
     assert set(arrays) == {"genomes", "fitness", "descriptors", "counts"}
     b = MapElites.from_state(LAY, a.params, arrays, meta, population=10, generations=5)
     assert np.array_equal(b.ask().genomes, a.ask().genomes)
+
+
+def test_focus_breeds_a_share_of_the_children_from_the_rare_cells():
+    # an archive whose cells with descriptor 1 >= 0.8 are few: with no mutation, a child is
+    # a copy of its parent, so the children show where their parents came from
+    params = MapElitesParams(bins=4, initial=16, iso_sigma=0.0, line_sigma=0.0,
+                             focus_share=0.5, focus_axis=1, focus_min=0.8)  # fmt: skip
+    a = MapElites(LAY, params, population=40, generations=3, rng=np.random.default_rng(2))
+    g = a.ask().genomes
+    d = np.column_stack([np.linspace(0, 1, 16), np.where(np.arange(16) < 2, 0.9, 0.1)])
+    a.tell(np.arange(16.0), d)
+    rare = {tuple(a.archive.genomes[c]) for c in a.archive.filled
+            if a.archive.descriptors[c, 1] >= 0.8}  # fmt: skip
+    assert 1 <= len(rare) <= 2
+    kids = a.ask().genomes[: 40 - 4]  # the last rows re-score elites (reevaluate 0.1)
+    from_rare = np.array([tuple(k) in rare for k in kids])
+    assert from_rare[:18].all()  # round(0.5 * 36) children from the rare cells, first
+    assert from_rare[18:].mean() < 0.6  # the rest drawn uniformly from all cells
+    assert g.shape == (16, 2)
+
+
+def test_focus_is_checked_and_off_by_default():
+    from evobrains.params import ConfigError
+
+    with pytest.raises(ConfigError, match="focus_axis: got 2"):
+        MapElitesParams(descriptors=2, focus_share=0.5, focus_axis=2)
+    assert MapElitesParams().focus_share == 0.0

@@ -11,7 +11,11 @@ drawn uniformly, clipped to the genome's box, and re-scores of elites. With ``ge
 < 1 the isotropic step touches only that share of the genes (a sparse mutation). With
 ``zero_rate`` > 0 that share of the touched genes is set to 0 instead, clipped to the box
 (connection removal: a Gaussian step almost never lands on 0, so without it a network can
-only get denser). A child enters its cell when the cell is empty or the child is fitter.
+only get denser). With ``focus_share`` > 0, that share of the children is bred from the elites
+whose descriptor ``focus_axis`` is at least ``focus_min`` (when there are any): uniform
+selection over a map gives the few cells of a rare behaviour (Capi & Doya's controllers that
+alternate at the nest) a few children a generation, too few to make them fit. A child
+enters its cell when the cell is empty or the child is fitter.
 Stepping stones the objective alone would discard (for Capi & Doya's foraging: controllers
 that alternate at the nest but score little, or store the sequence's phase before they use
 it) stay in the archive, so the search can climb from them.
@@ -59,6 +63,20 @@ class MapElitesParams(ArchiveParams):
         "share of the touched genes set to 0 (clipped to the box) instead of stepped: "
         "connection removal, so networks can get sparser as well as denser",
     )
+    focus_share: float = param(
+        0.0,
+        Interval(float, 0, 1),
+        "share of the children bred from elites whose descriptor focus_axis is >= focus_min "
+        "(0: every parent drawn uniformly from the archive)",
+    )
+    focus_axis: int = param(0, Interval(int, 0, 2), "the descriptor axis focus reads (0-based)")
+    focus_min: float = param(0.8, Interval(float, 0, 1), "the focused parents' minimum value")
+
+    def _check_fields(self) -> None:
+        super()._check_fields()
+        if self.focus_share > 0 and self.focus_axis >= self.descriptors:
+            self._fail("focus_axis", self.focus_axis,
+                       f"an axis below descriptors ({self.descriptors})")  # fmt: skip
 
 
 class MapElites(ArchiveSearch):
@@ -69,7 +87,14 @@ class MapElites(ArchiveSearch):
 
     def _children(self, n: int) -> np.ndarray:
         p, rng, filled = self.params, self.rng, self.archive.filled
-        a = self.archive.genomes[filled[rng.integers(filled.size, size=n)]]
+        if p.focus_share > 0.0:  # drawn only when asked: focus_share = 0 keeps the stream
+            rare = filled[self.archive.descriptors[filled, p.focus_axis] >= p.focus_min]
+            k = int(round(p.focus_share * n)) if rare.size else 0
+            first = np.concatenate([rare[rng.integers(rare.size, size=k)],
+                                    filled[rng.integers(filled.size, size=n - k)]])  # fmt: skip
+        else:
+            first = filled[rng.integers(filled.size, size=n)]
+        a = self.archive.genomes[first]
         b = self.archive.genomes[filled[rng.integers(filled.size, size=n)]]
         span = self.layout.high - self.layout.low
         iso = rng.standard_normal(a.shape) * (p.iso_sigma * span)

@@ -81,7 +81,13 @@ def _readable_memory_code_accuracy(traces, key="goal"):
 
 @pytest.mark.parametrize(
     "n_traces, steps, units, key",
-    [(1, 30, 2, "goal"), (4, 50, 3, "goal"), (5, 40, 5, "phase"), (20, 12, 1, "goal")],
+    [
+        (1, 30, 2, "goal"),
+        (4, 50, 3, "goal"),
+        (5, 40, 5, "phase"),
+        (20, 12, 1, "goal"),
+        (3, 20, 0, "goal"),
+    ],  # fmt: skip
 )
 def test_memory_code_accuracy_matches_its_readable_twin(n_traces, steps, units, key):
     # short traces and few patterns: many ties, unseen patterns in the scored half

@@ -67,8 +67,12 @@ def memory_code_accuracy(traces: list[dict[str, Any]], *, key: str = "goal") -> 
         """(pattern as an integer, label) of every step, in order."""
         if not trs:
             return np.zeros(0, np.int64), np.zeros(0, np.int64)
-        m = np.concatenate([np.atleast_2d(tr["memory"]).reshape(len(tr["goal"]), -1)
-                            for tr in trs])  # fmt: skip
+
+        def rows(tr: dict[str, Any]) -> np.ndarray:  # (T, units); a brain without memory: 0
+            m = np.asarray(tr["memory"], dtype=np.float64)
+            return m.reshape(len(tr["goal"]), -1 if m.size else 0)
+
+        m = np.concatenate([rows(tr) for tr in trs])
         bits = (m >= 0.5).astype(np.int64) << np.arange(m.shape[1], dtype=np.int64)
         y = np.concatenate([tr["goal"] if key == "goal" else tr["seq_pos"] for tr in trs])
         return bits.sum(axis=1), np.asarray(y, dtype=np.int64)

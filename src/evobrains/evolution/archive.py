@@ -38,6 +38,7 @@ __all__ = [
     "ArchiveParams",
     "ArchiveSearch",
     "GridArchive",
+    "check_restarts",
     "ARRAYS",
     "NEW",
     "IMPROVED",
@@ -67,6 +68,15 @@ class ArchiveParams(Params):
         "independent searches one after another, each from a fresh archive of 'initial' "
         "random genomes, the generations shared evenly; candidates come from every search",
     )
+
+
+def check_restarts(algorithm: str, restarts: int, generations: int) -> None:
+    """Every search of a run with restarts gets a generation (one ConfigError otherwise)."""
+    if restarts > max(generations, 1):
+        raise ConfigError(
+            f"{algorithm}.restarts: got {restarts}; allowed: at most the run's generations "
+            f"({generations}), so that every search has one"
+        )
 
 
 ARRAYS = ("genomes", "fitness", "descriptors", "counts")
@@ -182,11 +192,7 @@ class ArchiveSearch:
         self.queue_descriptors = np.zeros((cap, params.descriptors))
         self.queue_size = np.zeros((), np.int64)
         R = params.restarts
-        if R > max(generations, 1):
-            raise ConfigError(
-                f"{self.name}.restarts: got {R}; allowed: at most the run's generations "
-                f"({generations}), so that every search has one"
-            )
+        check_restarts(self.name, R, generations)
         a = self.archive
         self.pool_genomes = np.zeros((R - 1, *a.genomes.shape))
         self.pool_fitness = np.full((R - 1, *a.fitness.shape), -np.inf)

@@ -35,6 +35,7 @@ from ..evaluate import Evaluator, make_evaluator
 from ..evaluate.base import descriptor_count
 from ..evaluate.ray_backend import ClusterLost
 from ..evolution import ALGORITHMS
+from ..evolution.archive import check_restarts
 from ..params import ConfigError
 from ..tasks import Problem, build_problem
 from .atomic import WriteFailed
@@ -105,11 +106,7 @@ def _check_restarts(config: Config) -> None:
     """Every search of a run with restarts gets a generation (checked before a directory is
     made; the algorithm checks it again for callers that build it themselves)."""
     restarts = getattr(config.algorithm, "restarts", 1)
-    if restarts > max(config.run.generations, 1):
-        raise ConfigError(
-            f"{config.run.algorithm}.restarts: got {restarts}; allowed: at most the run's "
-            f"generations ({config.run.generations}), so that every search has one"
-        )
+    check_restarts(config.run.algorithm, restarts, config.run.generations)
 
 
 def _make_algorithm(config: Config, problem: Problem) -> Any:

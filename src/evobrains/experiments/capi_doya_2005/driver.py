@@ -46,17 +46,22 @@ STRONG_PRESET = "foraging-lrnn-changing-strong"
 STRONG_OVERRIDES = (
     'algorithm="map_elites"',
     "population=500",
-    "generations=1000",
+    "generations=2000",
     "map_elites.bins=20",
     "map_elites.initial=1000",
     "map_elites.iso_sigma=0.1",
     "map_elites.gene_rate=0.05",
     "map_elites.line_sigma=0.0",
     "map_elites.reevaluate=0.1",
+    "map_elites.focus_share=0.5",
+    "map_elites.focus_axis=1",
+    "map_elites.focus_min=0.8",
     'behaviour.descriptors=["memory_information", "nest_alternation"]',
     "evaluation.episodes=3",
     "evaluation.select_top=30",
     "evaluation.select_episodes=20",
+    'evaluation.select_gate="nest_alternation"',
+    "evaluation.select_gate_min=0.9",
 )
 # a feed-forward brain has no memory to map (its memory_information is always 0, which would
 # leave its archive a single row of cells): it maps its in-order visits instead
@@ -89,7 +94,8 @@ VARIANTS: dict[str, tuple[str, ...]] = {
     ),
     # beyond the paper: the strong search (preset foraging-lrnn-changing-strong): MAP-Elites
     # over what the memory holds x nest alternation with sparse mutations, elites re-scored,
-    # the reported genome chosen on held-out selection episodes; 1.5 M episodes per run
+    # half the children bred from alternating elites, the reported genome gated on
+    # alternation and chosen on held-out selection episodes; 3 M episodes per run
     "strong": STRONG_OVERRIDES,
 }
 VARIANT_NOTES = {
@@ -104,8 +110,9 @@ VARIANT_NOTES = {
     ),
     "strong": (
         "beyond the paper: MAP-Elites over what the memory units hold (FFNN: in-order "
-        "visits) x nest alternation, sparse mutations, re-scored elites, the reported genome "
-        "chosen on 20 held-out selection episodes; 1.5 M episodes per run (about 280x the "
+        "visits) x nest alternation, sparse mutations, half the children bred from elites "
+        "that alternate (focus), re-scored elites, the reported genome gated on alternation "
+        "and chosen on 20 held-out selection episodes; 3 M episodes per run (about 560x the "
         "paper)"
     ),
 }

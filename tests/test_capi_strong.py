@@ -89,3 +89,7 @@ def test_quick_strong_subset(tmp_path):
     assert "What each brain can represent" in page and "<details>" in page
     assert "Not measured" in page and "changing-order" in page
     assert "Per seed: the level each search reached" in page and "of 2 seeds at the bar" in page
+    ceilings = json.loads((out / "ceilings.json").read_text())
+    assert [(c["arm"], c["seed"]) for c in ceilings] == [("changing-lrnn", 0), ("changing-lrnn", 1)]
+    assert all(c["fitness"] > 10 and len(c["gains"]) == 6 for c in ceilings)
+    assert "ceiling (tuned certificate)" in page and "Layout ceilings" in page

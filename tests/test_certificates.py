@@ -43,3 +43,40 @@ def test_certificate_matches_reference_twin(brain):
     ref = pr.reference_trace(g, seed)
     assert fast["fitness"] == ref["fitness"] and fast["fitness"] > 5
     assert np.array_equal(fast["visit"], ref["visit"])
+
+
+def _gains_of(genomes):
+    """The six motor gains as lrnn_certificate writes them (w_ho rows of match, angle, const)."""
+    from evobrains.brains import lrnn
+
+    lay = lrnn.layout(7, 2)
+    w = genomes[:, lay.slice("w_ho")].reshape(-1, *lay.segment("w_ho").shape)
+    return np.stack([w[:, 0, 0], w[:, 3, 0], w[:, 4, 0], w[:, 0, 1], w[:, 3, 1], w[:, 4, 1]], 1)
+
+
+def test_tune_gains_finds_a_known_optimum_inside_the_bounds():
+    from evobrains.experiments.capi_doya_2005.certificates import MotorGains, tune_gains
+
+    target = np.array([3.0, -1.5, 8.0, 9.5, 2.0, -4.0])
+    calls = []
+
+    def score(genomes):
+        calls.append(len(genomes))
+        return -np.sum((_gains_of(genomes) - target) ** 2, axis=1)
+
+    gains, best = tune_gains(score, np.random.default_rng(7), iterations=40)
+    x = np.array([gains.match_l, gains.angle_l, gains.const_l,
+                  gains.match_r, gains.angle_r, gains.const_r])  # fmt: skip
+    assert np.all(np.abs(x) <= 10) and np.abs(x - target).max() < 0.3, x
+    assert best == pytest.approx(-np.sum((x - target) ** 2))
+    assert calls == [1] + [12] * 40  # the defaults, then one population per iteration
+    # the same generator state gives the same gains; the defaults are kept when nothing beats them
+    again, _ = tune_gains(score, np.random.default_rng(7), iterations=40)
+    assert again == gains
+    default = MotorGains()
+    kept, _ = tune_gains(
+        lambda g: -np.abs(_gains_of(g) - _gains_of(CERTIFICATES["lrnn"]()[None])).sum(axis=1),
+        np.random.default_rng(1),
+        iterations=3,
+    )
+    assert kept == default

@@ -22,6 +22,7 @@ __all__ = [
     "ALGORITHM",
     "EPISODE",
     "WORLD",
+    "TUNING",
     "stream",
     "generator",
     "generator_from_state",
@@ -30,12 +31,14 @@ __all__ = [
     "TEST_GENERATION",
     "held_out_seeds",
     "selection_seeds",
+    "tuning_seeds",
 ]
 
 # Stream tags: fixed forever, since changing one changes every run's results.
 ALGORITHM = 0x414C47  # the evolutionary algorithm's own draws (selection, operators)
 EPISODE = 0x455053  # per (generation, phase, individual, episode) rollout seeds
 WORLD = 0x574C44  # layouts fixed for a whole run (the 'fixed environment')
+TUNING = 0x54554E  # a hand-built controller's constants tuned per layout (report ceilings)
 ACTIVE = 0x414354  # active-learning loops (example generation, network init)
 TEST_GENERATION = 10**6  # the generation number of held-out test episodes
 
@@ -180,3 +183,10 @@ def selection_seeds(seed: int, episodes: int) -> np.ndarray:
     episodes for every candidate): held out from evolution and distinct from the test
     episodes of :func:`held_out_seeds` (phase 1 of ``TEST_GENERATION``)."""
     return episode_seeds(seed, TEST_GENERATION, np.array([0]), episodes, phase=1)[0]
+
+
+def tuning_seeds(seed: int, episodes: int) -> np.ndarray:
+    """(episodes,) uint64 seeds on which a hand-built controller's free constants are tuned
+    for run ``seed``'s layout (the tuned certificate, a per-layout ceiling): distinct from the
+    test and the selection episodes (phase 2 of ``TEST_GENERATION``)."""
+    return episode_seeds(seed, TEST_GENERATION, np.array([0]), episodes, phase=2)[0]

@@ -19,6 +19,8 @@ Faults: a chunk whose actor dies (a node lost, a worker killed) or runs past
 is started wherever the cluster has room; a chunk lost more than ``max_retries`` times, or a
 cluster with no live node left, raises :class:`ClusterLost`, which the runner turns into a
 checkpoint of the last completed generation and the CLI into one line and exit status 75.
+The first workers get ``START_GRACE_S`` (or ``task_timeout_s`` if longer) to come up: a
+loaded node can take seconds to start a process and load the kernels.
 
 ``ray`` is imported only when a RayEvaluator is made, so this module (and ClusterLost) imports
 without the ``evobrains[ray]`` extra.
@@ -57,6 +59,10 @@ _NEEDS_EXTRA = "backend 'ray' needs the extra: pip install 'evobrains[ray]'"
 _DEPTH = 2  # chunks in flight per actor: one running, one queued, so no idle gap between them
 _CHUNKS_PER_WORKER = 4  # automatic chunking: balance against per-task overhead (~1 ms)
 _POLL_S = 0.5
+# the first workers of an evaluator may take this long to come up (a process start, the
+# imports, loading or compiling the kernels), whatever task_timeout_s says: that timeout is
+# for a worker that was running and stopped answering, not for a slow start on a busy node
+START_GRACE_S = 120.0
 
 
 class ClusterLost(RuntimeError):
@@ -193,6 +199,7 @@ class RayEvaluator(Evaluator):
         self._cls = self.ray.remote(num_cpus=1, max_restarts=0, max_task_retries=0)(_Worker)
         self._actors: list[_Actor] = []
         self.stats = {"calls": 0, "chunks": 0, "lost_chunks": 0, "actors": 0, "actors_lost": 0}
+        self._started = False  # has any worker come up yet (START_GRACE_S until then)
         for _ in range(self.workers):
             self._start_actor()
 
@@ -217,6 +224,7 @@ class RayEvaluator(Evaluator):
             try:
                 actor.node, _pid = ray.get(ref)
                 actor.ready = True
+                self._started = True
             except ray.exceptions.RayActorError as e:
                 if e.actor_init_failed:  # building the problem failed: not a fault to retry
                     lines = [x for x in str(e).splitlines() if x.strip()]
@@ -301,10 +309,12 @@ class RayEvaluator(Evaluator):
                     by_ref[ref] = actor
             if not by_ref:  # nothing running: wait for an actor to start, within the timeout
                 no_actor_since = no_actor_since or now
-                if now - no_actor_since > self.timeout_s:
+                limit = self.timeout_s if self._started else max(self.timeout_s, START_GRACE_S)
+                if now - no_actor_since > limit:
+                    what = "evaluation.task_timeout_s" if self._started else "the first start"
                     raise ClusterLost(
-                        f"ray: no worker could be started in {self.timeout_s:g} s "
-                        "(evaluation.task_timeout_s); is the cluster up, with free CPUs?"
+                        f"ray: no worker could be started in {limit:g} s ({what}); is the "
+                        "cluster up, with free CPUs?"
                     )
                 self._collect_ready(_POLL_S)
                 continue

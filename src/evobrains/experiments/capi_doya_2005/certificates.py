@@ -46,13 +46,14 @@ hold them to are in ``tests/test_certificates.py``.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import astuple, dataclass
 
 import numpy as np
 
 from ...brains import grnn, lrnn
 
-__all__ = ["MotorGains", "lrnn_certificate", "grnn_certificate", "CERTIFICATES"]
+__all__ = ["MotorGains", "lrnn_certificate", "grnn_certificate", "tune_gains", "CERTIFICATES"]
 
 LEFT, RIGHT = 0, 1  # outputs (wheels)
 G_CONST, G_LAST_FOOD, G_TO_NEST, NEST_OR_WATER, FOOD_WATER = 0, 1, 2, 3, 4  # GRNN hidden
@@ -213,6 +214,50 @@ def grnn_certificate(n_inputs: int = 7) -> np.ndarray:
         _set(lay, g, "w_ho", (unit, RIGHT), w)
     g[lay.slice("n_hidden")] = 4.5  # ceil -> 5
     return np.clip(g, lay.low, lay.high)
+
+
+def tune_gains(
+    score: Callable[[np.ndarray], np.ndarray],
+    rng: np.random.Generator,
+    *,
+    iterations: int = 25,
+    population: int = 12,
+    sigma: float = 3.0,
+) -> tuple[MotorGains, float]:
+    """The LRNN certificate's six :class:`MotorGains` tuned for one layout, and their score.
+
+    ``score`` maps genomes (N, 147) to their mean fitness (N,) on the tuning episodes (never
+    the test episodes). A (mu/mu_w, lambda) evolution strategy with cumulative step-size
+    adaptation (CMA-ES with the covariance fixed to the identity; Hansen 2016, "The CMA
+    evolution strategy: a tutorial"), ``population`` gains an iteration, clipped to the
+    weights' bounds [-10, 10], from the defaults with step ``sigma``. The best gains seen
+    (the defaults included) are returned, so the tuned certificate never scores below the
+    default one on the tuning episodes. Only the motor gains move: the logic (memory, colour
+    match) stays hand-built, so the score is a ceiling of that construction on that layout,
+    not of the brain."""
+    lay = lrnn.layout(7, 2)
+    lo, hi = float(lay.low[lay.slice("w_ho")].min()), float(lay.high[lay.slice("w_ho")].max())
+    mean = np.array(astuple(MotorGains()), dtype=np.float64)
+    n, mu = mean.size, population // 2
+    w = np.log(mu + 0.5) - np.log(np.arange(1, mu + 1))
+    w /= w.sum()
+    mueff = 1.0 / np.sum(w**2)
+    cs = (mueff + 2) / (n + mueff + 5)
+    ds = 1 + 2 * max(0.0, np.sqrt((mueff - 1) / (n + 1)) - 1) + cs
+    chi = np.sqrt(n) * (1 - 1 / (4 * n) + 1 / (21 * n * n))  # E|N(0, I)|
+    path = np.zeros(n)
+    best_x, best_f = mean.copy(), float(score(lrnn_certificate(gains=MotorGains())[None])[0])
+    for _ in range(iterations):
+        x = np.clip(mean + sigma * rng.standard_normal((population, n)), lo, hi)
+        f = np.asarray(score(np.stack([lrnn_certificate(gains=MotorGains(*r)) for r in x])))
+        top = np.argsort(-f, kind="stable")[:mu]
+        if f[top[0]] > best_f:
+            best_x, best_f = x[top[0]].copy(), float(f[top[0]])
+        step = w @ x[top] - mean
+        path = (1 - cs) * path + np.sqrt(cs * (2 - cs) * mueff) * step / sigma
+        sigma *= np.exp(cs / ds * (np.linalg.norm(path) / chi - 1))
+        mean = mean + step
+    return MotorGains(*(float(v) for v in best_x)), best_f
 
 
 CERTIFICATES = {"lrnn": lrnn_certificate, "grnn": grnn_certificate}

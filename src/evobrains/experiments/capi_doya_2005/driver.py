@@ -275,6 +275,11 @@ def build_report(
         "scripted": "scripted policy",
     }  # fmt: skip
     atomic_write_json(out_dir / "levels.json", data["levels"])
+    if info.get("variant") == "strong":  # the bar is per seed: read each against its layout
+        data["ceilings"] = levels.layout_ceilings(
+            again, data["episodes"], iterations=4 if info["quick"] else 25
+        )
+        atomic_write_json(out_dir / "ceilings.json", data["ceilings"])
     why = explain.explain(claims, data)
     atomic_write_json(out_dir / "explanations.json", why)
     figs = figures.draw_all(out_dir, data)

@@ -284,7 +284,7 @@ def write_report(
     if "levels" in data:
         from .levels import levels_table, order_summary, seed_levels, seed_levels_summary
 
-        per_seed = seed_levels(data.get("remeasured", []))
+        per_seed = seed_levels(data.get("remeasured", []), data.get("ceilings"))
         blocks += [
             ("heading", "What each brain can represent, and what search finds"),
             *[("figure", png, cap) for name, png, cap in figs if name == "levels"],

@@ -6,6 +6,10 @@ search finds.
 * ``compare``: another reproduction's, when one is named (``reproduce --compare DIR``),
 * ``scripted``: the policy that knows the sequence and the landmarks (the ceiling).
 
+Per seed, a strong reproduction also shows each LRNN run's layout ceiling
+(:func:`layout_ceilings`): the certificate with its motor gains tuned for that layout on
+tuning episodes, so a seed that misses the bar is read against what the layout allows.
+
 All on the same held-out test episodes of each seed's layout, so the levels compare like
 with like. The first screen of the report is this table and its figure: a failing claim
 reads differently when the brain could have done it.
@@ -20,10 +24,10 @@ from typing import Any
 import numpy as np
 
 from ...config import load_config
-from ...seeding import held_out_seeds
+from ...seeding import TUNING, generator, held_out_seeds, tuning_seeds
 from ...tasks import build_problem
 from ..claims import nanmean
-from .certificates import CERTIFICATES
+from .certificates import CERTIFICATES, lrnn_certificate, tune_gains
 
 __all__ = [
     "measure_levels",
@@ -32,6 +36,7 @@ __all__ = [
     "order_summary",
     "seed_levels",
     "seed_levels_summary",
+    "layout_ceilings",
     "LEVELS",
 ]
 
@@ -164,18 +169,69 @@ def _level(fitness: float, alternation: float | None) -> str:
     return "below"
 
 
-def seed_levels(remeasured: list[dict[str, Any]]) -> list[dict[str, Any]]:
+TUNING_EPISODES = 20
+CEILING = "ceiling (tuned certificate)"
+
+
+def _mean_fitness(pr: Any, seeds: np.ndarray) -> Any:
+    """genomes (N, G) -> their mean fitness (N,) on the same episodes ``seeds``."""
+
+    def score(genomes: np.ndarray) -> np.ndarray:
+        n, k = genomes.shape[0], seeds.size
+        f = pr.evaluate(np.repeat(genomes, k, axis=0), np.tile(seeds, n)[:, None])
+        return f.reshape(n, k).mean(axis=1)
+
+    return score
+
+
+def layout_ceilings(remeasured: list[dict[str, Any]], episodes: int, *,
+                    iterations: int = 25) -> list[dict[str, Any]]:  # fmt: skip
+    """For each LRNN run of ``remeasured`` (fixed and changing environments): the
+    certificate with its motor gains tuned for the run's layout (:func:`~.certificates.
+    tune_gains`, on :data:`TUNING_EPISODES` tuning episodes of the run seed), scored on the
+    run's ``episodes`` test episodes. The bar asks fitness >= 15 of every seed; this says
+    how far above it each layout's hand-built controller gets. Deterministic per seed;
+    ``iterations`` of the tuning (about 240 tuning episodes each)."""
+    out = []
+    for r in sorted(remeasured, key=lambda r: (r["arm"], r["seed"])):
+        env, _, brain = r["arm"].partition("-")
+        if brain != "lrnn" or env not in ENVS:
+            continue
+        s = int(r["seed"])
+        pr = problem_for(f"foraging-lrnn-{env}", seed=s)
+        score = _mean_fitness(pr, tuning_seeds(s, TUNING_EPISODES))
+        gains, tuned = tune_gains(score, generator(s, TUNING), iterations=iterations)
+        test = held_out_seeds(s, episodes)
+        g = np.repeat(lrnn_certificate(gains=gains)[None], episodes, axis=0)
+        f, c = pr.evaluate_visits(g, test[:, None])
+        out.append({
+            "arm": r["arm"], "seed": s, "fitness": float(f.mean()),
+            "nest_alternation": _alternation(c), "tuning_fitness": tuned,
+            "gains": [float(v) for v in (gains.match_l, gains.angle_l, gains.const_l,
+                                         gains.match_r, gains.angle_r, gains.const_r)],
+        })  # fmt: skip
+    return out
+
+
+def seed_levels(remeasured: list[dict[str, Any]],
+                ceilings: list[dict[str, Any]] | None = None) -> list[dict[str, Any]]:  # fmt: skip
     """One row per run of ``remeasured.json``: its best's test fitness and nest alternation,
-    the level they reach (:data:`LEVELS`) and the episodes its search spent."""
+    the level they reach (:data:`LEVELS`) and the episodes its search spent; with
+    ``ceilings`` (:func:`layout_ceilings`), the tuned certificate's test fitness beside it."""
+    top = {(c["arm"], c["seed"]): c for c in ceilings or []}
     rows = []
     for r in sorted(remeasured, key=lambda r: (r["arm"], r["seed"])):
         alt = r.get("nest_alternation")
         alt = None if alt is None or not np.isfinite(alt) else float(alt)
-        rows.append({
+        row = {
             "arm": r["arm"], "seed": r["seed"], "fitness": round(float(r["fitness"]), 2),
             "nest alternation": "-" if alt is None else round(alt, 2),
             "level": _level(float(r["fitness"]), alt), "episodes": int(r["episodes"]),
-        })  # fmt: skip
+        }  # fmt: skip
+        if ceilings is not None:
+            c = top.get((r["arm"], r["seed"]))
+            row[CEILING] = "-" if c is None else round(c["fitness"], 2)
+        rows.append(row)
     return rows
 
 
@@ -192,4 +248,11 @@ def seed_levels_summary(rows: list[dict[str, Any]]) -> str:
             f">= 0.7); median {int(np.median([r['episodes'] for r in mine])):,} episodes "
             "searched per seed."
         )
+        tops = [r[CEILING] for r in mine if isinstance(r.get(CEILING), float)]
+        if tops:
+            lines[-1] += (
+                f" Layout ceilings (the certificate's motor gains tuned per layout): "
+                f"{min(tops):.2f}-{max(tops):.2f}, {sum(t >= LEVELS[0][1] for t in tops)} of "
+                f"{len(tops)} at or above the bar's fitness."
+            )
     return "\n\n".join(lines)

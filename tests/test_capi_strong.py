@@ -20,11 +20,31 @@ def test_strong_variant_is_the_strong_preset():
     assert a == b
 
 
-def test_strong_variant_maps_memory_where_a_brain_has_it():
+def test_strong_focus_is_the_strong_search_with_focus_the_gate_and_twice_the_budget():
+    strong = load_config(driver.STRONG_PRESET, seed=3)
+    focus = load_config("foraging-lrnn-changing", list(driver.VARIANTS["strong-focus"]), seed=3)
+    a, b = strong.to_dict(), focus.to_dict()
+    assert (a["generations"], b["generations"]) == (1000, 2000)
+    assert (a["map_elites"]["focus_share"], b["map_elites"]["focus_share"]) == (0.0, 0.5)
+    assert b["map_elites"]["focus_axis"] == 1 and b["map_elites"]["focus_min"] == 0.8
+    assert (a["evaluation"]["select_gate"], b["evaluation"]["select_gate"]) == (
+        "", "nest_alternation")  # fmt: skip
+    for d in (a, b):  # nothing else differs
+        d.pop("description", None)
+        d.pop("generations")
+        for k in ("focus_share", "focus_axis", "focus_min"):
+            d["map_elites"].pop(k)
+        for k in ("select_gate", "select_gate_min"):
+            d["evaluation"].pop(k)
+    assert a == b
+
+
+@pytest.mark.parametrize("variant", driver.STRONG_VARIANTS)
+def test_strong_variant_maps_memory_where_a_brain_has_it(variant):
     from evobrains.interop import problem_for
 
     for arm in driver.ARMS:
-        cfg = load_config(arm.preset, driver.arm_overrides(arm, "strong"), seed=0)
+        cfg = load_config(arm.preset, driver.arm_overrides(arm, variant), seed=0)
         names = problem_for(cfg, seed=0).descriptor_names
         assert cfg.algorithm.descriptors == len(names) == 2
         first = "in_order_visits" if arm.brain == "ffnn" else "memory_information"

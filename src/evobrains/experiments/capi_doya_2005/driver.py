@@ -46,20 +46,26 @@ STRONG_PRESET = "foraging-lrnn-changing-strong"
 STRONG_OVERRIDES = (
     'algorithm="map_elites"',
     "population=500",
-    "generations=2000",
+    "generations=1000",
     "map_elites.bins=20",
     "map_elites.initial=1000",
     "map_elites.iso_sigma=0.1",
     "map_elites.gene_rate=0.05",
     "map_elites.line_sigma=0.0",
     "map_elites.reevaluate=0.1",
-    "map_elites.focus_share=0.5",
-    "map_elites.focus_axis=1",
-    "map_elites.focus_min=0.8",
     'behaviour.descriptors=["memory_information", "nest_alternation"]',
     "evaluation.episodes=3",
     "evaluation.select_top=30",
     "evaluation.select_episodes=20",
+)
+# strong-focus (session 6): the strong search, with half the children bred from the elites
+# that alternate, the reported genome gated on alternation, and twice the episodes; more
+# seeds at the intermediate level, fewer at the bar (docs/capi-doya-2005.md, "Session 6")
+FOCUS_OVERRIDES = (
+    "generations=2000",
+    "map_elites.focus_share=0.5",
+    "map_elites.focus_axis=1",
+    "map_elites.focus_min=0.8",
     'evaluation.select_gate="nest_alternation"',
     "evaluation.select_gate_min=0.9",
 )
@@ -94,10 +100,11 @@ VARIANTS: dict[str, tuple[str, ...]] = {
     ),
     # beyond the paper: the strong search (preset foraging-lrnn-changing-strong): MAP-Elites
     # over what the memory holds x nest alternation with sparse mutations, elites re-scored,
-    # half the children bred from alternating elites, the reported genome gated on
-    # alternation and chosen on held-out selection episodes; 3 M episodes per run
+    # the reported genome chosen on held-out selection episodes; 1.5 M episodes per run
     "strong": STRONG_OVERRIDES,
+    "strong-focus": (*STRONG_OVERRIDES, *FOCUS_OVERRIDES),
 }
+STRONG_VARIANTS = ("strong", "strong-focus")  # MAP-Elites variants: per-brain maps, ceilings
 VARIANT_NOTES = {
     "paper": "the paper's configuration (GAOT lazy evaluation, 1 episode per evaluation)",
     "robust": (
@@ -110,10 +117,14 @@ VARIANT_NOTES = {
     ),
     "strong": (
         "beyond the paper: MAP-Elites over what the memory units hold (FFNN: in-order "
-        "visits) x nest alternation, sparse mutations, half the children bred from elites "
-        "that alternate (focus), re-scored elites, the reported genome gated on alternation "
-        "and chosen on 20 held-out selection episodes; 3 M episodes per run (about 560x the "
+        "visits) x nest alternation, sparse mutations, re-scored elites, the reported genome "
+        "chosen on 20 held-out selection episodes; 1.5 M episodes per run (about 280x the "
         "paper)"
+    ),
+    "strong-focus": (
+        "beyond the paper: the strong search with half the children bred from elites that "
+        "alternate at the nest (focus), the reported genome gated on alternation >= 0.9 on "
+        "the selection episodes, and 3 M episodes per run (about 560x the paper)"
     ),
 }
 DEFAULT_VARIANT = "paper"
@@ -168,7 +179,7 @@ def _compare_info(compare: str | None) -> dict[str, Any]:
 def arm_overrides(arm: Arm, variant: str, quick: bool = False) -> list[str]:
     """The overrides of one arm's runs: the arm's own, the variant's (with the strong
     variant's per-brain descriptors), then the quick budget, which wins over the variant's."""
-    per_brain = STRONG_BRAIN_OVERRIDES.get(arm.brain, ()) if variant == "strong" else ()
+    per_brain = STRONG_BRAIN_OVERRIDES.get(arm.brain, ()) if variant in STRONG_VARIANTS else ()
     return [*arm.overrides, *VARIANTS[variant], *per_brain, *(QUICK_OVERRIDES if quick else ())]
 
 
@@ -275,7 +286,7 @@ def build_report(
         "scripted": "scripted policy",
     }  # fmt: skip
     atomic_write_json(out_dir / "levels.json", data["levels"])
-    if info.get("variant") == "strong":  # the bar is per seed: read each against its layout
+    if info.get("variant") in STRONG_VARIANTS:  # the bar is per seed: read each by its layout
         data["ceilings"] = levels.layout_ceilings(
             again, data["episodes"], iterations=4 if info["quick"] else 25
         )

@@ -264,7 +264,7 @@ def write_report(
 ) -> Path:
     held = sum(c.passed for c in claims)
     variant = info.get("variant", "paper")
-    searcher = "the strong search (MAP-Elites)" if variant == "strong" else "GAOT's GA"
+    searcher = "the strong search (MAP-Elites)" if variant.startswith("strong") else "GAOT's GA"
     intro = (
         "This page reproduces Capi, G. & Doya, K. (2005), Evolution of neural architecture "
         "fitting environmental dynamics, Adaptive Behavior 13(1). Every arm was evolved with "

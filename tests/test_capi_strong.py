@@ -39,6 +39,11 @@ def test_strong_focus_is_the_strong_search_with_focus_the_gate_and_twice_the_bud
     assert a == b
 
 
+def test_the_strong_variants_are_the_variants_named_strong():
+    # the report names the search by this prefix (figures.write_report)
+    assert {v for v in driver.VARIANTS if v.startswith("strong")} == set(driver.STRONG_VARIANTS)
+
+
 @pytest.mark.parametrize("variant", driver.STRONG_VARIANTS)
 def test_strong_variant_maps_memory_where_a_brain_has_it(variant):
     from evobrains.interop import problem_for

@@ -264,6 +264,7 @@ def write_report(
 ) -> Path:
     held = sum(c.passed for c in claims)
     variant = info.get("variant", "paper")
+    # driver.STRONG_VARIANTS, by their prefix (tested): the driver imports this module
     searcher = "the strong search (MAP-Elites)" if variant.startswith("strong") else "GAOT's GA"
     intro = (
         "This page reproduces Capi, G. & Doya, K. (2005), Evolution of neural architecture "

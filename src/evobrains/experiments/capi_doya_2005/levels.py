@@ -18,6 +18,7 @@ reads differently when the brain could have done it.
 from __future__ import annotations
 
 import json
+from dataclasses import astuple
 from pathlib import Path
 from typing import Any
 
@@ -207,8 +208,7 @@ def layout_ceilings(remeasured: list[dict[str, Any]], episodes: int, *,
         out.append({
             "arm": r["arm"], "seed": s, "fitness": float(f.mean()),
             "nest_alternation": _alternation(c), "tuning_fitness": tuned,
-            "gains": [float(v) for v in (gains.match_l, gains.angle_l, gains.const_l,
-                                         gains.match_r, gains.angle_r, gains.const_r)],
+            "gains": list(astuple(gains)),  # MotorGains' field order
         })  # fmt: skip
     return out
 

@@ -3,7 +3,14 @@
 import numpy as np
 
 from evobrains.interop import problem_for
-from evobrains.worlds.foraging import episode_stats, nest_alternation
+from evobrains.worlds.foraging import episode_stats, nest_alternation, swap_first_visit
+from evobrains.worlds.foraging_kernel import N_VISIT_STATS
+
+
+def _phase(landmarks: np.ndarray) -> np.ndarray:
+    """The layout's phase at each step, read from a trace's landmark positions (T, 3, 2)."""
+    moved = np.r_[False, np.any(landmarks[1:] != landmarks[:-1], axis=(1, 2))]
+    return np.cumsum(moved)
 
 
 def test_visit_counts_match_traces():
@@ -18,9 +25,12 @@ def test_visit_counts_match_traces():
     f, counts = pr.evaluate_visits(g, seeds)
     assert np.array_equal(f, pr.evaluate(g, seeds))
     tb = pr.trace_batch(np.repeat(g, 2, axis=0), seeds.reshape(-1))
-    flat = counts.reshape(-1, 4)
+    flat = counts.reshape(-1, N_VISIT_STATS)
+    phase = _phase(tb["landmarks"])
+    assert phase[-1] == 2  # the test world swaps food and water at T/3 and back at 2T/3
     for r in range(flat.shape[0]):
         visit, goal = tb["visit"][r], tb["goal"][r]
+        assert swap_first_visit(visit, goal, phase) == (flat[r, 4], flat[r, 5])
         es = episode_stats({"visit": visit, "goal": goal, "fitness": tb["fitness"][r]})
         assert (es["correct_visits"], es["wrong_visits"]) == (flat[r, 0], flat[r, 1])
         alt = nest_alternation(visit[visit >= 0])
@@ -29,6 +39,11 @@ def test_visit_counts_match_traces():
         else:
             assert alt == flat[r, 3] / flat[r, 2]
     assert flat[:, 2].sum() > 100  # the certificate's episodes exercise the alternation count
+    # the certificate goes by the colour: most first visits after a swap are right; random
+    # genomes seldom visit at all
+    cert = flat[-16:].sum(axis=0)
+    assert cert[4] >= 8 and cert[5] >= 0.75 * cert[4], cert[4:6]
+    assert flat[:-16, 5].sum() < flat[:-16, 4].sum()
 
 
 def _mutual_information_ratio(pattern: np.ndarray, goal: np.ndarray) -> float:
@@ -52,8 +67,8 @@ def test_memory_goal_counts_match_traces():
     seeds = rng.integers(0, 2**63, size=(g.shape[0], 2), dtype=np.uint64)
     f, counts = pr.evaluate_visits(g, seeds, memory=True)
     f4, counts4 = pr.evaluate_visits(g, seeds)
-    assert np.array_equal(f, f4) and np.array_equal(counts[..., :4], counts4)
-    assert counts.shape[2] == 4 + 4 * 2**5
+    assert np.array_equal(f, f4) and np.array_equal(counts[..., :N_VISIT_STATS], counts4)
+    assert counts.shape[2] == N_VISIT_STATS + 4 * 2**5
     tb = pr.trace_batch(np.repeat(g, 2, axis=0), seeds.reshape(-1))
     flat = counts.reshape(g.shape[0] * 2, -1)
     for r in range(flat.shape[0]):
@@ -61,7 +76,7 @@ def test_memory_goal_counts_match_traces():
         pattern = (bits * (1 << np.arange(bits.shape[1]))).sum(axis=1)
         want = np.zeros((32, 4), np.int64)
         np.add.at(want, (pattern, tb["goal"][r]), 1)
-        assert np.array_equal(flat[r, 4:].reshape(32, 4), want)
+        assert np.array_equal(flat[r, N_VISIT_STATS:].reshape(32, 4), want)
         got = float(memory_information(flat[r]))
         assert abs(got - _mutual_information_ratio(pattern, tb["goal"][r])) < 1e-9
     # the certificate's two flip-flops tell the goal; pooled over its episodes: 1
@@ -98,3 +113,24 @@ def test_behaviour_table_chooses_the_descriptors(tmp_path):
     )
     with pytest.raises(ConfigError, match="behaviour.descriptors: got"):
         load_config(tmp_path / "bad.toml")
+
+
+def test_swap_counts_follow_every_change_of_layout():
+    """Training worlds with more swaps arm the count at each of them; a fixed world never."""
+    from evobrains.experiments.capi_doya_2005.certificates import lrnn_certificate
+    from evobrains.worlds.foraging import ForagingProblem
+
+    base = problem_for("foraging-lrnn-changing", seed=5)
+    g = np.repeat(lrnn_certificate()[None], 6, axis=0)
+    seeds = np.arange(6, dtype=np.uint64)[:, None] + np.uint64(11)
+    pr = ForagingProblem(base.world, base.brain_params, seed=5, training_swaps=5)
+    _, counts = pr.evaluate_visits(g, seeds)
+    tb = pr.trace_batch(g, seeds.reshape(-1))
+    phase = _phase(tb["landmarks"])
+    assert phase[-1] == 5
+    for r in range(6):
+        assert swap_first_visit(tb["visit"][r], tb["goal"][r], phase) == tuple(counts[r, 0, 4:6])
+    assert counts[:, 0, 4].sum() >= 6  # some of the 30 changes come while the goal is F or W
+    fixed = problem_for("foraging-lrnn-fixed", seed=5)
+    _, still = fixed.evaluate_visits(g, seeds)
+    assert not still[..., 4:6].any()

@@ -31,6 +31,7 @@ __all__ = [
     "episode_stats",
     "nest_alternation",
     "memory_information",
+    "swap_first_visit",
     "FOOD",
     "WATER",
     "NEST",
@@ -111,7 +112,7 @@ class ForagingParams(Params):
             self._fail("lifetime", self.lifetime, "1 to 1e7 control periods")
 
 
-DESCRIPTORS = ("nest_alternation", "in_order_visits", "memory_information")
+DESCRIPTORS = ("nest_alternation", "in_order_visits", "memory_information", "swap_first_visit")
 
 
 @dataclass(frozen=True)
@@ -245,7 +246,9 @@ class ForagingProblem:
     genome's episodes: ``nest_alternation`` (alternating nest departures / departures after
     the first), ``in_order_visits`` (per episode / ``DESCRIPTOR_VISITS``, clipped) and
     ``memory_information`` (what the memory units' states tell of the goal:
-    :func:`memory_information`).
+    :func:`memory_information`) and ``swap_first_visit`` (of the changes of layout while
+    the goal is food or water, the share whose first visit afterwards is the goal:
+    :func:`swap_first_visit`; 0 without such a change).
 
     ## Arguments
     ``ForagingProblem(world: ForagingParams, brain: BrainParams, seed=0, block_size=128,
@@ -313,11 +316,13 @@ class ForagingProblem:
 
     def evaluate_visits(self, genomes: np.ndarray, seeds: np.ndarray, *,
                         memory: bool = False) -> tuple:  # fmt: skip
-        """Fitness (N, K) and visit counts (N, K, 4) int64 of N genomes over K episodes:
-        [in order, out of order, nest departures after the first, those that alternate]
+        """Fitness (N, K) and visit counts (N, K, 6) int64 of N genomes over K episodes:
+        [in order, out of order, nest departures after the first, those that alternate,
+        changes of layout while the goal is food or water, those whose first visit after
+        is the goal]
         (``foraging_kernel.visit_stats``). The counts come from the same compiled rollout
         as :meth:`evaluate`, at its speed, for searches that use behaviour descriptors.
-        With ``memory``, the counts have ``4 + 4 * 2**M`` columns: then the control steps
+        With ``memory``, the counts have ``6 + 4 * 2**M`` columns: then the control steps
         per (memory pattern, goal) pair (``foraging_kernel.memory_goal_stats``; see
         :func:`memory_information`)."""
         return self._rollout_counts(genomes, seeds, counted=True, memory=memory)
@@ -455,6 +460,8 @@ def _descriptor(name: str, c: np.ndarray, episodes: int) -> np.ndarray:
         return np.where(c[:, 2] > 0, c[:, 3] / np.maximum(c[:, 2], 1), 0.0)
     if name == "in_order_visits":
         return np.minimum(c[:, 0] / episodes / DESCRIPTOR_VISITS, 1.0)
+    if name == "swap_first_visit":
+        return np.where(c[:, 4] > 0, c[:, 5] / np.maximum(c[:, 4], 1), 0.0)
     return memory_information(c)
 
 
@@ -475,6 +482,24 @@ def memory_information(counts: np.ndarray) -> np.ndarray:
         mi = np.where(p > 0, p * np.log(p / (pm * pg)), 0.0).sum(axis=(-2, -1))
         hg = -np.where(pg > 0, pg * np.log(pg), 0.0).sum(axis=(-2, -1))
     return np.where(hg > 1e-12, np.clip(mi / np.maximum(hg, 1e-12), 0.0, 1.0), 0.0)
+
+
+def swap_first_visit(visit: np.ndarray, goal: np.ndarray, phase: np.ndarray) -> tuple[int, int]:
+    """(changes, right) of one episode: the changes of layout (``phase`` (T,) moves: food
+    and water swap) that come while the goal is food or water, and those whose first
+    visit afterwards is that goal. A controller that picks its way by the colour gets them
+    right; one that has learnt where food and water lie enters the other one. The
+    readable twin of the rollout's count (``foraging_kernel.swap_stats``)."""
+    changes = right = 0
+    armed = False
+    for t in range(1, len(phase)):
+        if phase[t] != phase[t - 1]:
+            armed = bool(goal[t] != NEST)
+            changes += armed
+        if visit[t] >= 0 and armed:
+            right += int(visit[t] == goal[t])
+            armed = False
+    return changes, right
 
 
 def episode_stats(trace: dict[str, Any]) -> dict[str, float]:

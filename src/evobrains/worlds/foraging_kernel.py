@@ -241,14 +241,22 @@ def end_step_agent(a: int, hc: np.ndarray, hs: np.ndarray) -> None:
 
 
 @njit(cache=True, inline="always")
-def visit_stats(j: int, goal: int, prev: np.ndarray, last_dest: np.ndarray, st: np.ndarray,
-                a: int) -> None:  # fmt: skip
+def visit_stats(j: int, goal: int, prev: np.ndarray, last_dest: np.ndarray,
+                armed: np.ndarray, st: np.ndarray, a: int) -> None:  # fmt: skip
     """Count one control step's visit ``j`` (-1: none) into ``st[a]``: [in order, out of
     order, nest departures after a first one, those whose destination differs from the
-    previous departure's]. Consecutive visits to one landmark are one stay, as in
-    ``foraging.nest_alternation``; the last two columns give it pooled."""
+    previous departure's, changes of layout while the goal is food or water, those whose
+    first visit after the change is the goal]. Consecutive visits to one landmark are one
+    stay, as in ``foraging.nest_alternation``; columns 2-3 give it pooled. ``armed[a]`` is 1
+    from such a change to the next visit (:func:`swap_stats` arms it); columns 4-5 give
+    ``foraging.swap_first_visit``, whether the controller goes by the colour when the layout
+    it may have learnt changes under it."""
     if j < 0:
         return
+    if armed[a]:
+        armed[a] = 0
+        if j == goal:
+            st[a, 5] += 1
     if j == goal:
         st[a, 0] += 1
     else:
@@ -263,14 +271,25 @@ def visit_stats(j: int, goal: int, prev: np.ndarray, last_dest: np.ndarray, st: 
         prev[a] = j
 
 
-N_VISIT_STATS = 4  # the columns of visit_stats; memory_goal_stats fills the rest
+N_VISIT_STATS = 6  # the columns of visit_stats; memory_goal_stats fills the rest
+
+
+@njit(cache=True, inline="always")
+def swap_stats(goal: int, armed: np.ndarray, st: np.ndarray, a: int) -> None:
+    """At a change of layout (food and water swap): count it when the goal is food or
+    water and arm ``armed[a]`` for :func:`visit_stats`; a change while the goal is the nest
+    disarms (the first visit then tells nothing of the colours). An armed change that no
+    visit follows before the next change counts as missed."""
+    armed[a] = 1 if goal != NEST else 0
+    if armed[a]:
+        st[a, 4] += 1
 
 
 @njit(cache=True, inline="always")
 def memory_goal_stats(M: int, goal: int, m: np.ndarray, st: np.ndarray, a: int) -> None:
-    """Count this step's (memory pattern, goal) pair into ``st[a, 4:]``: the pattern is the
+    """Count this step's (memory pattern, goal) pair into ``st[a, 6:]``: the pattern is the
     memory units' states read as bits (>= 0.5: 1; unit i is bit i), the goal the landmark the
-    sequence asks for while the controller decides; column ``4 + 4 * pattern + goal`` (goal
+    sequence asks for while the controller decides; column ``6 + 4 * pattern + goal`` (goal
     3 unused). What the memory holds about the sequence, for descriptors
     (``foraging.memory_information``)."""
     pattern = 0
@@ -312,6 +331,7 @@ def _run_block(
     want_stats = st.shape[0] > 0
     memory_stats = st.shape[1] > N_VISIT_STATS
     prev, last_dest = np.full(n, -1, np.int64), np.full(n, -1, np.int64)
+    armed = np.zeros(n, np.int64)
     for a in range(n):  # start: seed, random position and heading (sec. 3.2)
         start_agent(a, seeds[a], lm, w, px, py, hc, hs, r0, r1, r2, r3, inside)
         fit[a] = 0.0
@@ -381,8 +401,11 @@ def _run_block(
                 tr_f[a, t, tr_f.shape[2] - 1] = rew[a]
                 tr_i[a, t, 1] = visit[a]
         if want_stats:
+            changed = t > 0 and layout_phase(t - 1, w) != ph
             for a in range(n):
-                visit_stats(visit[a], goal[a], prev, last_dest, st, a)
+                if changed:
+                    swap_stats(goal[a], armed, st, a)
+                visit_stats(visit[a], goal[a], prev, last_dest, armed, st, a)
                 if memory_stats:
                     memory_goal_stats(M, goal[a], m, st, a)
 
@@ -406,15 +429,15 @@ def rollout(
     """Fitness (R,) of R agents: packed brain rows (R, P), seeds (R,) uint64, landmark
     phases ``lm`` (3, 3, 2). With ``rec``, fills ``tr_f`` (R, T, 3 + n_in + H + M + n_out +
     1) and ``tr_i`` (R, T, 2); else they may be empty. ``acts`` (R, T, 2): the wheel outputs
-    of the ``replay`` policy (clipped to [0, 1]); else it may be empty. ``stats`` (R, 4)
-    int64, zeroed, receives the visit counts of :func:`visit_stats` when given; with
-    ``4 + 4 * 2**M`` columns also the (memory pattern, goal) step counts of
+    of the ``replay`` policy (clipped to [0, 1]); else it may be empty. ``stats`` (R, 6)
+    int64, zeroed, receives the visit counts of :func:`visit_stats` when given (6 columns);
+    with ``6 + 4 * 2**M`` columns also the (memory pattern, goal) step counts of
     :func:`memory_goal_stats`.
 
     The compiled kernel (:func:`_rollout`) gets the brain's sizes as a type
     (:func:`~evobrains.brains._common.sizes_tag`): one compilation (cached on disk) per shape."""
     sizes = sizes_tag(dims, use_ctx, use_mem)
-    st = np.zeros((0, 4), np.int64) if stats is None else stats
+    st = np.zeros((0, N_VISIT_STATS), np.int64) if stats is None else stats
     return _rollout(packed, seeds, lm, w, off, sizes, block, rec, tr_f, tr_i, acts, st,
                     simd_lanes())  # fmt: skip
 

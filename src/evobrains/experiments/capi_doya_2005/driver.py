@@ -69,10 +69,24 @@ FOCUS_OVERRIDES = (
     'evaluation.select_gate="nest_alternation"',
     "evaluation.select_gate_min=0.9",
 )
+# strong-swap (session 7): the strong search on a third axis, what the controller does at a
+# swap (the first visit after food and water change places while the goal is one of them:
+# the near misses of strong-focus enter the other one), so controllers that go by the colour
+# there keep cells of their own; 10 bins an axis keep the map near the 400 cells of strong
+SWAP_OVERRIDES = (
+    "map_elites.descriptors=3",
+    "map_elites.bins=10",
+    'behaviour.descriptors=["memory_information", "nest_alternation", "swap_first_visit"]',
+    'evaluation.select_gate="nest_alternation"',
+    "evaluation.select_gate_min=0.9",
+)
 # a feed-forward brain has no memory to map (its memory_information is always 0, which would
 # leave its archive a single row of cells): it maps its in-order visits instead
+_FFNN_MAP = '"in_order_visits", "nest_alternation"'
 STRONG_BRAIN_OVERRIDES = {
-    "ffnn": ('behaviour.descriptors=["in_order_visits", "nest_alternation"]',),
+    "strong": {"ffnn": (f"behaviour.descriptors=[{_FFNN_MAP}]",)},
+    "strong-focus": {"ffnn": (f"behaviour.descriptors=[{_FFNN_MAP}]",)},
+    "strong-swap": {"ffnn": (f'behaviour.descriptors=[{_FFNN_MAP}, "swap_first_visit"]',)},
 }
 # named variants: overrides for every arm; "paper" is the faithful configuration
 VARIANTS: dict[str, tuple[str, ...]] = {
@@ -103,8 +117,9 @@ VARIANTS: dict[str, tuple[str, ...]] = {
     # the reported genome chosen on held-out selection episodes; 1.5 M episodes per run
     "strong": STRONG_OVERRIDES,
     "strong-focus": (*STRONG_OVERRIDES, *FOCUS_OVERRIDES),
+    "strong-swap": (*STRONG_OVERRIDES, *SWAP_OVERRIDES),
 }
-STRONG_VARIANTS = ("strong", "strong-focus")  # MAP-Elites variants: per-brain maps, ceilings
+STRONG_VARIANTS = tuple(STRONG_BRAIN_OVERRIDES)  # MAP-Elites variants: per-brain maps, ceilings
 VARIANT_NOTES = {
     "paper": "the paper's configuration (GAOT lazy evaluation, 1 episode per evaluation)",
     "robust": (
@@ -125,6 +140,11 @@ VARIANT_NOTES = {
         "beyond the paper: the strong search with half the children bred from elites that "
         "alternate at the nest (focus), the reported genome gated on alternation >= 0.9 on "
         "the selection episodes, and 3 M episodes per run (about 560x the paper)"
+    ),
+    "strong-swap": (
+        "beyond the paper: the strong search on a third axis, how often the first visit "
+        "after food and water swap is the goal (a 10 x 10 x 10 map), the reported genome "
+        "gated on alternation >= 0.9 on the selection episodes; 1.5 M episodes per run"
     ),
 }
 DEFAULT_VARIANT = "paper"
@@ -179,7 +199,7 @@ def _compare_info(compare: str | None) -> dict[str, Any]:
 def arm_overrides(arm: Arm, variant: str, quick: bool = False) -> list[str]:
     """The overrides of one arm's runs: the arm's own, the variant's (with the strong
     variant's per-brain descriptors), then the quick budget, which wins over the variant's."""
-    per_brain = STRONG_BRAIN_OVERRIDES.get(arm.brain, ()) if variant in STRONG_VARIANTS else ()
+    per_brain = STRONG_BRAIN_OVERRIDES.get(variant, {}).get(arm.brain, ())
     return [*arm.overrides, *VARIANTS[variant], *per_brain, *(QUICK_OVERRIDES if quick else ())]
 
 

@@ -50,7 +50,7 @@ def problem_for(preset: str, *, seed: int) -> Any:
 
 
 def _alternation(counts: np.ndarray) -> float:
-    c = counts.reshape(-1, 4).sum(axis=0)
+    c = counts.reshape(-1, counts.shape[-1]).sum(axis=0)
     return float(c[3] / c[2]) if c[2] else float("nan")
 
 

@@ -122,8 +122,10 @@ def test_quick_strong_subset(tmp_path):
                                                               "median baseline"}  # fmt: skip
     rows = json.loads((out / "remeasured.json").read_text())
     keys = {"arm", "seed", "fitness", "in_order_visits", "wrong_visits", "in_order_fraction",
-            "in_order_fraction_pooled", "nest_alternation", "cycles", "episodes"}  # fmt: skip
+            "in_order_fraction_pooled", "nest_alternation", "swap_first_visit", "cycles",
+            "episodes"}  # fmt: skip
     assert [r["seed"] for r in rows] == [0, 1] and all(keys <= set(r) for r in rows)
+    assert all(0 <= r["swap_first_visit"] <= 1 for r in rows)  # 4 test episodes, 8 swaps
     # 1000 initial + 12 generations of 60 rows, 3 episodes each, + 30 x 20 selection episodes
     assert all(r["episodes"] == (1000 + 12 * 60) * 3 + 30 * 20 for r in rows)
     levels = json.loads((out / "levels.json").read_text())

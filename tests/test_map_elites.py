@@ -339,9 +339,35 @@ def test_focus_breeds_a_share_of_the_children_from_the_rare_cells():
     assert g.shape == (16, 2)
 
 
+def test_focus_on_two_axes_breeds_from_the_cells_that_reach_both():
+    params = MapElitesParams(bins=4, initial=16, iso_sigma=0.0, line_sigma=0.0, focus_share=0.5,
+                             focus_axis=1, focus_min=0.8, focus_second_axis=0,
+                             focus_second_min=0.5)  # fmt: skip
+    a = MapElites(LAY, params, population=40, generations=3, rng=np.random.default_rng(2))
+    a.ask()
+    # axis 1 high in four cells (rows 0-3), axis 0 high too only in rows 2-3
+    d = np.column_stack([np.r_[0.0, 0.3, 0.6, 0.9, np.linspace(0, 1, 12)],
+                         np.where(np.arange(16) < 4, 0.9, 0.1)])  # fmt: skip
+    a.tell(np.arange(16.0), d)
+    both = {
+        tuple(a.archive.genomes[c])
+        for c in a.archive.filled
+        if a.archive.descriptors[c, 1] >= 0.8 and a.archive.descriptors[c, 0] >= 0.5
+    }
+    one = {tuple(a.archive.genomes[c]) for c in a.archive.filled
+           if a.archive.descriptors[c, 1] >= 0.8} - both  # fmt: skip
+    assert len(both) == 2 and len(one) == 2
+    kids = [tuple(k) for k in a.ask().genomes[:18]]
+    assert all(k in both for k in kids)  # never from the cells that reach one axis only
+
+
 def test_focus_is_checked_and_off_by_default():
     from evobrains.params import ConfigError
 
     with pytest.raises(ConfigError, match="focus_axis: got 2"):
         MapElitesParams(descriptors=2, focus_share=0.5, focus_axis=2)
-    assert MapElitesParams().focus_share == 0.0
+    with pytest.raises(ConfigError, match="focus_second_axis: got 1; allowed: -1 or an axis"):
+        MapElitesParams(descriptors=2, focus_share=0.5, focus_axis=1, focus_second_axis=1)
+    with pytest.raises(ConfigError, match="focus_second_axis: got 2"):
+        MapElitesParams(descriptors=2, focus_share=0.5, focus_axis=1, focus_second_axis=2)
+    assert MapElitesParams().focus_share == 0.0 and MapElitesParams().focus_second_axis == -1

@@ -4,13 +4,8 @@ import numpy as np
 
 from evobrains.interop import problem_for
 from evobrains.worlds.foraging import episode_stats, nest_alternation, swap_first_visit
+from evobrains.worlds.foraging import layout_phases as _phase
 from evobrains.worlds.foraging_kernel import N_VISIT_STATS
-
-
-def _phase(landmarks: np.ndarray) -> np.ndarray:
-    """The layout's phase at each step, read from a trace's landmark positions (T, 3, 2)."""
-    moved = np.r_[False, np.any(landmarks[1:] != landmarks[:-1], axis=(1, 2))]
-    return np.cumsum(moved)
 
 
 def test_visit_counts_match_traces():

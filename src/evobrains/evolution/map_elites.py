@@ -12,7 +12,8 @@ drawn uniformly, clipped to the genome's box, and re-scores of elites. With ``ge
 ``zero_rate`` > 0 that share of the touched genes is set to 0 instead, clipped to the box
 (connection removal: a Gaussian step almost never lands on 0, so without it a network can
 only get denser). With ``focus_share`` > 0, that share of the children is bred from the elites
-whose descriptor ``focus_axis`` is at least ``focus_min`` (when there are any): uniform
+whose descriptor ``focus_axis`` is at least ``focus_min`` (and, with ``focus_second_axis``,
+that one at least ``focus_second_min``) when there are any: uniform
 selection over a map gives the few cells of a rare behaviour (Capi & Doya's controllers that
 alternate at the nest) a few children a generation, too few to make them fit. A child
 enters its cell when the cell is empty or the child is fitter.
@@ -71,12 +72,25 @@ class MapElitesParams(ArchiveParams):
     )
     focus_axis: int = param(0, Interval(int, 0, 2), "the descriptor axis focus reads (0-based)")
     focus_min: float = param(0.8, Interval(float, 0, 1), "the focused parents' minimum value")
+    focus_second_axis: int = param(
+        -1,
+        Interval(int, -1, 2),
+        "a second descriptor axis the focused parents must reach focus_second_min on as well "
+        "(-1: none)",
+    )
+    focus_second_min: float = param(
+        0.8, Interval(float, 0, 1), "the focused parents' minimum on focus_second_axis"
+    )
 
     def _check_fields(self) -> None:
         super()._check_fields()
-        if self.focus_share > 0 and self.focus_axis >= self.descriptors:
-            self._fail("focus_axis", self.focus_axis,
-                       f"an axis below descriptors ({self.descriptors})")  # fmt: skip
+        for name in ("focus_axis", "focus_second_axis"):
+            axis = getattr(self, name)
+            if self.focus_share > 0 and axis >= self.descriptors:
+                self._fail(name, axis, f"an axis below descriptors ({self.descriptors})")
+        if self.focus_second_axis == self.focus_axis:
+            self._fail("focus_second_axis", self.focus_second_axis,
+                       f"-1 or an axis other than focus_axis ({self.focus_axis})")  # fmt: skip
 
 
 class MapElites(ArchiveSearch):
@@ -88,7 +102,11 @@ class MapElites(ArchiveSearch):
     def _children(self, n: int) -> np.ndarray:
         p, rng, filled = self.params, self.rng, self.archive.filled
         if p.focus_share > 0.0:  # drawn only when asked: focus_share = 0 keeps the stream
-            rare = filled[self.archive.descriptors[filled, p.focus_axis] >= p.focus_min]
+            d = self.archive.descriptors[filled]
+            keep = d[:, p.focus_axis] >= p.focus_min
+            if p.focus_second_axis >= 0:
+                keep &= d[:, p.focus_second_axis] >= p.focus_second_min
+            rare = filled[keep]
             k = int(round(p.focus_share * n)) if rare.size else 0
             first = np.concatenate([rare[rng.integers(rare.size, size=k)],
                                     filled[rng.integers(filled.size, size=n - k)]])  # fmt: skip

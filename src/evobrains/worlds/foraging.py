@@ -32,6 +32,7 @@ __all__ = [
     "nest_alternation",
     "memory_information",
     "swap_first_visit",
+    "layout_phases",
     "FOOD",
     "WATER",
     "NEST",
@@ -484,6 +485,13 @@ def memory_information(counts: np.ndarray) -> np.ndarray:
     return np.where(hg > 1e-12, np.clip(mi / np.maximum(hg, 1e-12), 0.0, 1.0), 0.0)
 
 
+def layout_phases(landmarks: np.ndarray) -> np.ndarray:
+    """(T,) the layout's phase at each step of a trace, read from its landmark positions
+    (T, 3, 2): 0 at the start, one more at each step where they move."""
+    lm = np.asarray(landmarks)
+    return np.cumsum(np.r_[False, np.any(lm[1:] != lm[:-1], axis=(1, 2))])
+
+
 def swap_first_visit(visit: np.ndarray, goal: np.ndarray, phase: np.ndarray) -> tuple[int, int]:
     """(changes, right) of one episode: the changes of layout (``phase`` (T,) moves: food
     and water swap) that come while the goal is food or water, and those whose first
@@ -508,12 +516,13 @@ def episode_stats(trace: dict[str, Any]) -> dict[str, float]:
     (:func:`nest_alternation`). ``in_order_fraction`` is this episode's in-order visits /
     all its visits, 0 for an episode without visits; averaged over episodes it weighs every
     episode alike (the pooled fraction, all episodes' visits together, is reported beside
-    it)."""
+    it). With the trace's ``landmarks``, also ``swap_changes`` and ``swap_right``
+    (:func:`swap_first_visit`)."""
     visit, goal = trace["visit"], trace["goal"]
     at = np.flatnonzero(visit >= 0)
     correct = visit[at] == goal[at]
     n_ok, n_bad = int(correct.sum()), int((~correct).sum())
-    return {
+    out = {
         "fitness": float(trace["fitness"]),
         "correct_visits": n_ok,
         "wrong_visits": n_bad,
@@ -521,3 +530,7 @@ def episode_stats(trace: dict[str, Any]) -> dict[str, float]:
         "cycles": n_ok // 4,
         "nest_alternation": nest_alternation(visit[at]),
     }
+    if "landmarks" in trace:
+        phase = layout_phases(trace["landmarks"])
+        out["swap_changes"], out["swap_right"] = swap_first_visit(visit, goal, phase)
+    return out

@@ -168,7 +168,13 @@ def _pooled(rows: list[dict[str, float]]) -> dict[str, float]:
     nest alternation over all departures (not a mean of per-episode shares)."""
     ok = sum(r["correct_visits"] for r in rows)
     bad = sum(r["wrong_visits"] for r in rows)
-    return {"in_order_fraction_pooled": ok / max(ok + bad, 1)}
+    changes = sum(r.get("swap_changes", 0) for r in rows)
+    right = sum(r.get("swap_right", 0) for r in rows)
+    return {
+        "in_order_fraction_pooled": ok / max(ok + bad, 1),
+        # of the swaps while the goal was food or water, those whose first visit was the goal
+        "swap_first_visit": right / changes if changes else float("nan"),
+    }
 
 
 def remeasured(data: dict[str, Any]) -> list[dict[str, Any]]:
@@ -191,6 +197,7 @@ def remeasured(data: dict[str, Any]) -> list[dict[str, Any]]:
                 "in_order_fraction": st["in_order_fraction"],
                 "in_order_fraction_pooled": st["in_order_fraction_pooled"],
                 "nest_alternation": st["nest_alternation"],
+                "swap_first_visit": st["swap_first_visit"],
                 "cycles": st["cycles"],
                 "episodes": spent,
                 "test_episodes": data["episodes"],

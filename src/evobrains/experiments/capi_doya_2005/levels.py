@@ -172,6 +172,7 @@ def _level(fitness: float, alternation: float | None) -> str:
 
 TUNING_EPISODES = 20
 CEILING = "ceiling (tuned certificate)"
+SWAP = "first visit after a swap right"  # swap_first_visit of remeasured.json
 
 
 def _mean_fitness(pr: Any, seeds: np.ndarray) -> Any:
@@ -228,6 +229,8 @@ def seed_levels(remeasured: list[dict[str, Any]],
             "nest alternation": "-" if alt is None else round(alt, 2),
             "level": _level(float(r["fitness"]), alt), "episodes": int(r["episodes"]),
         }  # fmt: skip
+        swap = r.get("swap_first_visit")  # what the near misses get wrong (session 7)
+        row[SWAP] = "-" if swap is None or not np.isfinite(swap) else round(float(swap), 2)
         if ceilings is not None:
             c = top.get((r["arm"], r["seed"]))
             row[CEILING] = "-" if c is None else round(c["fitness"], 2)

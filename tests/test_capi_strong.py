@@ -39,24 +39,6 @@ def test_strong_focus_is_the_strong_search_with_focus_the_gate_and_twice_the_bud
     assert a == b
 
 
-def test_strong_swap_is_the_strong_search_on_a_third_axis_with_the_gate():
-    a = load_config(driver.STRONG_PRESET, seed=3).to_dict()
-    b = load_config("foraging-lrnn-changing", list(driver.VARIANTS["strong-swap"]), seed=3)
-    b = b.to_dict()
-    assert b["behaviour"]["descriptors"] == [
-        "memory_information", "nest_alternation", "swap_first_visit"]  # fmt: skip
-    assert (b["map_elites"]["descriptors"], b["map_elites"]["bins"]) == (3, 10)
-    assert b["evaluation"]["select_gate"] == "nest_alternation"
-    for d in (a, b):  # nothing else differs
-        d.pop("description", None)
-        d.pop("behaviour")
-        for k in ("descriptors", "bins"):
-            d["map_elites"].pop(k)
-        for k in ("select_gate", "select_gate_min"):
-            d["evaluation"].pop(k)
-    assert a == b
-
-
 def test_the_strong_variants_are_the_variants_named_strong():
     # the report names the search by this prefix (figures.write_report)
     assert {v for v in driver.VARIANTS if v.startswith("strong")} == set(driver.STRONG_VARIANTS)
@@ -69,10 +51,9 @@ def test_strong_variant_maps_memory_where_a_brain_has_it(variant):
     for arm in driver.ARMS:
         cfg = load_config(arm.preset, driver.arm_overrides(arm, variant), seed=0)
         names = problem_for(cfg, seed=0).descriptor_names
-        swap = ("swap_first_visit",) if variant == "strong-swap" else ()
-        assert cfg.algorithm.descriptors == len(names) == 2 + len(swap)
+        assert cfg.algorithm.descriptors == len(names) == 2
         first = "in_order_visits" if arm.brain == "ffnn" else "memory_information"
-        assert names == (first, "nest_alternation", *swap), arm.id
+        assert names == (first, "nest_alternation"), arm.id
     paper = load_config("foraging-ffnn-fixed", driver.arm_overrides(driver.ARMS[0], "paper"))
     assert paper.to_dict() == load_config("foraging-ffnn-fixed").to_dict()
 

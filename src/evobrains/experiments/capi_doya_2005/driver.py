@@ -69,25 +69,10 @@ FOCUS_OVERRIDES = (
     'evaluation.select_gate="nest_alternation"',
     "evaluation.select_gate_min=0.9",
 )
-# strong-swap (session 7): the strong search on a third axis, what the controller does at a
-# swap (the first visit after food and water change places while the goal is one of them:
-# the near misses of strong-focus enter the other one), so controllers that go by the colour
-# there keep cells of their own; 10 bins an axis keep the map near the 400 cells of strong
-SWAP_OVERRIDES = (
-    "map_elites.descriptors=3",
-    "map_elites.bins=10",
-    'behaviour.descriptors=["memory_information", "nest_alternation", "swap_first_visit"]',
-    'evaluation.select_gate="nest_alternation"',
-    "evaluation.select_gate_min=0.9",
-)
 # a feed-forward brain has no memory to map (its memory_information is always 0, which would
 # leave its archive a single row of cells): it maps its in-order visits instead
-_FFNN_MAP = '"in_order_visits", "nest_alternation"'
-STRONG_BRAIN_OVERRIDES = {
-    "strong": {"ffnn": (f"behaviour.descriptors=[{_FFNN_MAP}]",)},
-    "strong-focus": {"ffnn": (f"behaviour.descriptors=[{_FFNN_MAP}]",)},
-    "strong-swap": {"ffnn": (f'behaviour.descriptors=[{_FFNN_MAP}, "swap_first_visit"]',)},
-}
+_FFNN_MAP = ('behaviour.descriptors=["in_order_visits", "nest_alternation"]',)
+STRONG_BRAIN_OVERRIDES = {v: {"ffnn": _FFNN_MAP} for v in ("strong", "strong-focus")}
 # named variants: overrides for every arm; "paper" is the faithful configuration
 VARIANTS: dict[str, tuple[str, ...]] = {
     "paper": (),
@@ -117,7 +102,6 @@ VARIANTS: dict[str, tuple[str, ...]] = {
     # the reported genome chosen on held-out selection episodes; 1.5 M episodes per run
     "strong": STRONG_OVERRIDES,
     "strong-focus": (*STRONG_OVERRIDES, *FOCUS_OVERRIDES),
-    "strong-swap": (*STRONG_OVERRIDES, *SWAP_OVERRIDES),
 }
 STRONG_VARIANTS = tuple(STRONG_BRAIN_OVERRIDES)  # MAP-Elites variants: per-brain maps, ceilings
 VARIANT_NOTES = {
@@ -140,11 +124,6 @@ VARIANT_NOTES = {
         "beyond the paper: the strong search with half the children bred from elites that "
         "alternate at the nest (focus), the reported genome gated on alternation >= 0.9 on "
         "the selection episodes, and 3 M episodes per run (about 560x the paper)"
-    ),
-    "strong-swap": (
-        "beyond the paper: the strong search on a third axis, how often the first visit "
-        "after food and water swap is the goal (a 10 x 10 x 10 map), the reported genome "
-        "gated on alternation >= 0.9 on the selection episodes; 1.5 M episodes per run"
     ),
 }
 DEFAULT_VARIANT = "paper"

@@ -38,6 +38,7 @@ from numba import njit, prange
 from ..brains._common import fixed_step, sizes_tag, tag_size
 from ..kernels import fastmath as fm
 from ..kernels import rng
+from ..kernels.lanes import simd_lanes
 
 __all__ = [
     "WorldConsts",
@@ -440,21 +441,6 @@ def rollout(
     st = np.zeros((0, N_VISIT_STATS), np.int64) if stats is None else stats
     return _rollout(packed, seeds, lm, w, off, sizes, block, rec, tr_f, tr_i, acts, st,
                     simd_lanes())  # fmt: skip
-
-
-_LANES: list[int] = []
-
-
-def simd_lanes() -> int:
-    """Doubles per vector register of this CPU (8 with AVX-512, else 4): the paper's GA asks
-    for a dozen rows at a time, and a block that is not a whole number of vectors runs its
-    last rows as scalar code, at several times a lane's cost."""
-    if not _LANES:
-        from llvmlite import binding
-
-        feats = binding.get_host_cpu_features()
-        _LANES.append(8 if feats.get("avx512f", False) else 4)
-    return _LANES[0]
 
 
 @njit(cache=True, parallel=True, error_model="numpy")

@@ -77,16 +77,19 @@ def swap_first_visit(visit: np.ndarray, goal: np.ndarray, phase: np.ndarray) -> 
     and water swap) that come while the goal is food or water, and those whose first
     visit afterwards is that goal. A controller that picks its way by the colour gets them
     right; one that has learnt where food and water lie enters the other one. The
-    readable twin of the rollout's count (``foraging_kernel.swap_stats``)."""
+    readable twin of the rollout's count (``foraging_kernel.swap_stats``), by the changes
+    rather than step by step: the report calls it on every test episode."""
+    visits = np.flatnonzero(np.asarray(visit) >= 0)
+    at = np.flatnonzero(np.diff(np.asarray(phase))) + 1  # the steps where the layout changed
+    ends = np.r_[at[1:], len(phase)]  # a visit at the next change belongs to that one
     changes = right = 0
-    armed = False
-    for t in range(1, len(phase)):
-        if phase[t] != phase[t - 1]:
-            armed = bool(goal[t] != NEST)
-            changes += armed
-        if visit[t] >= 0 and armed:
-            right += int(visit[t] == goal[t])
-            armed = False
+    for t, end in zip(at, ends):
+        if goal[t] == NEST:
+            continue
+        changes += 1
+        i = np.searchsorted(visits, t)  # the first visit at or after the change
+        if i < visits.size and visits[i] < end and visit[visits[i]] == goal[visits[i]]:
+            right += 1
     return changes, right
 
 

@@ -36,24 +36,28 @@ def nest_alternation(visited: np.ndarray) -> float:
 
 
 def descriptor(name: str, c: np.ndarray, episodes: int) -> np.ndarray:
-    """Descriptor ``name`` (:data:`DESCRIPTORS`) of each row of pooled counts ``c`` (N, C)."""
-    if name == "nest_alternation":
-        return np.where(c[:, 2] > 0, c[:, 3] / np.maximum(c[:, 2], 1), 0.0)
+    """Descriptor ``name`` (``foraging.DESCRIPTORS``) of each row of pooled counts ``c``
+    (N, C)."""
+    if name in _SHARES:  # column ``part`` of column ``whole``; 0 where ``whole`` is 0
+        whole, part = _SHARES[name]
+        return np.where(c[:, whole] > 0, c[:, part] / np.maximum(c[:, whole], 1), 0.0)
     if name == "in_order_visits":
         return np.minimum(c[:, 0] / episodes / DESCRIPTOR_VISITS, 1.0)
-    if name == "swap_first_visit":
-        return np.where(c[:, 4] > 0, c[:, 5] / np.maximum(c[:, 4], 1), 0.0)
     return memory_information(c)
 
 
+# the descriptors that are a share of one visit count in another (foraging_kernel.visit_stats)
+_SHARES = {"nest_alternation": (2, 3), "swap_first_visit": (4, 5)}
+
+
 def memory_information(counts: np.ndarray) -> np.ndarray:
-    """What the memory units hold about the sequence: the mutual information between the
-    memory pattern and the goal, over the control steps counted in ``counts`` (..., 4 + 4 *
-    2**M) (:meth:`ForagingProblem.evaluate_visits` with ``memory=True``, summed over the
-    episodes to pool), as a share of the goal's entropy: 1 when the pattern tells the goal
-    (the certificate's two flip-flops), 0 when it tells nothing (constant memory, or memory
-    that follows something else). Its plug-in estimate from the counts: a stepping stone's
-    measure for searches (a controller that stores the phase before it uses it)."""
+    """What the memory units hold about the sequence: the mutual information between the memory
+    pattern and the goal, over the control steps counted in ``counts`` (..., ``N_VISIT_STATS`` +
+    4 * 2**M) (:meth:`ForagingProblem.evaluate_visits` with ``memory=True``, summed over the
+    episodes to pool), as a share of the goal's entropy: 1 when the pattern tells the goal (the
+    certificate's two flip-flops), 0 when it tells nothing (constant memory, or memory that
+    follows something else). Its plug-in estimate from the counts: a stepping stone's measure
+    for searches (a controller that stores the phase before it uses it)."""
     c = np.asarray(counts, dtype=np.float64)[..., N_VISIT_STATS:]
     joint = c.reshape(*c.shape[:-1], -1, 4)  # (..., patterns, goal)
     n = joint.sum(axis=(-2, -1), keepdims=True)

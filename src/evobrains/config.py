@@ -133,14 +133,16 @@ class Config:
     def to_toml(self) -> str:
         return _resolved_toml(self.to_dict(), self.name)
 
-    def problem_spec(self, *, training: bool = False) -> ProblemSpec:
+    def problem_spec(self, *, training: bool = False, generation: int | None = None) -> ProblemSpec:
         """The problem's plain data: the test world, or with ``training`` the world of the
-        search's own evaluations (its task's training tables applied)."""
+        search's own evaluations at ``generation`` (its task's training tables applied from
+        the generation they start at; None: the run's last generation)."""
         return ProblemSpec(
             self.run.task,
             {k: v.to_dict() for k, v in self.sections.items()},
             self.run.seed,
             training,
+            generation,
         )
 
     def with_run(self, **changes: Any) -> Config:

@@ -17,6 +17,10 @@ sequence). ``restarts`` runs that many independent searches one after another in
 from a fresh archive of ``initial`` random genomes, the generations shared evenly; finished
 archives are kept (``pool_*`` arrays), and the run's candidates are the fittest of every
 search, so the held-out selection chooses among them.
+
+When a run's episodes change (incremental evolution, ``[training] from_generation``), the
+archive's scores are of the old world: :meth:`ArchiveSearch.world_changed` makes the next
+request a re-score of every elite there, and its tell rebuilds the map from those scores alone.
 """
 
 from __future__ import annotations
@@ -81,6 +85,7 @@ def check_restarts(algorithm: str, restarts: int, generations: int) -> None:
 
 ARRAYS = ("genomes", "fitness", "descriptors", "counts")
 NOT_ADDED, IMPROVED, NEW = 0, 1, 2  # insertion status, as CMA-ME ranks them
+REMAP_PHASE = 1  # the elites' re-scores after a change of world: seeds apart from phase 0's
 
 
 class GridArchive:
@@ -200,6 +205,7 @@ class ArchiveSearch:
         self.pool_counts = np.zeros((R - 1, *a.counts.shape), np.int64)
         self.searches_done = np.zeros((), np.int64)
         self._fresh = False  # the pending request is a new search's random start
+        self._remap = False  # the pending request re-scores the elites in a new world
 
     @property
     def confirm_capacity(self) -> int:
@@ -246,6 +252,26 @@ class ArchiveSearch:
         pool = [(self.pool_genomes[k], self.pool_fitness[k]) for k in range(done)]
         return [*pool, (self.archive.genomes, self.archive.fitness)]
 
+    def world_changed(self) -> None:
+        """The episodes change from the next generation on: the next :meth:`ask` re-scores
+        every elite of the present archive (the generation's seeds, phase ``REMAP_PHASE``),
+        and its :meth:`tell` rebuilds the archive from those scores and descriptors alone
+        (each one score), returning None: no generation passes. Cells then hold what earns
+        them in the new world, and elites that now share a cell keep the fittest. Children
+        waiting for their confirming scores are dropped (their first score is of the old
+        world); earlier searches' archives (``restarts``) keep their scores, and the
+        held-out selection re-scores their candidates in the new world with the rest."""
+        if self._pending is not None or not self.started:
+            raise RuntimeError("world_changed() is only defined between generations, after one")
+        g = self.archive.genomes[self.archive.filled].copy()
+        self.queue_size = np.zeros((), np.int64)
+        self._remap = True
+        self._pending = EvalRequest(g, np.arange(g.shape[0]), self.generation + 1, REMAP_PHASE)
+
+    def _rebuild(self, genomes: np.ndarray, fitness: np.ndarray, desc: np.ndarray) -> None:
+        self.archive = GridArchive(self.params.bins, self.params.descriptors, self.layout.size)
+        self.archive.insert(genomes, fitness, desc, counts=1)
+
     # -- ask / tell -------------------------------------------------------------------------
     @property
     def done(self) -> bool:
@@ -290,6 +316,10 @@ class ArchiveSearch:
             raise ValueError("fitness: values must be finite")
         self._pending = None
         self.evaluations += n
+        if self._remap:
+            self._remap = False
+            self._rebuild(req.genomes, f, d)
+            return None
         fresh, self._fresh = self._fresh, False
         n_re, n_q, c = self._reeval.size, int(self.queue_size), self.params.confirm
         n_kids = n - n_re - n_q * c

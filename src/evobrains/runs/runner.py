@@ -37,7 +37,7 @@ from ..evaluate.ray_backend import ClusterLost
 from ..evolution import ALGORITHMS
 from ..evolution.archive import check_restarts
 from ..params import ConfigError
-from ..tasks import Problem, build_problem
+from ..tasks import TASKS, Problem, build_problem
 from .atomic import WriteFailed
 from .checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from .lock import DirectoryLock
@@ -109,6 +109,56 @@ def _check_restarts(config: Config) -> None:
     check_restarts(config.run.algorithm, restarts, config.run.generations)
 
 
+def _check_training_start(config: Config) -> None:
+    """Episodes that change during a run need an algorithm that re-scores what it keeps."""
+    start = TASKS[config.run.task].training_from(config.sections)
+    cls = ALGORITHMS[config.run.algorithm][1]
+    if start and not hasattr(cls, "world_changed"):
+        archives = ", ".join(k for k, (_, c) in ALGORITHMS.items() if hasattr(c, "world_changed"))
+        raise ConfigError(
+            f"training.from_generation: got {start}; allowed: 0 with algorithm "
+            f"{config.run.algorithm!r} (only an archive search re-scores what it keeps when "
+            f"the episodes change: {archives})"
+        )
+
+
+class _Stage:
+    """The problem and evaluator of a search's own episodes. A task's training tables may
+    start late (``Task.training_from``, incremental evolution): until then they are the test
+    world's; at that generation both are rebuilt and the algorithm told that its scores are
+    of the old world (``world_changed``). ``told``: the last generation the algorithm was
+    told (-1: none); whether the world has changed follows from it, so a resumed run picks
+    up where it was, and one killed while re-scoring re-scores again."""
+
+    def __init__(self, config: Config, told: int, problem: Problem) -> None:
+        self.config = config
+        self.start = TASKS[config.run.task].training_from(config.sections)
+        self.late = self.start == 0 or told >= self.start
+        self.problem = problem if self.late else None
+        self._build()
+
+    def _build(self) -> None:
+        spec = self.config.problem_spec(
+            training=True, generation=None if self.late else self.start - 1
+        )
+        if self.problem is None:
+            self.problem = build_problem(spec)
+        self.evaluator = make_evaluator(spec, self.config.evaluation, self.problem)
+
+    def advance(self, algo: Any, generation: int) -> None:
+        """Before ``generation`` is asked: change the episodes if it is their first."""
+        if self.late or generation < self.start:
+            return
+        self.evaluator.close()
+        self.late, self.problem = True, None
+        self._build()
+        if algo.started:
+            algo.world_changed()
+
+    def close(self) -> None:
+        self.evaluator.close()
+
+
 def _make_algorithm(config: Config, problem: Problem) -> Any:
     _check_descriptors(config, problem)
     _check_selection(config, problem)
@@ -152,7 +202,8 @@ def run_experiment(
     _check_descriptors(config, problem)
     _check_selection(config, problem)
     _check_restarts(config)
-    evaluator = make_evaluator(spec, config.evaluation, problem)
+    _check_training_start(config)
+    stage = _Stage(config, -1, problem)
     try:
         RunDir.check_new(out_dir)
         with DirectoryLock(out_dir, what="run directory"):
@@ -166,8 +217,7 @@ def run_experiment(
             return _loop(
                 config,
                 rd,
-                problem,
-                evaluator,
+                stage,
                 algo,
                 progress=progress,
                 stop_after=stop_after,
@@ -176,7 +226,7 @@ def run_experiment(
     except WriteFailed as e:
         raise _resumable(e, Path(out_dir)) from None
     finally:
-        evaluator.close()
+        stage.close()
 
 
 def _refuse_arm(config: Config | ArmConfig) -> None:
@@ -234,9 +284,8 @@ def _resume(
             **{**(overrides or {}), **({"backend": backend} if backend else {})}
         )
         config = Config(config.run, config.algorithm, ev, config.sections, config.name)
-    spec = config.problem_spec(training=True)
-    problem = build_problem(spec)
-    evaluator = make_evaluator(spec, config.evaluation, problem)
+    problem = build_problem(config.problem_spec(training=True))
+    stage: _Stage | None = None
     try:
         cls = ALGORITHMS[config.run.algorithm][1]
         wall_before = 0.0
@@ -273,25 +322,25 @@ def _resume(
                 algo.evaluations,
                 wall_before,
             )
+        stage = _Stage(config, algo.generation if algo.started else -1, problem)
         return _loop(
             config,
             rd,
-            problem,
-            evaluator,
+            stage,
             algo,
             progress=progress,
             stop_after=stop_after,
             wall_before=wall_before,
         )
     finally:
-        evaluator.close()
+        if stage is not None:
+            stage.close()
 
 
 def _loop(
     config: Config,
     rd: RunDir,
-    problem: Problem,
-    evaluator: Evaluator,
+    stage: _Stage,
     algo: Any,
     *,
     progress: str,
@@ -315,6 +364,8 @@ def _loop(
     with Progress(total, rd.path.name, mode=progress, initial=done_before) as bar:
         try:
             while not algo.done:
+                stage.advance(algo, algo.generation + 1 if algo.started else first)
+                evaluator = stage.evaluator
                 req = algo.ask()
                 seeds = seeding.episode_seeds(
                     run.seed, req.generation, req.ids, episodes, phase=req.phase
@@ -363,7 +414,8 @@ def _loop(
             raise
     genome, fitness = algo.best()
     extra: dict[str, Any] = {}
-    chosen = _select(config, evaluator, algo, problem)
+    problem = stage.problem
+    chosen = _select(config, stage.evaluator, algo, problem)
     if chosen is not None:  # the reported genome and its fitness are the selection's
         genome, fitness, extra = chosen
         extra["archive_best_fitness"] = algo.best()[1]

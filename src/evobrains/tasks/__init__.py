@@ -31,6 +31,14 @@ def build_problem(spec: ProblemSpec) -> Problem:
     sections = {
         k: cls.from_dict(spec.sections.get(k), prefix=f"{k}.") for k, cls in task.sections.items()
     }
-    if not spec.training:  # the test world: training-only tables at their defaults
+    if not _training_applies(task, spec, sections):  # training-only tables at their defaults
         sections.update({k: task.sections[k]() for k in task.training_sections})
     return task.build(sections, spec.seed)
+
+
+def _training_applies(task: Task, spec: ProblemSpec, sections: dict) -> bool:
+    """A training spec gets the training tables from ``task.training_from`` on (the test
+    world's episodes before it)."""
+    if not spec.training:
+        return False
+    return spec.generation is None or spec.generation >= task.training_from(sections)

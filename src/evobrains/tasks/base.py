@@ -16,6 +16,10 @@ def _no_check(config: Any) -> None:
     return None
 
 
+def _from_start(sections: dict[str, Params]) -> int:
+    return 0
+
+
 @dataclass(frozen=True)
 class Task:
     """A task of the registry (:data:`evobrains.tasks.TASKS`).
@@ -33,3 +37,6 @@ class Task:
     # tables that shape a search's training episodes only: a spec that is not a training
     # one (tests, claims, reports) builds its problem with their defaults
     training_sections: tuple[str, ...] = ()
+    # training_from(sections): the generation from which a search's episodes are the training
+    # tables' (incremental evolution: before it they are the test world's); 0 from the start
+    training_from: Callable[[dict[str, Params]], int] = _from_start

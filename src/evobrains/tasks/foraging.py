@@ -41,7 +41,22 @@ def check(config: Any) -> None:
         raise ConfigError(
             f"training.swaps: got {swaps}; allowed: 0 unless world.environment = 'changing'"
         )
+    start = config.sections["training"].from_generation
+    if start and not swaps:
+        raise ConfigError(
+            f"training.from_generation: got {start}; allowed: 0 unless training.swaps > 0 "
+            "(before it the episodes are the test world's, so without swaps nothing changes)"
+        )
+    if start > config.run.generations:
+        raise ConfigError(
+            f"training.from_generation: got {start}; allowed: 0 to the run's generations "
+            f"({config.run.generations})"
+        )
     build(config.sections, config.run.seed)
+
+
+def training_from(sections: dict[str, Any]) -> int:
+    return sections["training"].from_generation
 
 
 TASK = Task(
@@ -54,6 +69,7 @@ TASK = Task(
         "training": TrainingParams,
     },
     training_sections=("training",),
+    training_from=training_from,
     build=build,
     check=check,
 )

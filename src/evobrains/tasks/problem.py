@@ -42,3 +42,6 @@ class ProblemSpec:
     sections: dict[str, dict[str, Any]]
     seed: int
     training: bool = False  # the search's own episodes: the task's training tables apply
+    # with training: the generation the episodes are for (a task's training tables may start
+    # later, Task.training_from); None: the run's last
+    generation: int | None = None

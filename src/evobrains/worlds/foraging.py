@@ -154,6 +154,13 @@ class TrainingParams(Params):
         "evenly spaced (0: as the test world, at T/3 and back at 2T/3); a controller that "
         "follows the layout instead of the sequence errs once a swap",
     )
+    from_generation: int = param(
+        0,
+        Interval(int, 0, 10_000_000),
+        "incremental evolution: the generation from which the search's episodes are these; "
+        "before it they are the test world's, and at it an archive search re-scores its "
+        "elites here and rebuilds its map from those scores (0: from the start)",
+    )
 
 
 def place_landmarks(p: ForagingParams, rng: np.random.Generator) -> np.ndarray:

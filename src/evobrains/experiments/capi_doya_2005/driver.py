@@ -39,6 +39,7 @@ DEFAULT_SEEDS = 10
 QUICK_SEEDS = 2
 # --quick: a small budget that still exercises every arm, figure and claim
 QUICK_OVERRIDES = ("population=60", "generations=12")
+QUICK_STAGE = ("training.from_generation=7",)  # a late training world within the quick budget
 EVAL_EPISODES = 20
 QUICK_EVAL_EPISODES = 4
 STRONG_PRESET = "foraging-lrnn-changing-strong"
@@ -69,10 +70,18 @@ FOCUS_OVERRIDES = (
     'evaluation.select_gate="nest_alternation"',
     "evaluation.select_gate_min=0.9",
 )
+# strong-stage (session 8): strong-focus, then 500 generations more in a world whose training
+# episodes swap food and water three times (incremental evolution: the archive re-scored there
+# at generation 2001); 3.75 M episodes per run (docs/capi-doya-2005.md, "Session 8"). The
+# fixed world has no swaps to add: its arms get the 500 generations in the same world.
+STAGE_OVERRIDES = ("generations=2500",)
+STAGE_CHANGING_OVERRIDES = ("training.swaps=3", "training.from_generation=2001")
+# per variant, the overrides of the arms whose food and water swap (changing, 2tactile)
+CHANGING_OVERRIDES = {"strong-stage": STAGE_CHANGING_OVERRIDES}
 # a feed-forward brain has no memory to map (its memory_information is always 0, which would
 # leave its archive a single row of cells): it maps its in-order visits instead
 _FFNN_MAP = ('behaviour.descriptors=["in_order_visits", "nest_alternation"]',)
-STRONG_BRAIN_OVERRIDES = {v: {"ffnn": _FFNN_MAP} for v in ("strong", "strong-focus")}
+STRONG_BRAIN_OVERRIDES = {v: {"ffnn": _FFNN_MAP} for v in ("strong", "strong-focus", "strong-stage")}
 # named variants: overrides for every arm; "paper" is the faithful configuration
 VARIANTS: dict[str, tuple[str, ...]] = {
     "paper": (),
@@ -102,6 +111,7 @@ VARIANTS: dict[str, tuple[str, ...]] = {
     # the reported genome chosen on held-out selection episodes; 1.5 M episodes per run
     "strong": STRONG_OVERRIDES,
     "strong-focus": (*STRONG_OVERRIDES, *FOCUS_OVERRIDES),
+    "strong-stage": (*STRONG_OVERRIDES, *FOCUS_OVERRIDES, *STAGE_OVERRIDES),
 }
 STRONG_VARIANTS = tuple(STRONG_BRAIN_OVERRIDES)  # MAP-Elites variants: per-brain maps, ceilings
 VARIANT_NOTES = {
@@ -124,6 +134,11 @@ VARIANT_NOTES = {
         "beyond the paper: the strong search with half the children bred from elites that "
         "alternate at the nest (focus), the reported genome gated on alternation >= 0.9 on "
         "the selection episodes, and 3 M episodes per run (about 560x the paper)"
+    ),
+    "strong-stage": (
+        "beyond the paper: strong-focus, then 500 generations more whose training episodes "
+        "swap food and water three times (the archive re-scored in that world at generation "
+        "2001); 3.75 M episodes per run (about 700x the paper)"
     ),
 }
 DEFAULT_VARIANT = "paper"
@@ -179,7 +194,10 @@ def arm_overrides(arm: Arm, variant: str, quick: bool = False) -> list[str]:
     """The overrides of one arm's runs: the arm's own, the variant's (with the strong
     variant's per-brain descriptors), then the quick budget, which wins over the variant's."""
     per_brain = STRONG_BRAIN_OVERRIDES.get(variant, {}).get(arm.brain, ())
-    return [*arm.overrides, *VARIANTS[variant], *per_brain, *(QUICK_OVERRIDES if quick else ())]
+    swapping = CHANGING_OVERRIDES.get(variant, ()) if arm.environment != "fixed" else ()
+    late = any(o.startswith("training.from_generation") for o in swapping)
+    quick_budget = (*QUICK_OVERRIDES, *(QUICK_STAGE if late else ())) if quick else ()
+    return [*arm.overrides, *VARIANTS[variant], *per_brain, *swapping, *quick_budget]
 
 
 def select_arms(names: tuple[str, ...] | None) -> tuple[Arm, ...]:

@@ -39,6 +39,25 @@ def test_strong_focus_is_the_strong_search_with_focus_the_gate_and_twice_the_bud
     assert a == b
 
 
+def test_strong_stage_is_strong_focus_then_a_three_swap_world_where_food_and_water_swap():
+    arms = {a.id: a for a in driver.ARMS}
+    for arm_id, staged in (("changing-lrnn", True), ("2tactile-grnn", True), ("fixed-lrnn", False)):
+        arm = arms[arm_id]
+        focus = load_config(arm.preset, driver.arm_overrides(arm, "strong-focus"), seed=1)
+        stage = load_config(arm.preset, driver.arm_overrides(arm, "strong-stage"), seed=1)
+        a, b = focus.to_dict(), stage.to_dict()
+        assert (a["generations"], b["generations"]) == (2000, 2500)
+        want = {"swaps": 3, "from_generation": 2001} if staged else a["training"]
+        assert b["training"] == want, arm_id
+        for d in (a, b):  # nothing else differs
+            d.pop("generations")
+            d.pop("training")
+        assert a == b
+    quick = driver.arm_overrides(arms["changing-lrnn"], "strong-stage", quick=True)
+    q = load_config("foraging-lrnn-changing", quick).to_dict()  # the stage inside the budget
+    assert (q["generations"], q["training"]["from_generation"]) == (12, 7)
+
+
 def test_the_strong_variants_are_the_variants_named_strong():
     # the report names the search by this prefix (figures.write_report)
     assert {v for v in driver.VARIANTS if v.startswith("strong")} == set(driver.STRONG_VARIANTS)

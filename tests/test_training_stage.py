@@ -104,6 +104,29 @@ def test_world_changed_rebuilds_the_archive_from_the_new_scores():
     assert children.phase == 0 and children.generation == before[0] + 1
 
 
+def test_keep_leaves_the_archive_and_a_staged_run_only_changes_its_episodes(tmp_path):
+    layout = GenomeLayout((Segment("x", (3,), -1.0, 1.0),))
+    params = MapElitesParams(bins=4, descriptors=1, initial=4, world_change="keep")
+    algo = MapElites(layout, params, population=4, generations=5,
+                     rng=np.random.default_rng(0))  # fmt: skip
+    algo.ask()
+    algo.tell(np.array([1.0, 2.0, 3.0, 4.0]), np.array([[0.1], [0.3], [0.6], [0.9]]))
+    fitness = algo.archive.fitness.copy()
+    algo.world_changed()
+    nxt = algo.ask()
+    assert nxt.phase == 0 and nxt.generation == 1  # children, not a re-score
+    np.testing.assert_array_equal(algo.archive.fitness, fitness)
+    # in a run: the same evaluations each generation, different scores from the change on
+    kept = load_config("foraging-lrnn-changing-strong",
+                       [*STAGED, 'map_elites.world_change="keep"'], seed=3)  # fmt: skip
+    plain = load_config("foraging-lrnn-changing-strong", SMALL, seed=3)
+    run_experiment(kept, tmp_path / "kept", progress="quiet")
+    run_experiment(plain, tmp_path / "plain", progress="quiet")
+    a, b = _rows(tmp_path / "kept")[1:], _rows(tmp_path / "plain")[1:]
+    assert a[:4] == b[:4] and a[4:] != b[4:]
+    assert [r.split(",")[1] for r in a] == [r.split(",")[1] for r in b]
+
+
 def test_world_changed_only_between_generations():
     layout = GenomeLayout((Segment("x", (2,), -1.0, 1.0),))
     params = MapElitesParams(bins=2, descriptors=1, initial=2)

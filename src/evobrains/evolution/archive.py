@@ -29,7 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..params import ConfigError, Interval, Params, param
+from ..params import ConfigError, Interval, Options, Params, param
 from .base import (
     EvalRequest,
     GenerationStats,
@@ -71,6 +71,13 @@ class ArchiveParams(Params):
         Interval(int, 1, 1000),
         "independent searches one after another, each from a fresh archive of 'initial' "
         "random genomes, the generations shared evenly; candidates come from every search",
+    )
+    world_change: str = param(
+        "rescore",
+        Options(("rescore", "keep")),
+        "when the search's episodes change (training.from_generation): 'rescore' re-scores "
+        "every elite in the new world and rebuilds the map from those scores; 'keep' keeps "
+        "the archive, whose old scores re-evaluation and new children then wear away",
     )
 
 
@@ -260,9 +267,13 @@ class ArchiveSearch:
         them in the new world, and elites that now share a cell keep the fittest. Children
         waiting for their confirming scores are dropped (their first score is of the old
         world); earlier searches' archives (``restarts``) keep their scores, and the
-        held-out selection re-scores their candidates in the new world with the rest."""
+        held-out selection re-scores their candidates in the new world with the rest.
+        With ``world_change = "keep"`` nothing happens here: the lineages keep their cells,
+        and each re-evaluation folds a new-world score into an elite's mean."""
         if self._pending is not None or not self.started:
             raise RuntimeError("world_changed() is only defined between generations, after one")
+        if self.params.world_change == "keep":
+            return
         g = self.archive.genomes[self.archive.filled].copy()
         self.queue_size = np.zeros((), np.int64)
         self._remap = True

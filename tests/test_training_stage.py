@@ -104,6 +104,28 @@ def test_world_changed_rebuilds_the_archive_from_the_new_scores():
     assert children.phase == 0 and children.generation == before[0] + 1
 
 
+def test_rescore_keeps_every_elite_in_its_cell_with_its_new_score():
+    layout = GenomeLayout((Segment("x", (3,), -1.0, 1.0),))
+    params = MapElitesParams(bins=4, descriptors=1, initial=4, reevaluate=0.0,
+                             world_change="rescore")  # fmt: skip
+    algo = MapElites(layout, params, population=4, generations=5,
+                     rng=np.random.default_rng(0))  # fmt: skip
+    algo.ask()
+    algo.tell(np.array([1.0, 2.0, 3.0, 4.0]), np.array([[0.1], [0.3], [0.6], [0.9]]))
+    a = algo.archive
+    genomes, desc = a.genomes.copy(), a.descriptors.copy()
+    algo.world_changed()
+    remap = algo.ask()
+    np.testing.assert_array_equal(remap.genomes, genomes[a.filled])
+    # the new descriptors would put rows 0 and 1 in one cell: rescore ignores them
+    assert algo.tell(np.array([5.0, 6.0, -1.0, 0.5]),
+                     np.array([[0.8], [0.8], [0.1], [0.4]])) is None  # fmt: skip
+    assert algo.archive is a and a.filled.tolist() == [0, 1, 2, 3]
+    assert a.fitness.tolist() == [5.0, 6.0, -1.0, 0.5] and a.counts.tolist() == [1, 1, 1, 1]
+    np.testing.assert_array_equal(a.genomes, genomes)
+    np.testing.assert_array_equal(a.descriptors, desc)
+
+
 def test_keep_leaves_the_archive_and_a_staged_run_only_changes_its_episodes(tmp_path):
     layout = GenomeLayout((Segment("x", (3,), -1.0, 1.0),))
     params = MapElitesParams(bins=4, descriptors=1, initial=4, world_change="keep")

@@ -73,11 +73,12 @@ class ArchiveParams(Params):
         "random genomes, the generations shared evenly; candidates come from every search",
     )
     world_change: str = param(
-        "rescore",
-        Options(("rescore", "keep")),
-        "when the search's episodes change (training.from_generation): 'rescore' re-scores "
-        "every elite in the new world and rebuilds the map from those scores; 'keep' keeps "
-        "the archive, whose old scores re-evaluation and new children then wear away",
+        "rebuild",
+        Options(("rebuild", "rescore", "keep")),
+        "when the search's episodes change (training.from_generation): 'rebuild' re-scores "
+        "every elite in the new world and rebuilds the map from those scores and "
+        "descriptors; 'rescore' re-scores them and keeps each in its cell (fitness the new "
+        "score, count 1); 'keep' keeps the archive, whose old scores re-evaluation wears away",
     )
 
 
@@ -268,7 +269,9 @@ class ArchiveSearch:
         waiting for their confirming scores are dropped (their first score is of the old
         world); earlier searches' archives (``restarts``) keep their scores, and the
         held-out selection re-scores their candidates in the new world with the rest.
-        With ``world_change = "keep"`` nothing happens here: the lineages keep their cells,
+        That is ``world_change = "rebuild"``; with "rescore" each elite keeps its cell and
+        its descriptors and takes its new score (count 1), so every lineage survives the
+        change; with "keep" nothing happens here: the lineages keep their cells and scores,
         and each re-evaluation folds a new-world score into an elite's mean."""
         if self._pending is not None or not self.started:
             raise RuntimeError("world_changed() is only defined between generations, after one")
@@ -280,6 +283,10 @@ class ArchiveSearch:
         self._pending = EvalRequest(g, np.arange(g.shape[0]), self.generation + 1, REMAP_PHASE)
 
     def _rebuild(self, genomes: np.ndarray, fitness: np.ndarray, desc: np.ndarray) -> None:
+        if self.params.world_change == "rescore":  # the rows are the filled cells, in order
+            cells = self.archive.filled
+            self.archive.fitness[cells], self.archive.counts[cells] = fitness, 1
+            return
         self.archive = GridArchive(self.params.bins, self.params.descriptors, self.layout.size)
         self.archive.insert(genomes, fitness, desc, counts=1)
 

@@ -110,6 +110,23 @@ def test_bit_identical_threads_and_chunking():
     assert not np.array_equal(one[:, 0], one[:, 1])  # episodes differ by seed
 
 
+def test_a_small_batch_is_shared_among_the_threads():
+    from evobrains.kernels.lanes import share_block
+
+    prev = numba.get_num_threads()
+    try:
+        numba.set_num_threads(1)
+        assert [share_block(r, 128) for r in (1, 18, 1000)] == [1, 18, 128]
+        if numba.config.NUMBA_NUM_THREADS >= 2:
+            numba.set_num_threads(2)
+            # 18 rows: two blocks of 9, not one of 18 on one thread; 1000: blocks of 128
+            assert [share_block(r, 128) for r in (1, 2, 18, 19, 300, 1000)] == [
+                1, 1, 9, 10, 128, 128]  # fmt: skip
+            assert share_block(18, 4) == 4
+    finally:
+        numba.set_num_threads(prev)
+
+
 def test_padded_blocks_give_each_row_its_own_numbers():
     """Blocks short of a whole vector are padded with copies; fitness and visit counts of
     every row are what it gets alone (a block of one row is never padded)."""

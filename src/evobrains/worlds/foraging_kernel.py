@@ -38,7 +38,7 @@ from numba import njit, prange
 from ..brains._common import fixed_step, sizes_tag, tag_size
 from ..kernels import fastmath as fm
 from ..kernels import rng
-from ..kernels.lanes import simd_lanes
+from ..kernels.lanes import share_block, simd_lanes
 
 __all__ = [
     "WorldConsts",
@@ -439,8 +439,8 @@ def rollout(
     (:func:`~evobrains.brains._common.sizes_tag`): one compilation (cached on disk) per shape."""
     sizes = sizes_tag(dims, use_ctx, use_mem)
     st = np.zeros((0, N_VISIT_STATS), np.int64) if stats is None else stats
-    return _rollout(packed, seeds, lm, w, off, sizes, block, rec, tr_f, tr_i, acts, st,
-                    simd_lanes())  # fmt: skip
+    return _rollout(packed, seeds, lm, w, off, sizes, share_block(packed.shape[0], block),
+                    rec, tr_f, tr_i, acts, st, simd_lanes())  # fmt: skip
 
 
 @njit(cache=True, parallel=True, error_model="numpy")

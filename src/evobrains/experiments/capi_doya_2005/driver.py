@@ -81,7 +81,9 @@ CHANGING_OVERRIDES = {"strong-stage": STAGE_CHANGING_OVERRIDES}
 # a feed-forward brain has no memory to map (its memory_information is always 0, which would
 # leave its archive a single row of cells): it maps its in-order visits instead
 _FFNN_MAP = ('behaviour.descriptors=["in_order_visits", "nest_alternation"]',)
-STRONG_BRAIN_OVERRIDES = {v: {"ffnn": _FFNN_MAP} for v in ("strong", "strong-focus", "strong-stage")}
+STRONG_BRAIN_OVERRIDES = {
+    v: {"ffnn": _FFNN_MAP} for v in ("strong", "strong-focus", "strong-stage")
+}
 # named variants: overrides for every arm; "paper" is the faithful configuration
 VARIANTS: dict[str, tuple[str, ...]] = {
     "paper": (),
@@ -264,6 +266,8 @@ def reproduce(
             "variant": variant,
             "variant_note": VARIANT_NOTES[variant],
             "overrides": list(overrides),
+            # the arms whose food and water swap get these too (strong-stage's stage)
+            "changing_overrides": list(CHANGING_OVERRIDES.get(variant, ())),
             **_compare_info(compare),
         },
     )

@@ -63,6 +63,17 @@ def test_the_strong_variants_are_the_variants_named_strong():
     assert {v for v in driver.VARIANTS if v.startswith("strong")} == set(driver.STRONG_VARIANTS)
 
 
+def test_the_cli_help_names_every_variant(capsys):
+    from evobrains.cli import main
+
+    with pytest.raises(SystemExit):
+        main(["reproduce", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    listed = text.split("capi-doya-2005: ", 1)[1].split(";", 1)[0]
+    assert [v.strip().removesuffix(" (default)") for v in listed.split(",")] == list(
+        driver.VARIANTS)  # fmt: skip
+
+
 @pytest.mark.parametrize("variant", driver.STRONG_VARIANTS)
 def test_strong_variant_maps_memory_where_a_brain_has_it(variant):
     from evobrains.interop import problem_for

@@ -158,8 +158,8 @@ class TrainingParams(Params):
         0,
         Interval(int, 0, 10_000_000),
         "incremental evolution: the generation from which the search's episodes are these; "
-        "before it they are the test world's, and at it an archive search re-scores its "
-        "elites here and rebuilds its map from those scores (0: from the start)",
+        "before it they are the test world's; at it an archive search is told, and its "
+        "world_change says what it does with its scores (0: from the start)",
     )
 
 

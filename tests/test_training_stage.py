@@ -182,3 +182,57 @@ def test_an_algorithm_that_cannot_rescore_is_refused(tmp_path):
                        "algorithm 'gaot'.*map_elites"):  # fmt: skip
         run_experiment(c, tmp_path / "r", progress="quiet")
     assert not (tmp_path / "r").exists()
+
+
+def test_the_old_archive_stays_a_candidate_pool_and_survives_a_checkpoint():
+    layout = GenomeLayout((Segment("x", (3,), -1.0, 1.0),))
+    params = MapElitesParams(bins=4, descriptors=1, initial=4, reevaluate=0.0,
+                             keep_old_archive=True)  # fmt: skip
+    algo = MapElites(layout, params, population=4, generations=5,
+                     rng=np.random.default_rng(0))  # fmt: skip
+    algo.ask()
+    algo.tell(np.array([1.0, 2.0, 3.0, 4.0]), np.array([[0.1], [0.3], [0.6], [0.9]]))
+    old = algo.archive.genomes.copy()
+    assert algo.candidates(2).shape[0] == 2  # one archive before the change
+    algo.world_changed()
+    algo.ask()
+    algo.tell(np.array([5.0, 6.0, -1.0, 0.5]), np.array([[0.8], [0.8], [0.1], [0.4]]))
+    cands = algo.candidates(2)  # the 2 fittest of the old archive, then of the new
+    np.testing.assert_array_equal(cands[:2], old[[3, 2]])
+    np.testing.assert_array_equal(cands[2:], old[[1, 3]])  # rows 1 (6.0) and 3 (0.5)
+    algo.ask()
+    algo.tell(np.zeros(4), np.full((4, 1), 0.05))
+    arrays, meta = algo.state()
+    back = MapElites.from_state(layout, params, arrays, meta, population=4, generations=5)
+    np.testing.assert_array_equal(back.candidates(2), algo.candidates(2))
+    with pytest.raises(ConfigError, match="map_elites.keep_old_archive: got true; allowed: "
+                       "false with restarts > 1"):  # fmt: skip
+        MapElites(layout, MapElitesParams(bins=4, descriptors=1, initial=4, restarts=2,
+                                          keep_old_archive=True),
+                  population=4, generations=5, rng=np.random.default_rng(0))  # fmt: skip
+
+
+POOLED = [*STAGED, "map_elites.keep_old_archive=true", 'evaluation.select_world="test"']
+
+
+def test_selection_in_the_test_world_among_both_archives(tmp_path):
+    from evobrains import seeding
+
+    c = load_config("foraging-lrnn-changing-strong", POOLED, seed=4)
+    run_experiment(c, tmp_path / "pooled", progress="quiet")
+    best = _best(tmp_path / "pooled")
+    sel = best["selection"]
+    assert sel["world"] == "test" and sel["candidates"] == 8  # 4 from each archive
+    # the reported score is the genome's mean on the test world's selection episodes
+    test = build_problem(c.problem_spec())
+    seeds = seeding.selection_seeds(4, 2)[None]
+    g = np.array(best["genome"])[None]
+    assert best["fitness"] == float(test.evaluate(g, seeds).mean())
+    staged = build_problem(c.problem_spec(training=True))
+    assert staged.consts.swaps == 3 and test.consts.swaps == 0
+    for stop in (3, 4):  # resumes bit for bit on either side of the change
+        part = tmp_path / f"part{stop}"
+        with pytest.raises(RunStopped):
+            run_experiment(c, part, progress="quiet", stop_after=stop)
+        resume_run(part, progress="quiet")
+        assert _rows(tmp_path / "pooled") == _rows(part) and _best(part) == best, stop

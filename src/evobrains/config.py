@@ -106,6 +106,13 @@ class EvaluationParams(Params):
         "reported; the fittest of all if none reaches it)",
     )
     select_gate_min: float = param(0.9, Interval(float, 0, 1), "the gate's minimum value")
+    select_world: str = param(
+        "search",
+        Options(("search", "test")),
+        "the world of the selection episodes: 'search', the search's own (its training "
+        "tables, as they are at its end); 'test', the world the run is tested in (still "
+        "never the test episodes)",
+    )
 
 
 _TOP = RunSettings.field_names()

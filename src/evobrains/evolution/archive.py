@@ -29,7 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..params import ConfigError, Interval, Options, Params, param
+from ..params import Boolean, ConfigError, Interval, Options, Params, param
 from .base import (
     EvalRequest,
     GenerationStats,
@@ -71,6 +71,12 @@ class ArchiveParams(Params):
         Interval(int, 1, 1000),
         "independent searches one after another, each from a fresh archive of 'initial' "
         "random genomes, the generations shared evenly; candidates come from every search",
+    )
+    keep_old_archive: bool = param(
+        False,
+        Boolean(),
+        "when the episodes change, keep the archive as it was among the run's candidates "
+        "(as restarts keep finished searches), for the held-out selection to choose from",
     )
     world_change: str = param(
         "rebuild",
@@ -206,11 +212,15 @@ class ArchiveSearch:
         self.queue_size = np.zeros((), np.int64)
         R = params.restarts
         check_restarts(self.name, R, generations)
+        if params.keep_old_archive and R > 1:
+            raise ConfigError(f"{self.name}.keep_old_archive: got true; allowed: false with "
+                              f"restarts > 1 (got {R})")  # fmt: skip
         a = self.archive
-        self.pool_genomes = np.zeros((R - 1, *a.genomes.shape))
-        self.pool_fitness = np.full((R - 1, *a.fitness.shape), -np.inf)
-        self.pool_descriptors = np.zeros((R - 1, *a.descriptors.shape))
-        self.pool_counts = np.zeros((R - 1, *a.counts.shape), np.int64)
+        slots = R - 1 + int(params.keep_old_archive)  # finished searches, the old archive
+        self.pool_genomes = np.zeros((slots, *a.genomes.shape))
+        self.pool_fitness = np.full((slots, *a.fitness.shape), -np.inf)
+        self.pool_descriptors = np.zeros((slots, *a.descriptors.shape))
+        self.pool_counts = np.zeros((slots, *a.counts.shape), np.int64)
         self.searches_done = np.zeros((), np.int64)
         self._fresh = False  # the pending request is a new search's random start
         self._remap = False  # the pending request re-scores the elites in a new world
@@ -271,10 +281,16 @@ class ArchiveSearch:
         held-out selection re-scores their candidates in the new world with the rest.
         That is ``world_change = "rebuild"``; with "rescore" each elite keeps its cell and
         its descriptors and takes its new score (count 1), so every lineage survives the
-        change; with "keep" nothing happens here: the lineages keep their cells and scores,
-        and each re-evaluation folds a new-world score into an elite's mean."""
+        change; with "keep" nothing happens to the archive: the lineages keep their cells
+        and scores, and each re-evaluation folds a new-world score into an elite's mean.
+        With ``keep_old_archive`` the archive as it was joins the pool first: its elites
+        stay candidates for the held-out selection, with their old-world scores."""
         if self._pending is not None or not self.started:
             raise RuntimeError("world_changed() is only defined between generations, after one")
+        if self.params.keep_old_archive and not int(self.searches_done):
+            for name in ARRAYS:  # slot 0: no restarts, so no search of its own fills it
+                getattr(self, f"pool_{name}")[0] = getattr(self.archive, name)
+            self.searches_done = np.array(1, np.int64)
         if self.params.world_change == "keep":
             return
         g = self.archive.genomes[self.archive.filled].copy()
@@ -405,7 +421,8 @@ class ArchiveSearch:
         """State beyond the archive; the optional parts only when in use, so checkpoints
         written without them load as before."""
         return (cls.state_arrays + (cls.queue_arrays if params.confirm else ())
-                + (cls.pool_arrays if params.restarts > 1 else ()))  # fmt: skip
+                + (cls.pool_arrays if params.restarts > 1 or params.keep_old_archive
+                   else ()))  # fmt: skip
 
     @classmethod
     def from_state(cls, layout: object, params: object, arrays: dict[str, np.ndarray],

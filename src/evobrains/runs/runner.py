@@ -43,6 +43,7 @@ from .checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from .lock import DirectoryLock
 from .progress import Progress
 from .rundir import RunDir
+from .stage import Stage
 
 __all__ = [
     "RunResult",
@@ -122,43 +123,6 @@ def _check_training_start(config: Config) -> None:
         )
 
 
-class _Stage:
-    """The problem and evaluator of a search's own episodes. A task's training tables may
-    start late (``Task.training_from``, incremental evolution): until then they are the test
-    world's; at that generation both are rebuilt and the algorithm told that its scores are
-    of the old world (``world_changed``). ``told``: the last generation the algorithm was
-    told (-1: none); whether the world has changed follows from it, so a resumed run picks
-    up where it was, and one killed while re-scoring re-scores again."""
-
-    def __init__(self, config: Config, told: int, problem: Problem) -> None:
-        self.config = config
-        self.start = TASKS[config.run.task].training_from(config.sections)
-        self.late = self.start == 0 or told >= self.start
-        self.problem = problem if self.late else None
-        self._build()
-
-    def _build(self) -> None:
-        spec = self.config.problem_spec(
-            training=True, generation=None if self.late else self.start - 1
-        )
-        if self.problem is None:
-            self.problem = build_problem(spec)
-        self.evaluator = make_evaluator(spec, self.config.evaluation, self.problem)
-
-    def advance(self, algo: Any, generation: int) -> None:
-        """Before ``generation`` is asked: change the episodes if it is their first."""
-        if self.late or generation < self.start:
-            return
-        self.evaluator.close()
-        self.late, self.problem = True, None
-        self._build()
-        if algo.started:
-            algo.world_changed()
-
-    def close(self) -> None:
-        self.evaluator.close()
-
-
 def _make_algorithm(config: Config, problem: Problem) -> Any:
     _check_descriptors(config, problem)
     _check_selection(config, problem)
@@ -203,7 +167,7 @@ def run_experiment(
     _check_selection(config, problem)
     _check_restarts(config)
     _check_training_start(config)
-    stage = _Stage(config, -1, problem)
+    stage = Stage(config, -1, problem)
     try:
         RunDir.check_new(out_dir)
         with DirectoryLock(out_dir, what="run directory"):
@@ -285,7 +249,7 @@ def _resume(
         )
         config = Config(config.run, config.algorithm, ev, config.sections, config.name)
     problem = build_problem(config.problem_spec(training=True))
-    stage: _Stage | None = None
+    stage: Stage | None = None
     try:
         cls = ALGORITHMS[config.run.algorithm][1]
         wall_before = 0.0
@@ -322,7 +286,7 @@ def _resume(
                 algo.evaluations,
                 wall_before,
             )
-        stage = _Stage(config, algo.generation if algo.started else -1, problem)
+        stage = Stage(config, algo.generation if algo.started else -1, problem)
         return _loop(
             config,
             rd,
@@ -340,7 +304,7 @@ def _resume(
 def _loop(
     config: Config,
     rd: RunDir,
-    stage: _Stage,
+    stage: Stage,
     algo: Any,
     *,
     progress: str,
@@ -446,10 +410,25 @@ def _select(config: Config, evaluator: Evaluator, algo: Any, problem: Problem) -
     ev = config.evaluation
     if ev.select_top < 1 or not hasattr(algo, "candidates"):
         return None
+    if ev.select_world == "test":  # the run's test world, on its selection episodes
+        spec = config.problem_spec()
+        test = build_problem(spec)
+        on_test = make_evaluator(spec, ev, test)
+        try:
+            return _select_in(config, on_test, algo, test)
+        finally:
+            on_test.close()
+    return _select_in(config, evaluator, algo, problem)
+
+
+def _select_in(config: Config, evaluator: Evaluator, algo: Any, problem: Problem) -> tuple:
+    ev = config.evaluation
     cands = algo.candidates(ev.select_top)
     seeds = np.repeat(seeding.selection_seeds(config.run.seed, ev.select_episodes)[None],
                       cands.shape[0], axis=0)  # fmt: skip
     info: dict[str, Any] = {"candidates": int(cands.shape[0]), "episodes": ev.select_episodes}
+    if ev.select_world != "search":
+        info["world"] = ev.select_world
     if ev.select_gate:
         fit, desc = evaluator(cands, seeds, descriptors=True)
         scores = np.asarray(fit, dtype=np.float64).mean(axis=1)

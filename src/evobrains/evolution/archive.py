@@ -20,7 +20,8 @@ search, so the held-out selection chooses among them.
 
 When a run's episodes change (incremental evolution, ``[training] from_generation``), the
 archive's scores are of the old world: :meth:`ArchiveSearch.world_changed` makes the next
-request a re-score of every elite there, and its tell rebuilds the map from those scores alone.
+request a re-score of every elite there, and its tell rebuilds the map from those scores
+(``world_change``: rebuild, rescore in place, or keep; ``keep_old_archive`` pools the old one).
 """
 
 from __future__ import annotations
@@ -252,13 +253,18 @@ class ArchiveSearch:
             return False
         return self.generation >= (k + 1) * self.generations // self.params.restarts
 
-    def _start_next_search(self) -> EvalRequest:
+    def _pool_archive(self) -> None:
+        """The present archive into the next pool slot (a finished search, or the archive
+        from before a change of world)."""
         k = int(self.searches_done)
         for name in ARRAYS:
             getattr(self, f"pool_{name}")[k] = getattr(self.archive, name)
+        self.searches_done = np.array(k + 1, np.int64)
+
+    def _start_next_search(self) -> EvalRequest:
+        self._pool_archive()
         self.archive = GridArchive(self.params.bins, self.params.descriptors, self.layout.size)
         self.queue_size = np.zeros((), np.int64)
-        self.searches_done = np.array(k + 1, np.int64)
         self._new_search()
         g = self.layout.random(self.rng, self.params.initial)
         self._fresh = True
@@ -288,9 +294,7 @@ class ArchiveSearch:
         if self._pending is not None or not self.started:
             raise RuntimeError("world_changed() is only defined between generations, after one")
         if self.params.keep_old_archive and not int(self.searches_done):
-            for name in ARRAYS:  # slot 0: no restarts, so no search of its own fills it
-                getattr(self, f"pool_{name}")[0] = getattr(self.archive, name)
-            self.searches_done = np.array(1, np.int64)
+            self._pool_archive()  # slot 0: keep_old_archive rules out restarts
         if self.params.world_change == "keep":
             return
         g = self.archive.genomes[self.archive.filled].copy()

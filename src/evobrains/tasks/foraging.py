@@ -30,6 +30,7 @@ def build(sections: dict[str, Any], seed: int) -> ForagingProblem:
         seed,
         descriptors=sections["behaviour"].descriptors,
         training_swaps=sections["training"].swaps,
+        training_exchange=sections["training"].exchange,
     )
 
 
@@ -42,10 +43,11 @@ def check(config: Any) -> None:
             f"training.swaps: got {swaps}; allowed: 0 unless world.environment = 'changing'"
         )
     start = config.sections["training"].from_generation
-    if start and not swaps:
+    if start and not (swaps or config.sections["training"].exchange):
         raise ConfigError(
             f"training.from_generation: got {start}; allowed: 0 unless training.swaps > 0 "
-            "(before it the episodes are the test world's, so without swaps nothing changes)"
+            "or training.exchange > 0 (before it the episodes are the test world's, so "
+            "without either nothing changes)"
         )
     if start > config.run.generations:
         raise ConfigError(

@@ -25,6 +25,7 @@ from .foraging_stats import (  # the statistics of episodes, re-exported: part o
     nest_alternation,
     swap_first_visit,
 )
+from .foraging_training import TrainingParams, exchange_food_water, exchanged_episodes
 
 __all__ = [
     "ForagingParams",
@@ -140,29 +141,6 @@ class BehaviourParams(Params):
                 self._fail("descriptors", names, "each descriptor once")
 
 
-@dataclass(frozen=True)
-class TrainingParams(Params):
-    """The ``[training]`` table (beyond the paper): how training episodes differ from the
-    test world. Only a search's own evaluations read it (``ProblemSpec.training``); the
-    selection of the reported genome uses it too, the test episodes, claims and reports
-    never do."""
-
-    swaps: int = param(
-        0,
-        Interval(int, 0, 1000),
-        "changing environment: food and water swap this many times in a training episode, "
-        "evenly spaced (0: as the test world, at T/3 and back at 2T/3); a controller that "
-        "follows the layout instead of the sequence errs once a swap",
-    )
-    from_generation: int = param(
-        0,
-        Interval(int, 0, 10_000_000),
-        "incremental evolution: the generation from which the search's episodes are these; "
-        "before it they are the test world's; at it an archive search is told, and its "
-        "world_change says what it does with its scores (0: from the start)",
-    )
-
-
 def place_landmarks(p: ForagingParams, rng: np.random.Generator) -> np.ndarray:
     """(3, 2) food, water, nest centres: uniform in the arena (each square inside it) with
     every pairwise distance in [min_distance, max_distance] (sec. 3.1), by rejection."""
@@ -269,12 +247,16 @@ class ForagingProblem:
     ``ForagingProblem(world: ForagingParams, brain: BrainParams, seed=0, block_size=128,
     descriptors=("nest_alternation", "in_order_visits"), training_swaps=0)``; with
     ``training_swaps`` > 0 (changing environment) the problem is a search's training world,
-    food and water swapping that many times an episode (``TrainingParams``).
+    food and water swapping that many times an episode (``TrainingParams``); with
+    ``training_exchange`` > 0, that share of its episodes (by seed,
+    ``foraging_training.exchanged_episodes``) has food and water in each other's place
+    throughout. The exchange applies to evaluations (fitness, visits, descriptors); traces
+    and the scripted policies show the run's layout.
     """
 
     def __init__(self, world: ForagingParams, brain: BrainParams, seed: int = 0, *,
                  block_size: int = 128, descriptors: tuple = BehaviourParams.descriptors,
-                 training_swaps: int = 0) -> None:  # fmt: skip
+                 training_swaps: int = 0, training_exchange: float = 0.0) -> None:  # fmt: skip
         self.descriptor_names = BehaviourParams(descriptors=tuple(descriptors)).descriptors
         self.world, self.brain_params, self.seed = world, brain, seed
         self.brain = BRAINS[brain.name]
@@ -286,11 +268,14 @@ class ForagingProblem:
         self.packing = Packing(self.n_inputs, 2, brain.max_hidden, M)
         self.block_size = int(block_size)
         self.landmarks, self.consts = make_world(world, seed, swaps=training_swaps)
+        self.exchange = float(training_exchange)
+        self._exchanged = exchange_food_water(self.landmarks)
 
     # -- evaluation --------------------------------------------------------------------
     def _run(self, packed: np.ndarray, seeds: np.ndarray, policy: str, rec: bool,
              actions: np.ndarray | None = None,
-             stats: np.ndarray | None = None) -> tuple:  # fmt: skip
+             stats: np.ndarray | None = None,
+             landmarks: np.ndarray | None = None) -> tuple:  # fmt: skip
         if policy not in POLICIES:
             raise ValueError(f"policy: got {policy!r}; allowed: {', '.join(POLICIES)}")
         c = self.consts._replace(policy=POLICIES[policy])
@@ -309,10 +294,11 @@ class ForagingProblem:
         elif actions is not None:
             raise ValueError(f"actions: given with policy {policy!r}; allowed: only 'replay'")
         dims = (pk.n_in, pk.n_out, pk.H, pk.M)
+        lm = self.landmarks if landmarks is None else landmarks
         fit = rollout(
             np.ascontiguousarray(packed), np.ascontiguousarray(seeds, dtype=np.uint64),
-            self.landmarks, c, pk.offsets, dims, self.brain.USES_CONTEXT,
-            self.brain.USES_MEMORY, self.block_size, rec, tr_f, tr_i, acts, stats,
+            lm, c, pk.offsets, dims, self.brain.USES_CONTEXT, self.brain.USES_MEMORY,
+            self.block_size, rec, tr_f, tr_i, acts, stats,
         )  # fmt: skip
         return fit, tr_f, tr_i
 
@@ -351,7 +337,18 @@ class ForagingProblem:
         packed = np.repeat(self.brain.pack(g, self.layout, self.packing), K, axis=0)
         C = N_VISIT_STATS + (4 << self.packing.M if memory else 0)
         counts = np.zeros((N * K, C), np.int64) if counted else None
-        fit, _, _ = self._run(packed, s.reshape(-1), "brain", False, stats=counts)
+        flat = s.reshape(-1)
+        swapped = exchanged_episodes(flat, self.exchange)
+        if not swapped.any():
+            fit, _, _ = self._run(packed, flat, "brain", False, stats=counts)
+        else:  # training episodes with food and water exchanged: the same kernel, two layouts
+            fit = np.empty(N * K)
+            for rows, lm in ((~swapped, self.landmarks), (swapped, self._exchanged)):
+                part = None if counts is None else counts[rows]
+                fit[rows], _, _ = self._run(packed[rows], flat[rows], "brain", False,
+                                            stats=part, landmarks=lm)  # fmt: skip
+                if counts is not None:
+                    counts[rows] = part
         return fit.reshape(N, K), None if counts is None else counts.reshape(N, K, C)
 
     def evaluate_descriptors(self, genomes: np.ndarray, seeds: np.ndarray) -> tuple:

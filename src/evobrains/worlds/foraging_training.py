@@ -1,0 +1,84 @@
+"""How a search's training episodes differ from the foraging test world (beyond the paper).
+
+The ``[training]`` table (:class:`TrainingParams`) and the one rule it needs outside the
+compiled kernel: which training episodes are *exchanged*, food and water in each other's
+place for the whole episode (:func:`exchanged_episodes`). An exchanged episode is an
+ordinary rollout of the run's layout with the two landmarks' positions exchanged in every
+layout phase, so the kernel and its reference twin are untouched.
+
+Why exchange: the searched controllers that miss issue 11's bar pick the food or the water by
+where it lies, not by its colour (docs/capi-doya-2005.md, sessions 4 and 7), a strategy that
+is right in the run's layout and wrong after each swap. In an exchanged episode it is wrong
+from the start, so a share of such episodes in every generation presses on it without
+changing the world all at once, as a late change of world does (``from_generation``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..params import Interval, Params, param
+from .foraging_kernel import FOOD, NEST, WATER
+
+__all__ = ["TrainingParams", "exchanged_episodes", "exchange_food_water"]
+
+# xor-ed into an episode seed before hashing, so that the choice is not the first word of
+# the episode's own noise stream (which starts from splitmix64 of the bare seed)
+_EXCHANGE_TAG = np.uint64(0x65786368616E6765)  # "exchange"
+_GOLDEN = np.uint64(0x9E3779B97F4A7C15)
+_M1 = np.uint64(0xBF58476D1CE4E5B9)
+_M2 = np.uint64(0x94D049BB133111EB)
+
+
+@dataclass(frozen=True)
+class TrainingParams(Params):
+    """The ``[training]`` table (beyond the paper): how training episodes differ from the
+    test world. Only a search's own evaluations read it (``ProblemSpec.training``); the
+    selection of the reported genome uses it too, the test episodes, claims and reports
+    never do."""
+
+    swaps: int = param(
+        0,
+        Interval(int, 0, 1000),
+        "changing environment: food and water swap this many times in a training episode, "
+        "evenly spaced (0: as the test world, at T/3 and back at 2T/3); a controller that "
+        "follows the layout instead of the sequence errs once a swap",
+    )
+    exchange: float = param(
+        0.0,
+        Interval(float, 0, 1),
+        "share of training episodes in which food and water exchange places for the whole "
+        "episode (in every layout phase), chosen by a hash of the episode seed; a controller "
+        "that picks food or water by where it lies errs there from the start (0: none)",
+    )
+    from_generation: int = param(
+        0,
+        Interval(int, 0, 10_000_000),
+        "incremental evolution: the generation from which the search's episodes are these; "
+        "before it they are the test world's; at it an archive search is told, and its "
+        "world_change says what it does with its scores (0: from the start)",
+    )
+
+
+def exchanged_episodes(seeds: np.ndarray, share: float) -> np.ndarray:
+    """Boolean mask: the episodes (by uint64 seed) whose food and water are exchanged. The
+    splitmix64 finaliser of ``seed ^ tag``, top 53 bits as a uniform in [0, 1), below
+    ``share``: a fixed property of the seed, so the same episode is exchanged on every
+    worker, thread count and resume."""
+    s = np.asarray(seeds, dtype=np.uint64)
+    if share <= 0.0:
+        return np.zeros(s.shape, dtype=bool)
+    if share >= 1.0:
+        return np.ones(s.shape, dtype=bool)
+    z = (s ^ _EXCHANGE_TAG) + _GOLDEN  # uint64 arrays wrap, as the compiled splitmix64 does
+    z = (z ^ (z >> np.uint64(30))) * _M1
+    z = (z ^ (z >> np.uint64(27))) * _M2
+    z = z ^ (z >> np.uint64(31))
+    return (z >> np.uint64(11)).astype(np.float64) * 2.0**-53 < share
+
+
+def exchange_food_water(landmarks: np.ndarray) -> np.ndarray:
+    """The layout phases (P, 3, 2) with food and water in each other's place in every one."""
+    return np.ascontiguousarray(landmarks[:, [WATER, FOOD, NEST]])

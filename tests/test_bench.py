@@ -45,3 +45,21 @@ def test_plain_baseline_runs_the_kernels_episodes():
         kernel = pr.evaluate(g, seeds[:, None])[:, 0]
         assert np.abs(kernel).sum() > 0
         assert np.mean(plain == kernel) >= 0.95, name
+
+
+def test_search_throughput_splits_the_time_outside_the_kernel():
+    """The paper GA's quick search: its own rollout calls are timed, and the three shares
+    (in one batch, the batches' extra, outside the calls) add up to the wall time."""
+    from evobrains.bench import search
+    from evobrains.worlds import foraging
+
+    inner = foraging.rollout
+    r = search.measure("paper_ga", quick=True)
+    assert foraging.rollout is inner  # the timing wrapper is gone again
+    assert 0.0 < r["kernel_calls_s"] < r["wall_s"]
+    assert r["episodes"] == r["evaluations"] * r["episodes_per_evaluation"]
+    kernel_s = r["episodes"] / r["kernel_episodes_per_s"]
+    if r["kernel_calls_s"] >= kernel_s:  # the usual case: small batches cost more
+        total = kernel_s / r["wall_s"] + r["small_batch_cost"] + r["outside_kernel_calls"]
+        assert abs(total - 1.0) < 1e-9
+    assert r["outside_kernel_calls"] <= r["overhead"] + r["small_batch_cost"] + 1e-9

@@ -13,6 +13,12 @@ For each: ``episodes`` the run evaluated (selection included), ``wall_s``, ``epi
 ``kernel_episodes_per_s`` (the same episodes of random genomes through the problem's
 ``evaluate``/``evaluate_descriptors`` in one call, the same threads) and ``overhead``: the
 share of the search's wall time spent outside the kernel, ``1 - kernel time / wall``.
+
+``overhead`` counts two costs together, which ``kernel_calls_s`` (the wall time of the
+search's own calls of the compiled rollout, timed around each call) separates:
+``outside_kernel_calls`` (``1 - kernel_calls_s / wall``: Python, the operators, bookkeeping,
+checkpoints) and ``small_batch_cost`` (``(kernel_calls_s - kernel time) / wall``: what the
+search's batches of a few dozen rows cost beyond the same episodes in one batch).
 """
 
 from __future__ import annotations
@@ -20,6 +26,8 @@ from __future__ import annotations
 import json as _json
 import tempfile
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -28,6 +36,7 @@ import numpy as np
 from ..config import load_config
 from ..runs.runner import run_experiment
 from ..tasks import build_problem
+from ..worlds import foraging
 
 __all__ = ["run", "SEARCHES"]
 
@@ -64,6 +73,27 @@ def _kernel_time(problem: Any, episodes: int, descriptors: bool) -> float:
     return time.perf_counter() - t0
 
 
+@contextmanager
+def _timed_rollouts() -> Iterator[list[float]]:
+    """Seconds spent in the foraging world's compiled rollout while the block runs (the
+    module's name rebound to a timing wrapper, and back)."""
+    spent = [0.0]
+    inner = foraging.rollout
+
+    def timed(*args: Any) -> Any:
+        t0 = time.perf_counter()
+        try:
+            return inner(*args)
+        finally:
+            spent[0] += time.perf_counter() - t0
+
+    foraging.rollout = timed
+    try:
+        yield spent
+    finally:
+        foraging.rollout = inner
+
+
 def measure(name: str, quick: bool = False) -> dict[str, Any]:
     preset, full, small = SEARCHES[name]
     cfg = load_config(preset, small if quick else full, seed=0)
@@ -71,9 +101,10 @@ def measure(name: str, quick: bool = False) -> dict[str, Any]:
     with tempfile.TemporaryDirectory(prefix="evobrains-bench-") as tmp:
         warm = load_config(preset, [*(small if quick else full), "generations=1"], seed=0)
         run_experiment(warm, Path(tmp) / "warm", progress="quiet")  # compile outside the clock
-        t0 = time.perf_counter()
-        res = run_experiment(cfg, Path(tmp) / "run", progress="quiet")
-        wall = time.perf_counter() - t0
+        with _timed_rollouts() as spent:
+            t0 = time.perf_counter()
+            res = run_experiment(cfg, Path(tmp) / "run", progress="quiet")
+            wall = time.perf_counter() - t0
     ev = cfg.evaluation
     episodes = res.evaluations * ev.episodes + (ev.select_top * ev.select_episodes
                                                 if ev.select_top else 0)  # fmt: skip
@@ -90,6 +121,9 @@ def measure(name: str, quick: bool = False) -> dict[str, Any]:
         "evaluations_per_s": res.evaluations / wall,
         "kernel_episodes_per_s": episodes / kernel,
         "overhead": max(0.0, 1.0 - kernel / wall),
+        "kernel_calls_s": spent[0],
+        "outside_kernel_calls": max(0.0, 1.0 - spent[0] / wall),
+        "small_batch_cost": max(0.0, (spent[0] - kernel) / wall),
     }
 
 
@@ -103,6 +137,7 @@ def run(json: bool = False, quick: bool = False) -> dict[str, Any]:
                 f"search {name}: {r['episodes']} episodes in {r['wall_s']:.1f} s = "
                 f"{r['episodes_per_s']:.0f} episodes/s (kernel alone "
                 f"{r['kernel_episodes_per_s']:.0f}/s); outside the kernel "
-                f"{100 * r['overhead']:.0f} %"
+                f"{100 * r['overhead']:.0f} % ({100 * r['outside_kernel_calls']:.0f} % outside "
+                f"its kernel calls, {100 * r['small_batch_cost']:.0f} % its small batches)"
             )
     return out

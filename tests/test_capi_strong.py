@@ -47,7 +47,7 @@ def test_strong_stage_is_strong_focus_then_a_three_swap_world_where_food_and_wat
         stage = load_config(arm.preset, driver.arm_overrides(arm, "strong-stage"), seed=1)
         a, b = focus.to_dict(), stage.to_dict()
         assert (a["generations"], b["generations"]) == (2000, 2500)
-        want = {"swaps": 3, "from_generation": 2001} if staged else a["training"]
+        want = {**a["training"], "swaps": 3, "from_generation": 2001} if staged else a["training"]
         assert b["training"] == want, arm_id
         for d in (a, b):  # nothing else differs
             d.pop("generations")
@@ -56,6 +56,19 @@ def test_strong_stage_is_strong_focus_then_a_three_swap_world_where_food_and_wat
     quick = driver.arm_overrides(arms["changing-lrnn"], "strong-stage", quick=True)
     q = load_config("foraging-lrnn-changing", quick).to_dict()  # the stage inside the budget
     assert (q["generations"], q["training"]["from_generation"]) == (12, 7)
+
+
+def test_strong_exchange_is_strong_focus_with_half_the_changing_episodes_exchanged():
+    arms = {a.id: a for a in driver.ARMS}
+    for arm_id, exchanged in (("changing-lrnn", True), ("changing-ffnn", True),
+                              ("2tactile-grnn", True), ("fixed-lrnn", False)):  # fmt: skip
+        arm = arms[arm_id]
+        focus = load_config(arm.preset, driver.arm_overrides(arm, "strong-focus"), seed=1)
+        exch = load_config(arm.preset, driver.arm_overrides(arm, "strong-exchange"), seed=1)
+        a, b = focus.to_dict(), exch.to_dict()
+        assert b["training"]["exchange"] == (0.5 if exchanged else 0.0), arm_id
+        b["training"]["exchange"] = a["training"]["exchange"]
+        assert a == b, arm_id  # nothing else differs
 
 
 def test_the_strong_variants_are_the_variants_named_strong():

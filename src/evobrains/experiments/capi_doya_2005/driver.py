@@ -76,13 +76,21 @@ FOCUS_OVERRIDES = (
 # fixed world has no swaps to add: its arms get the 500 generations in the same world.
 STAGE_OVERRIDES = ("generations=2500",)
 STAGE_CHANGING_OVERRIDES = ("training.swaps=3", "training.from_generation=2001")
+# strong-exchange (session 9): strong-focus whose training episodes have food and water in each
+# other's place in half of them, from the first generation (foraging_training.py): a controller
+# that picks them by position errs there, one that goes by the colour does not. The fixed world
+# keeps its layout: there the position is the paper's legitimate cue.
+EXCHANGE_CHANGING_OVERRIDES = ("training.exchange=0.5",)
 # per variant, the overrides of the arms whose food and water swap (changing, 2tactile)
-CHANGING_OVERRIDES = {"strong-stage": STAGE_CHANGING_OVERRIDES}
+CHANGING_OVERRIDES = {
+    "strong-stage": STAGE_CHANGING_OVERRIDES,
+    "strong-exchange": EXCHANGE_CHANGING_OVERRIDES,
+}
 # a feed-forward brain has no memory to map (its memory_information is always 0, which would
 # leave its archive a single row of cells): it maps its in-order visits instead
 _FFNN_MAP = ('behaviour.descriptors=["in_order_visits", "nest_alternation"]',)
 STRONG_BRAIN_OVERRIDES = {
-    v: {"ffnn": _FFNN_MAP} for v in ("strong", "strong-focus", "strong-stage")
+    v: {"ffnn": _FFNN_MAP} for v in ("strong", "strong-focus", "strong-stage", "strong-exchange")
 }
 # named variants: overrides for every arm; "paper" is the faithful configuration
 VARIANTS: dict[str, tuple[str, ...]] = {
@@ -114,6 +122,7 @@ VARIANTS: dict[str, tuple[str, ...]] = {
     "strong": STRONG_OVERRIDES,
     "strong-focus": (*STRONG_OVERRIDES, *FOCUS_OVERRIDES),
     "strong-stage": (*STRONG_OVERRIDES, *FOCUS_OVERRIDES, *STAGE_OVERRIDES),
+    "strong-exchange": (*STRONG_OVERRIDES, *FOCUS_OVERRIDES),
 }
 STRONG_VARIANTS = tuple(STRONG_BRAIN_OVERRIDES)  # MAP-Elites variants: per-brain maps, ceilings
 VARIANT_NOTES = {
@@ -141,6 +150,11 @@ VARIANT_NOTES = {
         "beyond the paper: strong-focus, then 500 generations more whose training episodes "
         "swap food and water three times (the archive re-scored in that world at generation "
         "2001); 3.75 M episodes per run (about 700x the paper)"
+    ),
+    "strong-exchange": (
+        "beyond the paper: strong-focus whose training episodes (changing worlds) have food "
+        "and water in each other's place in half of them, from the first generation; 3 M "
+        "episodes per run (about 560x the paper)"
     ),
 }
 DEFAULT_VARIANT = "paper"

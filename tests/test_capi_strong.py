@@ -71,6 +71,20 @@ def test_strong_exchange_is_strong_focus_with_half_the_changing_episodes_exchang
         assert a == b, arm_id  # nothing else differs
 
 
+def test_strong_pool_is_strong_stage_keeping_both_archives_chosen_on_the_test_world():
+    arms = {a.id: a for a in driver.ARMS}
+    for arm_id, pooled in (("changing-lrnn", True), ("fixed-grnn", False)):
+        arm = arms[arm_id]
+        stage = load_config(arm.preset, driver.arm_overrides(arm, "strong-stage"), seed=1)
+        pool = load_config(arm.preset, driver.arm_overrides(arm, "strong-pool"), seed=1)
+        a, b = stage.to_dict(), pool.to_dict()
+        assert b["map_elites"]["keep_old_archive"] is pooled, arm_id
+        assert b["evaluation"]["select_world"] == ("test" if pooled else "search"), arm_id
+        b["map_elites"]["keep_old_archive"] = a["map_elites"]["keep_old_archive"]
+        b["evaluation"]["select_world"] = a["evaluation"]["select_world"]
+        assert a == b, arm_id  # nothing else differs
+
+
 def test_the_strong_variants_are_the_variants_named_strong():
     # the report names the search by this prefix (figures.write_report)
     assert {v for v in driver.VARIANTS if v.startswith("strong")} == set(driver.STRONG_VARIANTS)

@@ -81,16 +81,27 @@ STAGE_CHANGING_OVERRIDES = ("training.swaps=3", "training.from_generation=2001")
 # that picks them by position errs there, one that goes by the colour does not. The fixed world
 # keeps its layout: there the position is the paper's legitimate cue.
 EXCHANGE_CHANGING_OVERRIDES = ("training.exchange=0.5",)
+# strong-pool (session 9): strong-stage keeping the archive from before the change as a
+# candidate pool, the reported genome chosen among both on the paper world's selection
+# episodes (never the test episodes): the better of strong-focus and strong-stage per seed,
+# if the selection chooses right. The fixed arms have no change: they run as strong-stage.
+POOL_CHANGING_OVERRIDES = (
+    *STAGE_CHANGING_OVERRIDES,
+    "map_elites.keep_old_archive=true",
+    'evaluation.select_world="test"',
+)
 # per variant, the overrides of the arms whose food and water swap (changing, 2tactile)
 CHANGING_OVERRIDES = {
     "strong-stage": STAGE_CHANGING_OVERRIDES,
     "strong-exchange": EXCHANGE_CHANGING_OVERRIDES,
+    "strong-pool": POOL_CHANGING_OVERRIDES,
 }
 # a feed-forward brain has no memory to map (its memory_information is always 0, which would
 # leave its archive a single row of cells): it maps its in-order visits instead
 _FFNN_MAP = ('behaviour.descriptors=["in_order_visits", "nest_alternation"]',)
 STRONG_BRAIN_OVERRIDES = {
-    v: {"ffnn": _FFNN_MAP} for v in ("strong", "strong-focus", "strong-stage", "strong-exchange")
+    v: {"ffnn": _FFNN_MAP}
+    for v in ("strong", "strong-focus", "strong-stage", "strong-exchange", "strong-pool")
 }
 # named variants: overrides for every arm; "paper" is the faithful configuration
 VARIANTS: dict[str, tuple[str, ...]] = {
@@ -123,6 +134,7 @@ VARIANTS: dict[str, tuple[str, ...]] = {
     "strong-focus": (*STRONG_OVERRIDES, *FOCUS_OVERRIDES),
     "strong-stage": (*STRONG_OVERRIDES, *FOCUS_OVERRIDES, *STAGE_OVERRIDES),
     "strong-exchange": (*STRONG_OVERRIDES, *FOCUS_OVERRIDES),
+    "strong-pool": (*STRONG_OVERRIDES, *FOCUS_OVERRIDES, *STAGE_OVERRIDES),
 }
 STRONG_VARIANTS = tuple(STRONG_BRAIN_OVERRIDES)  # MAP-Elites variants: per-brain maps, ceilings
 VARIANT_NOTES = {
@@ -155,6 +167,11 @@ VARIANT_NOTES = {
         "beyond the paper: strong-focus whose training episodes (changing worlds) have food "
         "and water in each other's place in half of them, from the first generation; 3 M "
         "episodes per run (about 560x the paper)"
+    ),
+    "strong-pool": (
+        "beyond the paper: strong-stage keeping the archive from before the change as a "
+        "candidate pool, the reported genome chosen among both archives on the paper world's "
+        "selection episodes; 3.75 M episodes per run (about 700x the paper)"
     ),
 }
 DEFAULT_VARIANT = "paper"

@@ -20,6 +20,15 @@ def test_strong_variant_is_the_strong_preset():
     assert a == b
 
 
+def test_the_strong_pool_preset_is_the_strong_pool_variant_of_the_changing_lrnn():
+    arm = next(a for a in driver.ARMS if a.id == "changing-lrnn")
+    a = load_config("foraging-lrnn-changing-strong-pool", seed=3).to_dict()
+    b = load_config(arm.preset, driver.arm_overrides(arm, "strong-pool"), seed=3).to_dict()
+    for d in (a, b):
+        d.pop("description", None)
+    assert a == b
+
+
 def test_strong_focus_is_the_strong_search_with_focus_the_gate_and_twice_the_budget():
     strong = load_config(driver.STRONG_PRESET, seed=3)
     focus = load_config("foraging-lrnn-changing", list(driver.VARIANTS["strong-focus"]), seed=3)

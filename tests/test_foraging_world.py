@@ -157,9 +157,9 @@ def test_spec_docstring_headings():
 def test_task_presets_and_describe():
     assert "foraging" in TASKS
     names = [n for n in preset_names() if n.startswith("foraging-")]
-    beyond = [n for n in names if n.endswith("-strong")]  # beyond the paper: not GAOT's budget
-    assert beyond == ["foraging-lrnn-changing-strong"]
-    assert load_config(beyond[0]).run.algorithm == "map_elites"
+    beyond = [n for n in names if "-strong" in n]  # beyond the paper: not GAOT's budget
+    assert beyond == ["foraging-lrnn-changing-strong", "foraging-lrnn-changing-strong-pool"]
+    assert all(load_config(n).run.algorithm == "map_elites" for n in beyond)
     names = [n for n in names if n not in beyond]
     assert len(names) == 7
     for n in names:

@@ -245,7 +245,8 @@ class ForagingProblem:
 
     ## Arguments
     ``ForagingProblem(world: ForagingParams, brain: BrainParams, seed=0, block_size=128,
-    descriptors=("nest_alternation", "in_order_visits"), training_swaps=0)``; with
+    descriptors=("nest_alternation", "in_order_visits"), training_swaps=0,
+    training_exchange=0.0)``; with
     ``training_swaps`` > 0 (changing environment) the problem is a search's training world,
     food and water swapping that many times an episode (``TrainingParams``); with
     ``training_exchange`` > 0, that share of its episodes (by seed,
@@ -344,6 +345,8 @@ class ForagingProblem:
         else:  # training episodes with food and water exchanged: the same kernel, two layouts
             fit = np.empty(N * K)
             for rows, lm in ((~swapped, self.landmarks), (swapped, self._exchanged)):
+                if not rows.any():
+                    continue
                 part = None if counts is None else counts[rows]
                 fit[rows], _, _ = self._run(packed[rows], flat[rows], "brain", False,
                                             stats=part, landmarks=lm)  # fmt: skip

@@ -18,7 +18,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
+from ..kernels.rng import splitmix64, to_unit
 from ..params import Interval, Params, param
 from .foraging_kernel import FOOD, NEST, WATER
 
@@ -27,9 +29,6 @@ __all__ = ["TrainingParams", "exchanged_episodes", "exchange_food_water"]
 # xor-ed into an episode seed before hashing, so that the choice is not the first word of
 # the episode's own noise stream (which starts from splitmix64 of the bare seed)
 _EXCHANGE_TAG = np.uint64(0x65786368616E6765)  # "exchange"
-_GOLDEN = np.uint64(0x9E3779B97F4A7C15)
-_M1 = np.uint64(0xBF58476D1CE4E5B9)
-_M2 = np.uint64(0x94D049BB133111EB)
 
 
 @dataclass(frozen=True)
@@ -72,11 +71,17 @@ def exchanged_episodes(seeds: np.ndarray, share: float) -> np.ndarray:
         return np.zeros(s.shape, dtype=bool)
     if share >= 1.0:
         return np.ones(s.shape, dtype=bool)
-    z = (s ^ _EXCHANGE_TAG) + _GOLDEN  # uint64 arrays wrap, as the compiled splitmix64 does
-    z = (z ^ (z >> np.uint64(30))) * _M1
-    z = (z ^ (z >> np.uint64(27))) * _M2
-    z = z ^ (z >> np.uint64(31))
-    return (z >> np.uint64(11)).astype(np.float64) * 2.0**-53 < share
+    return _seed_units(np.ascontiguousarray(s).reshape(-1)).reshape(s.shape) < share
+
+
+@njit(cache=True)
+def _seed_units(seeds: np.ndarray) -> np.ndarray:
+    """A uniform in [0, 1) per seed: splitmix64's output for state ``seed ^ tag``."""
+    out = np.empty(seeds.size)
+    for i in range(seeds.size):
+        _, z = splitmix64(seeds[i] ^ _EXCHANGE_TAG)
+        out[i] = to_unit(z)
+    return out
 
 
 def exchange_food_water(landmarks: np.ndarray) -> np.ndarray:

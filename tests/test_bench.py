@@ -62,4 +62,5 @@ def test_search_throughput_splits_the_time_outside_the_kernel():
     if r["kernel_calls_s"] >= kernel_s:  # the usual case: small batches cost more
         total = kernel_s / r["wall_s"] + r["small_batch_cost"] + r["outside_kernel_calls"]
         assert abs(total - 1.0) < 1e-9
-    assert r["outside_kernel_calls"] <= r["overhead"] + r["small_batch_cost"] + 1e-9
+    # the split never loses part of the overhead (equal when the batches cost at least one)
+    assert r["outside_kernel_calls"] + r["small_batch_cost"] >= r["overhead"] - 1e-9

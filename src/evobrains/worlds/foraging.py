@@ -339,20 +339,24 @@ class ForagingProblem:
         C = N_VISIT_STATS + (4 << self.packing.M if memory else 0)
         counts = np.zeros((N * K, C), np.int64) if counted else None
         flat = s.reshape(-1)
-        swapped = exchanged_episodes(flat, self.exchange)
-        if not swapped.any():
-            fit, _, _ = self._run(packed, flat, "brain", False, stats=counts)
-        else:  # training episodes with food and water exchanged: the same kernel, two layouts
-            fit = np.empty(N * K)
-            for rows, lm in ((~swapped, self.landmarks), (swapped, self._exchanged)):
-                if not rows.any():
-                    continue
-                part = None if counts is None else counts[rows]
-                fit[rows], _, _ = self._run(packed[rows], flat[rows], "brain", False,
-                                            stats=part, landmarks=lm)  # fmt: skip
-                if counts is not None:
-                    counts[rows] = part
+        fit = np.empty(N * K)
+        for rows, lm in self._layout_groups(flat):
+            part = None if counts is None else counts[rows]
+            fit[rows], _, _ = self._run(packed[rows], flat[rows], "brain", False,
+                                        stats=part, landmarks=lm)  # fmt: skip
+            if counts is not None:
+                counts[rows] = part
         return fit.reshape(N, K), None if counts is None else counts.reshape(N, K, C)
+
+    def _layout_groups(self, seeds: np.ndarray) -> list[tuple[Any, np.ndarray]]:
+        """(rows, landmark phases) of one kernel call each: every episode in the run's layout
+        (rows a slice, so no copies), or, with exchanged training episodes, the plain and the
+        exchanged ones apart: the same kernel, two layouts."""
+        swapped = exchanged_episodes(seeds, self.exchange)
+        if not swapped.any():
+            return [(slice(None), self.landmarks)]
+        groups = ((~swapped, self.landmarks), (swapped, self._exchanged))
+        return [(rows, lm) for rows, lm in groups if rows.any()]
 
     def evaluate_descriptors(self, genomes: np.ndarray, seeds: np.ndarray) -> tuple:
         """Fitness (N, K) and behaviour descriptors (N, D) in [0, 1], pooled over the K

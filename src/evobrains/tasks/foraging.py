@@ -31,6 +31,7 @@ def build(sections: dict[str, Any], seed: int) -> ForagingProblem:
         descriptors=sections["behaviour"].descriptors,
         training_swaps=sections["training"].swaps,
         training_exchange=sections["training"].exchange,
+        training_swap_share=sections["training"].swap_share,
     )
 
 
@@ -41,6 +42,12 @@ def check(config: Any) -> None:
     if swaps and config.sections["world"].environment != "changing":
         raise ConfigError(
             f"training.swaps: got {swaps}; allowed: 0 unless world.environment = 'changing'"
+        )
+    share = config.sections["training"].swap_share
+    if share < 1 and not swaps:
+        raise ConfigError(
+            f"training.swap_share: got {share}; allowed: 1 unless training.swaps > 0 (it is "
+            "the share of episodes that have those swaps)"
         )
     start = config.sections["training"].from_generation
     if start and not (swaps or config.sections["training"].exchange):

@@ -25,7 +25,12 @@ from .foraging_stats import (  # the statistics of episodes, re-exported: part o
     nest_alternation,
     swap_first_visit,
 )
-from .foraging_training import TrainingParams, exchange_food_water, exchanged_episodes
+from .foraging_training import (
+    TrainingParams,
+    exchange_food_water,
+    exchanged_episodes,
+    swap_world_episodes,
+)
 
 __all__ = [
     "ForagingParams",
@@ -246,18 +251,20 @@ class ForagingProblem:
     ## Arguments
     ``ForagingProblem(world: ForagingParams, brain: BrainParams, seed=0, block_size=128,
     descriptors=("nest_alternation", "in_order_visits"), training_swaps=0,
-    training_exchange=0.0)``; with
+    training_exchange=0.0, training_swap_share=1.0)``; with
     ``training_swaps`` > 0 (changing environment) the problem is a search's training world,
     food and water swapping that many times an episode (``TrainingParams``); with
     ``training_exchange`` > 0, that share of its episodes (by seed,
     ``foraging_training.exchanged_episodes``) has food and water in each other's place
-    throughout. The exchange applies to evaluations (fitness, visits, descriptors); traces
-    and the scripted policies show the run's layout.
+    throughout; with ``training_swap_share`` < 1 only that share (``swap_world_episodes``)
+    has the swaps, the others the test world's two changes. Both apply to evaluations
+    (fitness, visits, descriptors); traces and the scripted policies show the run's layout.
     """
 
     def __init__(self, world: ForagingParams, brain: BrainParams, seed: int = 0, *,
                  block_size: int = 128, descriptors: tuple = BehaviourParams.descriptors,
-                 training_swaps: int = 0, training_exchange: float = 0.0) -> None:  # fmt: skip
+                 training_swaps: int = 0, training_exchange: float = 0.0,
+                 training_swap_share: float = 1.0) -> None:  # fmt: skip
         self.descriptor_names = BehaviourParams(descriptors=tuple(descriptors)).descriptors
         self.world, self.brain_params, self.seed = world, brain, seed
         self.brain = BRAINS[brain.name]
@@ -270,16 +277,20 @@ class ForagingProblem:
         self.block_size = int(block_size)
         self.landmarks, self.consts = make_world(world, seed, swaps=training_swaps)
         self.exchange = float(training_exchange)
+        self.swap_share = float(training_swap_share) if self.consts.swaps else 1.0
+        # the episodes outside the swap share are the test world's (two changes)
+        self._plain_consts = make_world(world, seed)[1] if self.swap_share < 1 else self.consts
         self._exchanged = exchange_food_water(self.landmarks)
 
     # -- evaluation --------------------------------------------------------------------
     def _run(self, packed: np.ndarray, seeds: np.ndarray, policy: str, rec: bool,
              actions: np.ndarray | None = None,
              stats: np.ndarray | None = None,
-             landmarks: np.ndarray | None = None) -> tuple:  # fmt: skip
+             landmarks: np.ndarray | None = None,
+             consts: WorldConsts | None = None) -> tuple:  # fmt: skip
         if policy not in POLICIES:
             raise ValueError(f"policy: got {policy!r}; allowed: {', '.join(POLICIES)}")
-        c = self.consts._replace(policy=POLICIES[policy])
+        c = (self.consts if consts is None else consts)._replace(policy=POLICIES[policy])
         R, T, pk = packed.shape[0], c.steps, self.packing
         width = 3 + pk.n_in + pk.H + pk.M + pk.n_out + 1
         tr_f = np.zeros((R, T, width) if rec else (0, 0, 0))
@@ -340,23 +351,30 @@ class ForagingProblem:
         counts = np.zeros((N * K, C), np.int64) if counted else None
         flat = s.reshape(-1)
         fit = np.empty(N * K)
-        for rows, lm in self._layout_groups(flat):
+        for rows, lm, consts in self._layout_groups(flat):
             part = None if counts is None else counts[rows]
             fit[rows], _, _ = self._run(packed[rows], flat[rows], "brain", False,
-                                        stats=part, landmarks=lm)  # fmt: skip
+                                        stats=part, landmarks=lm, consts=consts)  # fmt: skip
             if counts is not None:
                 counts[rows] = part
         return fit.reshape(N, K), None if counts is None else counts.reshape(N, K, C)
 
-    def _layout_groups(self, seeds: np.ndarray) -> list[tuple[Any, np.ndarray]]:
-        """(rows, landmark phases) of one kernel call each: every episode in the run's layout
-        (rows a slice, so no copies), or, with exchanged training episodes, the plain and the
-        exchanged ones apart: the same kernel, two layouts."""
-        swapped = exchanged_episodes(seeds, self.exchange)
-        if not swapped.any():
-            return [(slice(None), self.landmarks)]
-        groups = ((~swapped, self.landmarks), (swapped, self._exchanged))
-        return [(rows, lm) for rows, lm in groups if rows.any()]
+    def _layout_groups(self, seeds: np.ndarray) -> list[tuple[Any, np.ndarray, WorldConsts]]:
+        """(rows, landmark phases, constants) of one kernel call each: every episode in the
+        run's layout and world (rows a slice, so no copies), or, with exchanged training
+        episodes or a swap share below 1, each combination apart: the same kernel, up to two
+        layouts and two worlds."""
+        exchanged = exchanged_episodes(seeds, self.exchange)
+        in_swaps = swap_world_episodes(seeds, self.swap_share)
+        if not exchanged.any() and in_swaps.all():
+            return [(slice(None), self.landmarks, self.consts)]
+        groups = []
+        for ex, lm in ((False, self.landmarks), (True, self._exchanged)):
+            for sw, consts in ((True, self.consts), (False, self._plain_consts)):
+                rows = (exchanged == ex) & (in_swaps == sw)
+                if rows.any():
+                    groups.append((rows, lm, consts))
+        return groups
 
     def evaluate_descriptors(self, genomes: np.ndarray, seeds: np.ndarray) -> tuple:
         """Fitness (N, K) and behaviour descriptors (N, D) in [0, 1], pooled over the K

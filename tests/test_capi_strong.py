@@ -5,6 +5,7 @@ import json
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from evobrains.config import load_config
@@ -147,6 +148,37 @@ def test_seed_levels_by_hand():
     assert "median 200 episodes" in text and "fixed-ffnn: 0 of 1" in text
 
 
+def test_confirmation_episodes_are_none_of_the_others_and_read_the_level_by_hand():
+    from evobrains import seeding
+    from evobrains.experiments.capi_doya_2005.levels import seed_levels, seed_levels_summary
+
+    conf = seeding.confirmation_seeds(4, 200)
+    others = np.concatenate([seeding.held_out_seeds(4, 200), seeding.selection_seeds(4, 200),
+                             seeding.tuning_seeds(4, 200)])  # fmt: skip
+    assert np.unique(conf).size == 200 and not np.isin(conf, others).any()
+    assert np.array_equal(seeding.confirmation_seeds(4, 20), conf[:20])  # prefix-stable
+    runs = [
+        {"arm": "changing-lrnn", "seed": 0, "fitness": 15.5, "nest_alternation": 0.92,
+         "episodes": 10},
+        {"arm": "changing-lrnn", "seed": 1, "fitness": 16.0, "nest_alternation": 0.95,
+         "episodes": 10},
+    ]  # fmt: skip
+    confirmed = [
+        {"arm": "changing-lrnn", "seed": 0, "episodes": 200, "fitness": 14.21,
+         "fitness_se": 0.2, "nest_alternation": 0.9, "level": "intermediate"},
+        {"arm": "changing-lrnn", "seed": 1, "episodes": 200, "fitness": 16.5,
+         "fitness_se": 0.2, "nest_alternation": 0.96, "level": "bar"},
+    ]  # fmt: skip
+    rows = seed_levels(runs, None, confirmed)
+    key = "on 200 more episodes: fitness / alternation / level"
+    assert [r[key] for r in rows] == ["14.21 / 0.90 / intermediate", "16.50 / 0.96 / bar"]
+    assert [r["level"] for r in rows] == ["bar", "bar"]  # the test episodes' reading
+    text = seed_levels_summary(rows)
+    assert "2 of 2 seeds at the bar" in text
+    assert "On 200 more episodes (never the test episodes" in text
+    assert "1 at the bar, 2 at least intermediate" in text
+
+
 def test_unknown_arm_is_one_clear_error(tmp_path):
     with pytest.raises(ConfigError, match=r"--arms: got 'changing-lrn'; allowed: .*changing-lrnn"):
         driver.reproduce(tmp_path, seeds=1, seed_base=0, quick=True, arms=("changing-lrn",))
@@ -186,3 +218,8 @@ def test_quick_strong_subset(tmp_path):
     assert [(c["arm"], c["seed"]) for c in ceilings] == [("changing-lrnn", 0), ("changing-lrnn", 1)]
     assert all(c["fitness"] > 10 and len(c["gains"]) == 6 for c in ceilings)
     assert "ceiling (tuned certificate)" in page and "Layout ceilings" in page
+    confirmed = json.loads((out / "confirmed.json").read_text())
+    assert [(c["arm"], c["seed"], c["episodes"]) for c in confirmed] == [
+        ("changing-lrnn", 0, 8), ("changing-lrnn", 1, 8)]  # fmt: skip
+    assert all(c["level"] in ("bar", "intermediate", "below") for c in confirmed)
+    assert "on 8 more episodes: fitness / alternation / level" in page

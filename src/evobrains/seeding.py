@@ -32,6 +32,7 @@ __all__ = [
     "held_out_seeds",
     "selection_seeds",
     "tuning_seeds",
+    "confirmation_seeds",
 ]
 
 # Stream tags: fixed forever, since changing one changes every run's results.
@@ -190,3 +191,10 @@ def tuning_seeds(seed: int, episodes: int) -> np.ndarray:
     for run ``seed``'s layout (the tuned certificate, a per-layout ceiling): distinct from the
     test and the selection episodes (phase 2 of ``TEST_GENERATION``)."""
     return episode_seeds(seed, TEST_GENERATION, np.array([0]), episodes, phase=2)[0]
+
+
+def confirmation_seeds(seed: int, episodes: int) -> np.ndarray:
+    """(episodes,) uint64 seeds of a second, larger reading of a reported genome (how far
+    its 20 test episodes can be trusted): distinct from the test, selection and tuning
+    episodes (phase 3 of ``TEST_GENERATION``), so nothing was chosen or tuned on them."""
+    return episode_seeds(seed, TEST_GENERATION, np.array([0]), episodes, phase=3)[0]

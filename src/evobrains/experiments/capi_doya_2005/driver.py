@@ -343,6 +343,8 @@ def build_report(
             again, data["episodes"], iterations=4 if info["quick"] else 25
         )
         atomic_write_json(out_dir / "ceilings.json", data["ceilings"])
+        data["confirmed"] = levels.confirmations(data, 8 if info["quick"] else 200)
+        atomic_write_json(out_dir / "confirmed.json", data["confirmed"])
     why = explain.explain(claims, data)
     atomic_write_json(out_dir / "explanations.json", why)
     figs = figures.draw_all(out_dir, data)

@@ -285,7 +285,9 @@ def write_report(
     if "levels" in data:
         from .levels import levels_table, order_summary, seed_levels, seed_levels_summary
 
-        per_seed = seed_levels(data.get("remeasured", []), data.get("ceilings"))
+        per_seed = seed_levels(
+            data.get("remeasured", []), data.get("ceilings"), data.get("confirmed")
+        )
         blocks += [
             ("heading", "What each brain can represent, and what search finds"),
             *[("figure", png, cap) for name, png, cap in figs if name == "levels"],

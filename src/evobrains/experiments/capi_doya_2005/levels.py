@@ -8,7 +8,10 @@ search finds.
 
 Per seed, a strong reproduction also shows each LRNN run's layout ceiling
 (:func:`layout_ceilings`): the certificate with its motor gains tuned for that layout on
-tuning episodes, so a seed that misses the bar is read against what the layout allows.
+tuning episodes, so a seed that misses the bar is read against what the layout allows,
+and each run's reported genome on :data:`CONFIRM_EPISODES` more episodes
+(:func:`confirmations`): 20 test episodes read a controller's fitness to about +-0.3-1.1
+(one standard error), so a level reached on them alone can be luck.
 
 All on the same held-out test episodes of each seed's layout, so the levels compare like
 with like. The first screen of the report is this table and its figure: a failing claim
@@ -25,7 +28,7 @@ from typing import Any
 import numpy as np
 
 from ...config import load_config
-from ...seeding import TUNING, generator, held_out_seeds, tuning_seeds
+from ...seeding import TUNING, confirmation_seeds, generator, held_out_seeds, tuning_seeds
 from ...tasks import build_problem
 from ..claims import nanmean
 from .certificates import CERTIFICATES, lrnn_certificate, tune_gains
@@ -38,6 +41,7 @@ __all__ = [
     "seed_levels",
     "seed_levels_summary",
     "layout_ceilings",
+    "confirmations",
     "LEVELS",
 ]
 
@@ -171,8 +175,10 @@ def _level(fitness: float, alternation: float | None) -> str:
 
 
 TUNING_EPISODES = 20
+CONFIRM_EPISODES = 200
 CEILING = "ceiling (tuned certificate)"
 SWAP = "first visit after a swap right"  # swap_first_visit of remeasured.json
+CONFIRMED = "on {n} more episodes: fitness / alternation / level"
 
 
 def _mean_fitness(pr: Any, seeds: np.ndarray) -> Any:
@@ -214,12 +220,36 @@ def layout_ceilings(remeasured: list[dict[str, Any]], episodes: int, *,
     return out
 
 
+def confirmations(data: dict[str, Any], episodes: int = CONFIRM_EPISODES) -> list[dict[str, Any]]:
+    """Each run's reported genome (``claims.collect``'s ``data``) on ``episodes``
+    confirmation episodes of its seed (:func:`~evobrains.seeding.confirmation_seeds`: never
+    the test episodes, nor those it was chosen or tuned on): mean fitness, its standard
+    error, the nest alternation over all departures, and the level (:data:`LEVELS`). A
+    second reading of what the 20 test episodes say, ten times larger."""
+    out = []
+    for arm, runs in data["runs"].items():
+        for r in runs:
+            seeds = confirmation_seeds(int(r["seed"]), episodes)
+            f, c = r["problem"].evaluate_visits(r["genome"][None], seeds[None])
+            alt = _alternation(c)
+            out.append({
+                "arm": arm, "seed": int(r["seed"]), "episodes": episodes,
+                "fitness": float(f.mean()), "fitness_se": float(f.std() / np.sqrt(f.size)),
+                "nest_alternation": alt,
+                "level": _level(float(f.mean()), None if np.isnan(alt) else alt),
+            })  # fmt: skip
+    return out
+
+
 def seed_levels(remeasured: list[dict[str, Any]],
-                ceilings: list[dict[str, Any]] | None = None) -> list[dict[str, Any]]:  # fmt: skip
+                ceilings: list[dict[str, Any]] | None = None,
+                confirmed: list[dict[str, Any]] | None = None) -> list[dict[str, Any]]:  # fmt: skip
     """One row per run of ``remeasured.json``: its best's test fitness and nest alternation,
     the level they reach (:data:`LEVELS`) and the episodes its search spent; with
-    ``ceilings`` (:func:`layout_ceilings`), the tuned certificate's test fitness beside it."""
+    ``ceilings`` (:func:`layout_ceilings`), the tuned certificate's test fitness beside it;
+    with ``confirmed`` (:func:`confirmations`), the same genome on more episodes."""
     top = {(c["arm"], c["seed"]): c for c in ceilings or []}
+    again = {(c["arm"], c["seed"]): c for c in confirmed or []}
     rows = []
     for r in sorted(remeasured, key=lambda r: (r["arm"], r["seed"])):
         alt = r.get("nest_alternation")
@@ -234,6 +264,12 @@ def seed_levels(remeasured: list[dict[str, Any]],
         if ceilings is not None:
             c = top.get((r["arm"], r["seed"]))
             row[CEILING] = "-" if c is None else round(c["fitness"], 2)
+        if confirmed is not None:
+            c = again.get((r["arm"], r["seed"]))
+            key = CONFIRMED.format(n=c["episodes"] if c else CONFIRM_EPISODES)
+            a = np.nan if c is None else c["nest_alternation"]
+            alt = "-" if np.isnan(a) else f"{a:.2f}"
+            row[key] = "-" if c is None else f"{c['fitness']:.2f} / {alt} / {c['level']}"
         rows.append(row)
     return rows
 
@@ -251,6 +287,15 @@ def seed_levels_summary(rows: list[dict[str, Any]]) -> str:
             f">= 0.7); median {int(np.median([r['episodes'] for r in mine])):,} episodes "
             "searched per seed."
         )
+        again = [r[k] for r in mine for k in r if k.startswith("on ") and r[k] != "-"]
+        if again:
+            n = next(k for k in mine[0] if k.startswith("on ")).split()[1]
+            lv = [a.rsplit(" / ", 1)[1] for a in again]
+            lines[-1] += (
+                f" On {n} more episodes (never the test episodes, nor those the genome was "
+                f"chosen on): {lv.count('bar')} at the bar, "
+                f"{lv.count('bar') + lv.count('intermediate')} at least intermediate."
+            )
         tops = [r[CEILING] for r in mine if isinstance(r.get(CEILING), float)]
         if tops:
             lines[-1] += (

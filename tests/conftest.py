@@ -29,3 +29,22 @@ class ScriptedRng:
 @pytest.fixture
 def scripted():
     return ScriptedRng
+
+
+MASK64 = (1 << 64) - 1
+
+
+def _splitmix_unit(seed: int, tag: int) -> float:
+    """Vigna's splitmix64 output for state ``seed ^ tag`` as a uniform in [0, 1) (top 53
+    bits), in Python integers: the readable twin of the training episodes' hash masks."""
+    z = ((seed ^ tag) + 0x9E3779B97F4A7C15) & MASK64
+    z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & MASK64
+    z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & MASK64
+    z ^= z >> 31
+    return (z >> 11) / 2.0**53
+
+
+@pytest.fixture
+def splitmix_unit():
+    """``splitmix_unit(seed, tag) -> float``: see :func:`_splitmix_unit`."""
+    return _splitmix_unit

@@ -13,23 +13,14 @@ from evobrains.tasks import build_problem
 from evobrains.worlds.foraging import FOOD, NEST, WATER
 from evobrains.worlds.foraging_training import exchange_food_water, exchanged_episodes
 
-MASK = (1 << 64) - 1
+EXCHANGE_TAG = int.from_bytes(b"exchange", "big")
 
 
-def _splitmix_unit(seed: int) -> float:
-    """Vigna's splitmix64 output for state ``seed ^ tag``, in Python integers."""
-    z = ((seed ^ 0x65786368616E6765) + 0x9E3779B97F4A7C15) & MASK
-    z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & MASK
-    z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & MASK
-    z ^= z >> 31
-    return (z >> 11) / 2.0**53
-
-
-def test_the_exchanged_episodes_are_a_hash_of_the_seed():
+def test_the_exchanged_episodes_are_a_hash_of_the_seed(splitmix_unit):
     rng = np.random.default_rng(5)
     seeds = rng.integers(0, 2**63, size=400, dtype=np.uint64) * np.uint64(2) + np.uint64(1)
     got = exchanged_episodes(seeds, 0.3)
-    want = np.array([_splitmix_unit(int(s)) < 0.3 for s in seeds])
+    want = np.array([splitmix_unit(int(s), EXCHANGE_TAG) < 0.3 for s in seeds])
     assert np.array_equal(got, want)
     assert not exchanged_episodes(seeds, 0.0).any()
     assert exchanged_episodes(seeds, 1.0).all()

@@ -16,23 +16,14 @@ from evobrains.worlds.foraging_training import (
     swap_world_episodes,
 )
 
-MASK = (1 << 64) - 1
 SWAP_TAG = int.from_bytes(b"swapshar", "big")
 
 
-def _splitmix_unit(seed: int) -> float:
-    z = ((seed ^ SWAP_TAG) + 0x9E3779B97F4A7C15) & MASK
-    z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & MASK
-    z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & MASK
-    z ^= z >> 31
-    return (z >> 11) / 2.0**53
-
-
-def test_the_swap_episodes_are_a_hash_of_the_seed_independent_of_the_exchange():
+def test_the_swap_episodes_are_a_hash_of_the_seed_independent_of_the_exchange(splitmix_unit):
     rng = np.random.default_rng(7)
     seeds = rng.integers(0, 2**63, size=400, dtype=np.uint64)
     got = swap_world_episodes(seeds, 0.4)
-    assert np.array_equal(got, np.array([_splitmix_unit(int(s)) < 0.4 for s in seeds]))
+    assert np.array_equal(got, np.array([splitmix_unit(int(s), SWAP_TAG) < 0.4 for s in seeds]))
     assert swap_world_episodes(seeds, 1.0).all()
     many = np.arange(40_000, dtype=np.uint64)
     sw, ex = swap_world_episodes(many, 0.5), exchanged_episodes(many, 0.5)

@@ -48,3 +48,13 @@ def _splitmix_unit(seed: int, tag: int) -> float:
 def splitmix_unit():
     """``splitmix_unit(seed, tag) -> float``: see :func:`_splitmix_unit`."""
     return _splitmix_unit
+
+
+def certificate_and_random(layout, rng, n: int) -> np.ndarray:
+    """``n`` genomes of ``layout``: the hand-built LRNN certificate in row 0 (it follows the
+    sequence, so its episodes visit every landmark), uniform random genomes after it."""
+    from evobrains.experiments.capi_doya_2005.certificates import lrnn_certificate
+
+    g = rng.uniform(layout.low, layout.high, size=(n, layout.size))
+    g[0] = lrnn_certificate()
+    return g

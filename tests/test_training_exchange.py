@@ -6,6 +6,7 @@ kernel), and that the test world never sees it."""
 import numpy as np
 import pytest
 
+from conftest import certificate_and_random
 from evobrains.config import load_config
 from evobrains.experiments.capi_doya_2005.certificates import lrnn_certificate
 from evobrains.params import ConfigError
@@ -49,8 +50,7 @@ def _problems(share, *extra):
 def test_an_exchanged_episode_is_the_layout_with_food_and_water_exchanged(extra):
     train, plain = _problems(0.5, *extra)
     rng = np.random.default_rng(0)
-    g = rng.uniform(train.layout.low, train.layout.high, size=(6, train.layout.size))
-    g[0] = lrnn_certificate()
+    g = certificate_and_random(train.layout, rng, 6)
     seeds = rng.integers(0, 2**63, size=(6, 4), dtype=np.uint64)
     fit, counts = train.evaluate_visits(g, seeds)
     f0, c0 = plain.evaluate_visits(g, seeds)

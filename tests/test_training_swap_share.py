@@ -6,8 +6,8 @@ same kernel), with and without exchanged episodes, and the errors that name the 
 import numpy as np
 import pytest
 
+from conftest import certificate_and_random
 from evobrains.config import load_config
-from evobrains.experiments.capi_doya_2005.certificates import lrnn_certificate
 from evobrains.params import ConfigError
 from evobrains.tasks import build_problem
 from evobrains.worlds.foraging_training import (
@@ -53,8 +53,7 @@ def _worlds(share, exchange=0.0):
 def test_each_episode_is_the_swap_world_or_the_test_world(exchange):
     mixed, swaps, test = _worlds(0.5, exchange)
     rng = np.random.default_rng(2)
-    g = rng.uniform(mixed.layout.low, mixed.layout.high, size=(6, mixed.layout.size))
-    g[0] = lrnn_certificate()
+    g = certificate_and_random(mixed.layout, rng, 6)
     seeds = rng.integers(0, 2**63, size=(6, 6), dtype=np.uint64)
     fit, counts = mixed.evaluate_visits(g, seeds)
     f_sw, c_sw = swaps.evaluate_visits(g, seeds)

@@ -2,6 +2,8 @@ import json
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 from evobrains.experiments.capi_doya_2005 import claims as an
 from evobrains.experiments.reproduce import reproduce
@@ -106,6 +108,24 @@ def test_memory_code_accuracy_matches_its_readable_twin(n_traces, steps, units, 
 def test_sequence_position_tells_the_two_nests_apart():
     tr = {"goal": np.array([0, 2, 2, 1, 2, 0])}
     assert an._seq_pos(tr).tolist() == [0, 1, 1, 2, 3, 0]
+    assert an._seq_pos({"goal": np.array([2, 2, 1, 2])}).tolist() == [1, 1, 2, 3]  # food first
+
+
+def _readable_seq_pos(goal):
+    pos, last_fw = [], fw.FOOD
+    for g in goal:
+        if g in (fw.FOOD, fw.WATER):
+            last_fw = g
+            pos.append(0 if g == fw.FOOD else 2)
+        else:
+            pos.append(1 if last_fw == fw.FOOD else 3)
+    return pos
+
+
+@given(st.lists(st.integers(0, 2), max_size=60))
+def test_sequence_position_matches_a_readable_loop(goal):
+    got = an._seq_pos({"goal": np.array(goal, dtype=np.int64)})
+    assert got.dtype == np.int64 and got.tolist() == _readable_seq_pos(goal)
 
 
 @pytest.mark.slow

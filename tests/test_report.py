@@ -5,7 +5,7 @@ import re
 from PIL import Image
 
 from evobrains.experiments.claims import Claim
-from evobrains.report import save_figure, write_html_report
+from evobrains.report import save_figure, save_figures, write_html_report
 from evobrains.report.figures import plt
 from evobrains.report.html import compact
 
@@ -56,3 +56,36 @@ def test_missing_figure_is_shown_as_missing(tmp_path):
 
 def test_compact_rounds_and_nests():
     assert compact({"a": {"b": [0.123456, 1]}}) == "a:\n  b: [0.1235, 1]"
+
+
+def _line_figure(k):
+    fig, ax = plt.subplots(figsize=(3, 2), layout="constrained")
+    ax.plot([0, 1, 2], [k, 0, k * k], label=f"k = {k}")
+    ax.set_xlabel("a label long enough to move the layout")
+    ax.legend()
+    return fig, f"caption {k}"
+
+
+def test_save_figures_in_workers_equals_one_by_one_and_keeps_the_order(tmp_path):
+    specs = [(f"f{k}", lambda k=k: _line_figure(k)) for k in range(4)]
+    specs.append(("own", lambda: (None, "wrote its own file")))
+    forked = save_figures(specs, tmp_path / "a", workers=2)
+    serial = save_figures(specs, tmp_path / "b", workers=1)
+    assert [extra for _, extra in forked] == [f"caption {k}" for k in range(4)] + [
+        "wrote its own file"
+    ]
+    assert forked[-1][0] is None and serial[-1][0] is None
+    for (pa, _), (pb, _) in zip(forked[:-1], serial[:-1], strict=True):
+        assert pa["png"].parent == tmp_path / "a" and pb["png"].parent == tmp_path / "b"
+        assert pa["png"].read_bytes() == pb["png"].read_bytes()
+
+
+def test_save_figure_keeps_the_tight_box_of_savefig(tmp_path):
+    """One layout shared by both formats crops the PNG as ``bbox_inches="tight"`` does."""
+    fig, _ = _line_figure(3)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
+    want = Image.open(io.BytesIO(buf.getvalue())).size
+    fig2, _ = _line_figure(3)
+    got = Image.open(save_figure(fig2, tmp_path, "x")["png"]).size
+    assert abs(got[0] - want[0]) <= 2 and abs(got[1] - want[1]) <= 2

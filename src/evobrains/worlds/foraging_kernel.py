@@ -1,20 +1,17 @@
-"""The compiled foraging world: per-agent step functions, the batched brain rollout, and the
-batched ``world_step`` that the Gymnasium environments run.
+"""The compiled foraging world's brain rollout, and the visit and memory counts it keeps.
 
-One world, written once. The @njit functions of the first section are the physics, acting
-on column ``a`` of structure-of-arrays state (``px[a]``, ``inside[j, a]``, ...):
-:func:`start_agent`, :func:`draw_noise`, :func:`sense` (a range of agents: as one loop it
-keeps its SIMD form when inlined), :func:`scripted_wheels`, :func:`set_wheels`,
-:func:`substep_agent`, :func:`end_step_agent`. They are inlined (``inline="always"``) into
-two drivers:
+One world, written once. The physics, one agent's start, noise, sensing, wheels, substeps
+and heading (:mod:`.foraging_physics`), is inlined (``inline="always"``) into two drivers:
 
 * :func:`rollout` / :func:`_run_block`: N agents x T steps with the brain inside, the hot path
   of evolution. Agents are cut into blocks of ``block`` rows; each block's packed brain rows are
   transposed to (P, B), so every weight and every state variable is a contiguous vector over
   agents and LLVM vectorises each loop over ``a`` (AVX-512: 8 agents per instruction). Math is
   the branch-free :mod:`..kernels.fastmath`; choices are selects. Blocks run in parallel
-  (``prange``);
-  an agent's result depends only on its own packed row and seed, never on its block, its lane
+  (``prange``). With the paper's five physics substeps a control step's substeps run
+  fused, one agent at a time, its state in registers (:func:`.foraging_physics.substep`);
+  other substep counts go substep by substep over the block (the same arithmetic).
+  An agent's result depends only on its own packed row and seed, never on its block, its lane
   or the thread, so fitness is the same bit for bit with any thread count or chunking.
 * :func:`.foraging_step.world_reset` / :func:`.foraging_step.world_step` (in their own
   module): one control step of n independent episodes, with
@@ -30,15 +27,35 @@ require exact agreement.
 
 from __future__ import annotations
 
-from typing import NamedTuple
-
 import numpy as np
 from numba import njit, prange
 
 from ..brains._common import fixed_step, sizes_tag, tag_size
 from ..kernels import fastmath as fm
-from ..kernels import rng
 from ..kernels.lanes import share_block, simd_lanes
+from .foraging_physics import (  # re-exported: the kernel's API names them
+    FOOD,
+    NEST,
+    POLICIES,
+    SEQUENCE,
+    WATER,
+    WorldConsts,
+    agent_state,
+    clip,
+    draw_noise,
+    end_step_agent,
+    layout_phase,
+    scripted_wheels,
+    sense,
+    set_wheels,
+    start_agent,
+    store_state,
+    substep,
+    substep_agent,
+    target_landmark,
+    unit_heading,
+    wheels,
+)
 
 __all__ = [
     "WorldConsts",
@@ -49,196 +66,6 @@ __all__ = [
     "SEQUENCE",
     "POLICIES",
 ]
-
-FOOD, WATER, NEST = 0, 1, 2  # landmark ids; colours red, blue, green
-SEQUENCE = (FOOD, NEST, WATER, NEST)  # the cycle F-N-W-N; ``target`` indexes it
-POLICIES = {"brain": 0, "scripted": 1, "idle": 2, "replay": 3}
-_INF = np.inf
-
-
-class WorldConsts(NamedTuple):
-    """Everything the kernel needs from ForagingParams, in kernel units (m, s, rad)."""
-
-    arena: float  # side of the square arena, m
-    reach2: float  # squared reach radius, m^2
-    cos2_half: float  # cos^2 of half the view angle
-    inv_view: float  # 1 / view angle, 1/rad: the angle input's slope
-    noise_sd: float  # sd of the angle input's Gaussian noise, input units
-    max_speed: float  # wheel rim speed at output 1, m/s
-    track: float  # distance between the wheels, m
-    dt: float  # physics time step, s
-    substeps: int  # physics steps per control step
-    steps: int  # control steps per episode
-    t_change1: int  # first control step of layout phase 1 (steps + 1: never)
-    t_change2: int  # first control step of layout phase 2
-    swaps: int  # > 0: phases 0 and 1 alternate, changing this many times, evenly spaced
-    n_tactile: int  # 3 (food, water, nest) or 2 (food, water)
-    nest_reward: float  # 1.0: nest visits rewarded +-1; 0.0: unrewarded
-    start: int  # initial index into SEQUENCE
-    policy: int  # POLICIES: 0 brain, 1 scripted, 2 idle, 3 replay (given actions)
-
-
-# -- one agent's world: inlined into both drivers ---------------------------------------------
-@njit(cache=True, inline="always")
-def target_landmark(idx: int) -> int:
-    """SEQUENCE[idx] without a table lookup: F, N, W, N."""
-    return FOOD if idx == 0 else (WATER if idx == 2 else NEST)
-
-
-@njit(cache=True, inline="always", error_model="numpy")
-def clip(v: float, lo: float, hi: float) -> float:
-    return lo if v < lo else (hi if v > hi else v)
-
-
-@njit(cache=True, inline="always")
-def layout_phase(t: int, w: WorldConsts) -> int:
-    """0 before ``t_change1``, 1 before ``t_change2``, then 2: the row of ``lm`` in use; with
-    ``swaps`` (training episodes with more changes), 0 and 1 in turn: a change at each
-    step where ``t * (swaps + 1) // steps`` grows."""
-    if w.swaps > 0:
-        return ((t * (w.swaps + 1)) // w.steps) & 1
-    return (1 if t >= w.t_change1 else 0) + (1 if t >= w.t_change2 else 0)
-
-
-@njit(cache=True, inline="always", error_model="numpy")
-def steer_to(px: float, py: float, c: float, s: float, tx: float, ty: float) -> tuple:
-    """The scripted policy's wheels (left, right): full speed ahead, turning towards the
-    target; in place when it is behind."""
-    dx = tx - px
-    dy = ty - py
-    rel = fm.atan2(c * dy - s * dx, c * dx + s * dy)
-    turn = clip(2.0 * rel, -1.0, 1.0)
-    base = 1.0 - 0.5 * abs(turn)
-    return clip(base - 0.5 * turn, 0.0, 1.0), clip(base + 0.5 * turn, 0.0, 1.0)
-
-
-@njit(cache=True, inline="always", error_model="numpy")
-def scripted_wheels(px: float, py: float, c: float, s: float, goal: int, fx: float,
-                    fy: float, wx: float, wy: float, nx: float, ny: float) -> tuple:  # fmt: skip
-    """The scripted policy: :func:`steer_to` the landmark ``goal`` (it knows the layout)."""
-    tx = fx if goal == FOOD else (wx if goal == WATER else nx)
-    ty = fy if goal == FOOD else (wy if goal == WATER else ny)
-    return steer_to(px, py, c, s, tx, ty)
-
-
-@njit(cache=True, inline="always", error_model="numpy")
-def start_agent(a: int, seed: np.uint64, lm: np.ndarray, w: WorldConsts, px: np.ndarray,
-                py: np.ndarray, hc: np.ndarray, hs: np.ndarray, r0: np.ndarray, r1: np.ndarray,
-                r2: np.ndarray, r3: np.ndarray, inside: np.ndarray) -> None:  # fmt: skip
-    """Start of an episode (sec. 3.2): the generator from ``seed``, a uniform position and
-    heading; starting inside a landmark's reach is not a visit."""
-    s0, s1, s2, s3 = rng.seed_state(seed)
-    u0, s0, s1, s2, s3 = rng.uniform(s0, s1, s2, s3)
-    u1, s0, s1, s2, s3 = rng.uniform(s0, s1, s2, s3)
-    u2, s0, s1, s2, s3 = rng.uniform(s0, s1, s2, s3)
-    r0[a], r1[a], r2[a], r3[a] = s0, s1, s2, s3
-    px[a] = u0 * w.arena
-    py[a] = u1 * w.arena
-    hs[a], hc[a] = fm.sincos(2.0 * np.pi * u2)
-    for j in range(3):
-        dx, dy = px[a] - lm[0, j, 0], py[a] - lm[0, j, 1]
-        inside[j, a] = 1.0 if dx * dx + dy * dy < w.reach2 else 0.0
-
-
-@njit(cache=True, inline="always", error_model="numpy")
-def draw_noise(a: int, r0: np.ndarray, r1: np.ndarray, r2: np.ndarray, r3: np.ndarray,
-               z: np.ndarray, spare: np.ndarray) -> None:  # fmt: skip
-    """A Box-Muller pair on even steps: ``z[a]`` now, ``spare[a]`` for the odd step after."""
-    u1, s0, s1, s2, s3 = rng.uniform(r0[a], r1[a], r2[a], r3[a])
-    u2, s0, s1, s2, s3 = rng.uniform(s0, s1, s2, s3)
-    r0[a], r1[a], r2[a], r3[a] = s0, s1, s2, s3
-    z[a], spare[a] = rng.normal_pair(u1, u2)
-
-
-@njit(cache=True, inline="always", error_model="numpy")
-def sense(lo: int, hi: int, px: np.ndarray, py: np.ndarray, hc: np.ndarray, hs: np.ndarray,
-          z: np.ndarray, tact: np.ndarray, fx: float, fy: float, wx: float, wy: float,
-          nx: float, ny: float, w: WorldConsts, x: np.ndarray) -> None:  # fmt: skip
-    """The inputs ``x[:, a]`` of agents ``lo <= a < hi``: the nearest landmark in the view
-    cone (angle + noise ``z[a]``, colour), then the tactile units."""
-    for a in range(lo, hi):
-        c, s = hc[a], hs[a]
-        best, bj, blat, bfwd = _INF, -1, 0.0, 1.0
-        for j in range(3):
-            lx = fx if j == 0 else (wx if j == 1 else nx)
-            ly = fy if j == 0 else (wy if j == 1 else ny)
-            dx, dy = lx - px[a], ly - py[a]
-            fwd = c * dx + s * dy
-            lat = c * dy - s * dx  # > 0: on the left
-            d2 = dx * dx + dy * dy
-            vis = fwd > 0.0 and fwd * fwd >= w.cos2_half * d2
-            better = vis and d2 < best
-            best = d2 if better else best
-            bj = j if better else bj
-            blat = lat if better else blat
-            bfwd = fwd if better else bfwd
-        ang = clip(0.5 + fm.atan2(blat, bfwd) * w.inv_view + w.noise_sd * z[a], 0.0, 1.0)
-        x[0, a] = ang if bj >= 0 else 0.0
-        x[1, a] = 1.0 if bj == FOOD else 0.0  # R
-        x[2, a] = 1.0 if bj == NEST else 0.0  # G
-        x[3, a] = 1.0 if bj == WATER else 0.0  # B
-        x[4, a] = tact[FOOD, a]
-        x[5, a] = tact[WATER, a]
-        if w.n_tactile == 3:
-            x[6, a] = tact[NEST, a]
-
-
-@njit(cache=True, inline="always", error_model="numpy")
-def set_wheels(a: int, yl: float, yr: float, w: WorldConsts, v: np.ndarray, cw: np.ndarray,
-               sw: np.ndarray, rew: np.ndarray, visit: np.ndarray) -> None:  # fmt: skip
-    """Differential drive (eq. 4): the outputs (left, right) give the advance per substep
-    ``v[a]`` and the rotation per substep (``cw[a]``, ``sw[a]``); clears the step's reward."""
-    vl = w.max_speed * yl
-    vr = w.max_speed * yr
-    v[a] = 0.5 * (vl + vr) * w.dt
-    sw[a], cw[a] = fm.sincos((vr - vl) / w.track * w.dt)
-    rew[a] = 0.0
-    visit[a] = -1
-
-
-@njit(cache=True, inline="always", error_model="numpy")
-def substep_agent(a: int, px: np.ndarray, py: np.ndarray, hc: np.ndarray, hs: np.ndarray,
-                  v: np.ndarray, cw: np.ndarray, sw: np.ndarray, inside: np.ndarray,
-                  tact: np.ndarray, target: np.ndarray, rew: np.ndarray, visit: np.ndarray,
-                  fx: float, fy: float, wx: float, wy: float, nx: float, ny: float,
-                  w: WorldConsts) -> None:  # fmt: skip
-    """One physics substep: move (walls stop the robot), turn, and score visits: entering a
-    landmark's reach is +gain in order (the sequence advances, its tactile unit turns on),
-    -gain out of order (sec. 3.2)."""
-    c, s = hc[a], hs[a]
-    qx = clip(px[a] + v[a] * c, 0.0, w.arena)
-    qy = clip(py[a] + v[a] * s, 0.0, w.arena)
-    px[a], py[a] = qx, qy
-    hc[a] = c * cw[a] - s * sw[a]
-    hs[a] = s * cw[a] + c * sw[a]
-    idx = target[a]
-    r = rew[a]
-    vj = visit[a]
-    for j in range(3):
-        lx = fx if j == 0 else (wx if j == 1 else nx)
-        ly = fy if j == 0 else (wy if j == 1 else ny)
-        dx, dy = qx - lx, qy - ly
-        now = dx * dx + dy * dy < w.reach2
-        entered = now and inside[j, a] == 0.0
-        ok = entered and target_landmark(idx) == j
-        bad = entered and target_landmark(idx) != j
-        gain = w.nest_reward if j == NEST else 1.0
-        r += gain if ok else (-gain if bad else 0.0)
-        vj = j if entered else vj
-        idx = (idx + 1) & 3 if ok else idx
-        tact[j, a] = 1.0 if ok else (tact[j, a] if now else 0.0)
-        inside[j, a] = 1.0 if now else 0.0
-    target[a] = idx
-    rew[a] = r
-    visit[a] = vj
-
-
-@njit(cache=True, inline="always", error_model="numpy")
-def end_step_agent(a: int, hc: np.ndarray, hs: np.ndarray) -> None:
-    """Keep the heading a unit vector."""
-    c, s = hc[a], hs[a]
-    nrm = np.sqrt(c * c + s * s)
-    hc[a], hs[a] = c / nrm, s / nrm
 
 
 @njit(cache=True, inline="always")
@@ -388,15 +215,28 @@ def _run_block(
                     tr_f[a, t, col + o] = y[o, a]
                 tr_i[a, t, 0] = goal[a]
         # -- differential drive (eq. 4), integrated in physics substeps; visits
-        for a in range(n):
-            set_wheels(a, y[0, a], y[1, a], w, v, cw, sw, rew, visit)
-        for _ in range(w.substeps):
+        if w.substeps == 5:  # the paper's 50 ms of 10 ms steps: an agent's state in registers
             for a in range(n):
-                substep_agent(a, px, py, hc, hs, v, cw, sw, inside, tact, target, rew, visit,
-                              fx, fy, wx, wy, nx, ny, w)  # fmt: skip
-        for a in range(n):
-            end_step_agent(a, hc, hs)
-            fit[a] += rew[a]
+                va, ca, sa = wheels(y[0, a], y[1, a], w)
+                q = agent_state(a, px, py, hc, hs, inside, tact, target, 0.0, -1)
+                q = substep(q, va, ca, sa, fx, fy, wx, wy, nx, ny, w)
+                q = substep(q, va, ca, sa, fx, fy, wx, wy, nx, ny, w)
+                q = substep(q, va, ca, sa, fx, fy, wx, wy, nx, ny, w)
+                q = substep(q, va, ca, sa, fx, fy, wx, wy, nx, ny, w)
+                q = substep(q, va, ca, sa, fx, fy, wx, wy, nx, ny, w)
+                store_state(a, q, px, py, hc, hs, inside, tact, target, rew, visit)
+                hc[a], hs[a] = unit_heading(q[2], q[3])
+                fit[a] += q[11]
+        else:
+            for a in range(n):
+                set_wheels(a, y[0, a], y[1, a], w, v, cw, sw, rew, visit)
+            for _ in range(w.substeps):
+                for a in range(n):
+                    substep_agent(a, px, py, hc, hs, v, cw, sw, inside, tact, target, rew,
+                                  visit, fx, fy, wx, wy, nx, ny, w)  # fmt: skip
+            for a in range(n):
+                end_step_agent(a, hc, hs)
+                fit[a] += rew[a]
         if rec:
             for a in range(n):
                 tr_f[a, t, tr_f.shape[2] - 1] = rew[a]

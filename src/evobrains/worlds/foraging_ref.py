@@ -15,7 +15,7 @@ import numpy as np
 
 from ..kernels import fastmath as fm
 from ..kernels import rng
-from .foraging_kernel import FOOD, NEST, WATER, WorldConsts, clip, steer_to, target_landmark
+from .foraging_physics import FOOD, NEST, WATER, WorldConsts, clip, steer_to, target_landmark
 
 
 def _sig_sum(terms: list[tuple[np.ndarray, list[float]]], unit: int) -> float:

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .foraging_kernel import (
+from .foraging_physics import (
     FOOD,
     NEST,
     WATER,

@@ -27,7 +27,7 @@ from numba import njit
 
 from ..kernels.rng import splitmix64, to_unit
 from ..params import Interval, Params, param
-from .foraging_kernel import FOOD, NEST, WATER
+from .foraging_physics import FOOD, NEST, WATER
 
 __all__ = ["TrainingParams", "exchanged_episodes", "swap_world_episodes", "exchange_food_water"]
 

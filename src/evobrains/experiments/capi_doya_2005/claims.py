@@ -107,22 +107,19 @@ def memory_code_accuracy(traces: list[dict[str, Any]], *, key: str = "goal") -> 
 
 def _seq_pos(trace: dict[str, Any]) -> np.ndarray:
     """Position 0..3 in F, N, W, N from the goal track (N after F = 1, N after W = 3)."""
-    goal = trace["goal"]
-    pos = np.empty(goal.size, dtype=np.int64)
-    last_fw = FOOD
-    for t, g in enumerate(goal):
-        if g == FOOD:
-            pos[t], last_fw = 0, FOOD
-        elif g == WATER:
-            pos[t], last_fw = 2, WATER
-        else:
-            pos[t] = 1 if last_fw == FOOD else 3
-    return pos
+    goal = np.asarray(trace["goal"])
+    fw = (goal == FOOD) | (goal == WATER)
+    # the last food or water goal at or before each step (food before the first one)
+    last = np.maximum.accumulate(np.where(fw, np.arange(goal.size), -1))
+    last_fw = np.where(last >= 0, goal[np.maximum(last, 0)], FOOD)
+    nest_pos = np.where(last_fw == FOOD, 1, 3)
+    return np.where(goal == FOOD, 0, np.where(goal == WATER, 2, nest_pos)).astype(np.int64)
 
 
 def collect(out_dir: Path, arms: tuple, seeds: list[int], *, episodes: int) -> dict[str, Any]:
     """Per arm and seed: curves, best genome, re-measured stats (50 and 90 ms), traces."""
     runs: dict[str, list[dict[str, Any]]] = {}
+    policy_cache: dict[tuple, dict[str, float]] = {}
     for arm in arms:
         runs[arm.id] = []
         for s in seeds:
@@ -142,9 +139,7 @@ def collect(out_dir: Path, arms: tuple, seeds: list[int], *, episodes: int) -> d
             stats.update(_pooled(per_episode))
             slow = build_problem(_variant(config, control_period=HARDWARE_PERIOD).problem_spec())
             slow_stats = _mean_stats([episode_stats(tr) for tr in slow.traces(genome, ts)])
-            bounds = {
-                pol: float(problem.evaluate_policy(pol, ts).mean()) for pol in ("scripted", "idle")
-            }
+            bounds = _policy_bounds(problem, ts, policy_cache)
             runs[arm.id].append(
                 {
                     "seed": s,
@@ -160,6 +155,17 @@ def collect(out_dir: Path, arms: tuple, seeds: list[int], *, episodes: int) -> d
                 }
             )
     return {"arms": {a.id: a for a in arms}, "runs": runs, "episodes": episodes}
+
+
+def _policy_bounds(problem: Any, seeds: np.ndarray, cache: dict) -> dict[str, float]:
+    """The scripted and idle policies' mean fitness on ``seeds``: they never read the brain,
+    so the arms of one world and seed share them (computed once, a third of the rollouts)."""
+    key = (problem.consts, problem.landmarks.tobytes(), np.asarray(seeds).tobytes())
+    if key not in cache:
+        cache[key] = {
+            pol: float(problem.evaluate_policy(pol, seeds).mean()) for pol in ("scripted", "idle")
+        }
+    return cache[key]
 
 
 def _pooled(rows: list[dict[str, float]]) -> dict[str, float]:

@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from ...report import save_figure, write_html_report
+from ...report import save_figures, write_html_report
 from ...report.figures import plot_fitness_curves, plt
 from ...report.foraging import activations_figure, animate, hinton, plot_trajectory, visit_legend
 from ..claims import nanmean
@@ -213,15 +213,17 @@ def draw_all(out_dir: Path, data: dict[str, Any]) -> list[tuple[str, Path, str]]
 
         specs.insert(0, ("levels", (), lambda: levels_figure(data["levels"], data["level_names"])))
     ran = {a for a, runs in data["runs"].items() if runs}
-    for name, needs, make in specs:
-        if not set(needs) <= ran:  # an arm left out with --arms
-            continue
-        fig, caption = make()
-        paths = save_figure(fig, fdir, name)
-        made.append((name, paths["png"], caption))
-    if "changing-lrnn" in ran:
+    todo = [(name, make) for name, needs, make in specs if set(needs) <= ran]  # --arms
+    gif = fdir / "lrnn_changing.gif"
+    if "changing-lrnn" in ran:  # first, as one of the longest: drawn beside the figures
         trace = best_run(data["runs"]["changing-lrnn"])["traces"][0]
-        gif = animate(trace, fdir / "lrnn_changing.gif")
+        todo.insert(0, ("lrnn_changing_animation", lambda: (None, animate(trace, gif))))
+    fdir.mkdir(parents=True, exist_ok=True)
+    drawn = dict(zip([name for name, _ in todo], save_figures(todo, fdir), strict=True))
+    for name, (paths, caption) in drawn.items():
+        if paths is not None:
+            made.append((name, paths["png"], caption))
+    if "lrnn_changing_animation" in drawn:
         caption = "Animation: the best LRNN over one episode of the changing environment."
         made.append(("lrnn_changing_animation", gif, caption))
     return made

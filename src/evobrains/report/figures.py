@@ -86,6 +86,8 @@ def save_figures(
 
     _PENDING[:] = list(specs)
     try:
+        # fork, unlike the run pool's spawn (runs/jobs.py): the children only draw, and never
+        # enter a compiled kernel, whose threads a fork does not carry
         ctx = multiprocessing.get_context("fork")
         with ProcessPoolExecutor(workers, mp_context=ctx) as pool:
             jobs = [pool.submit(_draw_pending, i, str(out_dir)) for i in range(len(specs))]

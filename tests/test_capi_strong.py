@@ -95,6 +95,18 @@ def test_strong_pool_is_strong_stage_keeping_both_archives_chosen_on_the_test_wo
         assert a == b, arm_id  # nothing else differs
 
 
+def test_strong_sparse_is_strong_focus_with_connection_removal():
+    arms = {a.id: a for a in driver.ARMS}
+    for arm_id in ("changing-lrnn", "fixed-ffnn"):
+        arm = arms[arm_id]
+        focus = load_config(arm.preset, driver.arm_overrides(arm, "strong-focus"), seed=1)
+        sparse = load_config(arm.preset, driver.arm_overrides(arm, "strong-sparse"), seed=1)
+        a, b = focus.to_dict(), sparse.to_dict()
+        assert (a["map_elites"]["zero_rate"], b["map_elites"]["zero_rate"]) == (0.0, 0.3)
+        b["map_elites"]["zero_rate"] = 0.0
+        assert a == b, arm_id  # nothing else differs
+
+
 def test_the_strong_variants_are_the_variants_named_strong():
     # the report names the search by this prefix (figures.write_report)
     assert {v for v in driver.VARIANTS if v.startswith("strong")} == set(driver.STRONG_VARIANTS)
@@ -105,7 +117,8 @@ def test_the_cli_help_names_every_variant(capsys):
 
     with pytest.raises(SystemExit):
         main(["reproduce", "--help"])
-    text = " ".join(capsys.readouterr().out.split())
+    # argparse wraps long words at their hyphens: undo that as well as the line breaks
+    text = " ".join(capsys.readouterr().out.split()).replace("- ", "-")
     listed = text.split("capi-doya-2005: ", 1)[1].split(";", 1)[0]
     assert [v.strip().removesuffix(" (default)") for v in listed.split(",")] == list(
         driver.VARIANTS)  # fmt: skip

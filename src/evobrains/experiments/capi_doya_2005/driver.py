@@ -90,6 +90,11 @@ POOL_CHANGING_OVERRIDES = (
     "map_elites.keep_old_archive=true",
     'evaluation.select_world="test"',
 )
+# strong-sparse (session 11): strong-focus with connection removal: three in ten of the genes
+# a child's mutation touches are set to 0 instead of stepped, so a network can get sparser
+# (the certificate's always-on memory units have every input at 0); measured on four hard
+# layouts only (docs/capi-doya-2005.md, "Session 11")
+SPARSE_OVERRIDES = ("map_elites.zero_rate=0.3",)
 # per variant, the overrides of the arms whose food and water swap (changing, 2tactile)
 CHANGING_OVERRIDES = {
     "strong-stage": STAGE_CHANGING_OVERRIDES,
@@ -102,6 +107,7 @@ _FFNN_MAP = ('behaviour.descriptors=["in_order_visits", "nest_alternation"]',)
 STRONG_BRAIN_OVERRIDES = {
     v: {"ffnn": _FFNN_MAP}
     for v in ("strong", "strong-focus", "strong-stage", "strong-exchange", "strong-pool")
+    + ("strong-sparse",)
 }
 # named variants: overrides for every arm; "paper" is the faithful configuration
 VARIANTS: dict[str, tuple[str, ...]] = {
@@ -135,6 +141,7 @@ VARIANTS: dict[str, tuple[str, ...]] = {
     "strong-stage": (*STRONG_OVERRIDES, *FOCUS_OVERRIDES, *STAGE_OVERRIDES),
     "strong-exchange": (*STRONG_OVERRIDES, *FOCUS_OVERRIDES),
     "strong-pool": (*STRONG_OVERRIDES, *FOCUS_OVERRIDES, *STAGE_OVERRIDES),
+    "strong-sparse": (*STRONG_OVERRIDES, *FOCUS_OVERRIDES, *SPARSE_OVERRIDES),
 }
 STRONG_VARIANTS = tuple(STRONG_BRAIN_OVERRIDES)  # MAP-Elites variants: per-brain maps, ceilings
 VARIANT_NOTES = {
@@ -172,6 +179,10 @@ VARIANT_NOTES = {
         "beyond the paper: strong-stage keeping the archive from before the change as a "
         "candidate pool, the reported genome chosen among both archives on the paper world's "
         "selection episodes; 3.75 M episodes per run (about 700x the paper)"
+    ),
+    "strong-sparse": (
+        "beyond the paper: strong-focus whose mutations set three in ten of the genes they "
+        "touch to 0 (connection removal); 3 M episodes per run (about 560x the paper)"
     ),
 }
 DEFAULT_VARIANT = "paper"

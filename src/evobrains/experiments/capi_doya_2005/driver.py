@@ -106,8 +106,14 @@ CHANGING_OVERRIDES = {
 _FFNN_MAP = ('behaviour.descriptors=["in_order_visits", "nest_alternation"]',)
 STRONG_BRAIN_OVERRIDES = {
     v: {"ffnn": _FFNN_MAP}
-    for v in ("strong", "strong-focus", "strong-stage", "strong-exchange", "strong-pool")
-    + ("strong-sparse",)
+    for v in (
+        "strong",
+        "strong-focus",
+        "strong-stage",
+        "strong-exchange",
+        "strong-pool",
+        "strong-sparse",
+    )
 }
 # named variants: overrides for every arm; "paper" is the faithful configuration
 VARIANTS: dict[str, tuple[str, ...]] = {

@@ -1,3 +1,5 @@
+import hashlib
+
 import numpy as np
 import pytest
 
@@ -57,13 +59,52 @@ def test_lazy_evaluation_only_unevaluated_rows_keep_old_fitness():
             asked_now = set()
 
 
-def test_two_phases_when_heuristic_follows_arith():
+def test_arith_children_are_seeded_as_their_own_batch_and_asked_with_the_rest():
     ga = GaotGA(layout(), GaotParams(), population=50, generations=3, rng=seeding.generator(2))
     _, asks = drive(ga)
-    phases = [(a.generation, a.phase, len(a.ids)) for a in asks]
-    assert phases[0] == (1, 0, 50)
-    assert phases[1][:2] == (2, 0) and 1 <= phases[1][2] <= 4  # the arithmetic children
-    assert phases[2][:2] == (2, 1)
+    assert [(a.generation, a.phase, len(a.ids)) for a in asks][0] == (1, 0, 50)
+    later = asks[1:]
+    assert [a.generation for a in later] == [2, 3]  # one batch a cycle: no heuristic read
+    for req in later:
+        assert req.phase == 1
+        keys = req.seed_keys
+        assert keys.shape == (len(req.ids), 2)
+        deferred = keys[:, 0] == 0  # the arithmetic children: seeded as phase 0, GAOT's order
+        assert 1 <= deferred.sum() <= 4
+        assert np.all(keys[~deferred, 0] == 1) and np.array_equal(keys[:, 1], req.ids)
+        np.testing.assert_array_equal(
+            req.episode_seeds(9, 2)[deferred],
+            seeding.episode_seeds(9, req.generation, req.ids[deferred], 2, phase=0),
+        )
+
+
+def _seeded_run(params, population, generations, seed):
+    """A GAOT run whose fitness reads the runner's episode seeds: every value depends on the
+    batch (phase) and row a child is seeded as."""
+    ga = GaotGA(layout(6), params, population=population, generations=generations,
+                rng=seeding.generator(seed))  # fmt: skip
+    while not ga.done:
+        req = ga.ask()
+        s = req.episode_seeds(seed, 1)[:, 0]
+        ga.tell(sphere(req.genomes) + (s % np.uint64(10007)).astype(float) * 1e-4)
+    return hashlib.sha256(ga.pop.tobytes() + ga.fitness.tobytes()).hexdigest()[:16]
+
+
+@pytest.mark.parametrize(
+    ("params", "population", "generations", "seed", "expected"),
+    [
+        (GaotParams(), 40, 30, 3, "46709535d9da0f3a"),
+        (GaotParams(heuristic_xover=(6, 3), arith_xover=3, simple_xover=3), 8, 40, 5,
+         "278d5760f7cb5568"),
+        (GaotParams(heuristic_xover=(4, 3), reevaluate=True), 10, 10, 2, "25a82c951ae448ba"),
+    ],
+)  # fmt: skip
+def test_deferred_arith_children_change_no_value(params, population, generations, seed,
+                                                 expected):  # fmt: skip
+    """Populations and fitness of commit 1d1abb8, which evaluated the arithmetic children in
+    a batch of their own before the heuristic crossover (phase 0) every cycle. The small
+    populations make heuristic calls read deferred children often."""
+    assert _seeded_run(params, population, generations, seed) == expected
 
 
 def test_elitism_keeps_the_best():

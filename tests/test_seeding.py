@@ -48,3 +48,15 @@ def test_bad_counters_are_refused():
         seeding.episode_seeds(1, -3, np.array([0]), 1)
     with pytest.raises(ValueError):
         seeding.episode_seeds(1, 0, np.array([-2]), 1)
+
+
+def test_episode_seeds_with_a_phase_per_row_are_each_rows_own():
+    ids = np.array([4, 0, 7, 4, 2])
+    phases = np.array([0, 1, 0, 3, 1])
+    got = seeding.episode_seeds(11, 6, ids, 3, phase=phases)
+    for r in range(ids.size):
+        np.testing.assert_array_equal(
+            got[r], seeding.episode_seeds(11, 6, ids[r : r + 1], 3, phase=int(phases[r]))[0]
+        )
+    with pytest.raises(ValueError, match="phase: got 2 phases"):
+        seeding.episode_seeds(11, 6, ids, 3, phase=phases[:2])

@@ -76,6 +76,8 @@ class GenomeLayout:
     _slices: dict = field(init=False, repr=False, compare=False)
     _bounds: tuple = field(init=False, repr=False, compare=False)
     _masks: dict = field(init=False, repr=False, compare=False, default_factory=dict)
+    # what helpers derive from the segments once and read per call (brains' structure keys)
+    _memo: dict = field(init=False, repr=False, compare=False, default_factory=dict)
 
     def __post_init__(self) -> None:
         names = [s.name for s in self.segments]

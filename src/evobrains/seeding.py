@@ -73,14 +73,25 @@ def episode_seeds(
     ids: np.ndarray,
     episodes: int,
     *,
-    phase: int = 0,
+    phase: int | np.ndarray = 0,
 ) -> np.ndarray:
     """(N, episodes) uint64 seeds for the rows ``ids`` evaluated at ``generation``/``phase``.
 
     The same (seed, generation, phase, id, episode) always gives the same value, whatever
-    the batch it is computed in.
+    the batch it is computed in. ``phase`` may be one per row ((N,) ints): a batch whose
+    rows are seeded as different phases (GAOT's deferred children,
+    :class:`~evobrains.evolution.base.EvalRequest`).
     """
     ids = np.asarray(ids, dtype=np.int64).reshape(-1)
+    if np.ndim(phase) > 0:
+        phases = np.asarray(phase, dtype=np.int64).reshape(-1)
+        if phases.shape != ids.shape:
+            raise ValueError(f"phase: got {phases.size} phases; allowed: one per id ({ids.size})")
+        out = np.empty((ids.size, episodes), dtype=np.uint64)
+        for ph in np.unique(phases):
+            rows = phases == ph
+            out[rows] = episode_seeds(seed, generation, ids[rows], episodes, phase=int(ph))
+        return out
     if ids.size and (ids.min() < 0 or ids.max() >= 2**32 or episodes > 2**32):
         out = np.empty((ids.size, episodes), dtype=np.uint64)
         for r, ident in enumerate(ids):  # counters of more than one word: numpy's own way

@@ -154,12 +154,16 @@ def structure_key(lay: Any, row: np.ndarray, counts: tuple, flags: str = "") -> 
     """The decoded structure of one genome ``row``: the unit counts of the structural
     segments ``counts`` (``clip(ceil(x), lo, hi)``, as ``decode_int``) and which genes of
     segment ``flags`` are >= 0.5; in plain Python, since it is asked once per operator call."""
-    key = []
-    for name in counts:
-        lo, hi = lay.segment(name).int_range
-        key.append(min(max(math.ceil(float(row[lay.slice(name)][0])), lo), hi))
-    if flags:
-        key.extend(bool(v >= 0.5) for v in row[lay.slice(flags)].tolist())
+    plan = lay._memo.get(("structure_key", counts, flags))
+    if plan is None:  # the genes to read, found once per layout
+        genes = tuple((lay.slice(n).start, *lay.segment(n).int_range) for n in counts)
+        plan = lay._memo[("structure_key", counts, flags)] = (
+            genes, lay.slice(flags) if flags else None)  # fmt: skip
+    genes, flag_genes = plan
+    values = row.tolist()
+    key = [min(max(math.ceil(values[i]), lo), hi) for i, lo, hi in genes]
+    if flag_genes is not None:
+        key.extend(v >= 0.5 for v in values[flag_genes])
     return tuple(key)
 
 

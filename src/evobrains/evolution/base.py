@@ -7,6 +7,7 @@ from typing import Any
 
 import numpy as np
 
+from .. import seeding
 from ..seeding import generator_from_state
 
 __all__ = [
@@ -27,12 +28,26 @@ class EvalRequest:
     ``genomes`` is ``(M, G)``; ``ids`` are the rows' stable identities within the
     generation (population indices), which with ``generation`` and ``phase`` seed the
     episodes (:func:`evobrains.seeding.episode_seeds`). ``M`` may be 0.
+
+    ``seed_keys`` ``(M, 2)`` int64, when given, are the (phase, id) that seed each row's
+    episodes instead: a row whose evaluation an algorithm put off into a later batch keeps
+    the seeds of the batch it would have been in, so its fitness is the same value.
     """
 
     genomes: np.ndarray
     ids: np.ndarray
     generation: int
     phase: int
+    seed_keys: np.ndarray | None = None
+
+    def episode_seeds(self, seed: int, episodes: int) -> np.ndarray:
+        """(M, episodes) uint64: the episode seeds of the asked rows in run ``seed``."""
+        if self.seed_keys is None:
+            return seeding.episode_seeds(seed, self.generation, self.ids, episodes,
+                                         phase=self.phase)  # fmt: skip
+        keys = np.asarray(self.seed_keys, dtype=np.int64).reshape(-1, 2)
+        return seeding.episode_seeds(seed, self.generation, keys[:, 1], episodes,
+                                     phase=keys[:, 0])  # fmt: skip
 
 
 @dataclass(frozen=True)

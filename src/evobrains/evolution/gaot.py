@@ -16,10 +16,15 @@ remembered best replaces the worst row.
 
 GAOT evaluates each child the moment it is made; the only operator that reads fitness is
 the heuristic crossover, which may pick a child of the arithmetic crossover or of an
-earlier heuristic call. So a cycle asks for evaluations in batches: the rows changed before
-the heuristic crossover (phase 0, only when some exist), the stale rows again before any
-heuristic call whose parents include one (phase 2 + the call's index), then all the rest
-(phase 1). The results are those of GAOT's one-at-a-time order.
+earlier heuristic call. So a cycle asks for evaluations in batches: the stale rows before
+any heuristic call whose parents include one (phase 2 + the call's index), then all the
+rest (phase 1). The results are those of GAOT's one-at-a-time order.
+
+The children of the arithmetic crossover are seeded as a batch of their own (phase 0: the
+rows changed before the heuristic crossover, when it runs), as GAOT's order asks, but they
+are evaluated only when a heuristic call reads one (about 2 % of the paper's cycles) or else
+with the rest (``EvalRequest.seed_keys``): the same fitness in one call of the rollout
+instead of two, and none for a child overwritten before the end of its cycle.
 
 Generation counting is GAOT's: the initial population is generation 1 and ``generations``
 (maxGen) = 100 runs 99 cycles; operators see gen = 1..99.
@@ -165,9 +170,11 @@ class GaotGA(PopulationCheckpoint):
         cyc = {
             "best_x": self.pop[b].copy(),
             "best_f": float(self.fitness[b]),
-            "pop": self.pop[sel].copy(),
-            "fit": self.fitness[sel].copy(),
+            "pop": self.pop[sel],  # fancy indexing: new arrays already
+            "fit": self.fitness[sel],
             "stale": np.zeros(self.population, dtype=bool),
+            # (phase, id) whose episodes score a stale row; phase -1: the batch it lands in
+            "key": np.stack([np.full(self.population, -1), np.arange(self.population)], 1),
             "heuristic_done": 0,
             "pair": None,
         }
@@ -176,10 +183,9 @@ class GaotGA(PopulationCheckpoint):
             a, c = self._two_rows()
             ca, cc = ops.arith_xover(cyc["pop"][a], cyc["pop"][c], rng)
             self._put_children(a, c, ca, cc)
-        if p.heuristic_xover[0] > 0 and cyc["stale"].any():
+        if p.heuristic_xover[0] > 0:  # GAOT scores them before any heuristic call could
             ids = np.flatnonzero(cyc["stale"])
-            self._pending = EvalRequest(cyc["pop"][ids].copy(), ids, self.generation + 1, 0)
-            return
+            cyc["key"][ids, 0] = 0
         self._second_half()
 
     def _second_half(self) -> None:
@@ -190,15 +196,13 @@ class GaotGA(PopulationCheckpoint):
             if cyc["pair"] is None:
                 a, c = self._two_rows()
                 if cyc["stale"][a] or cyc["stale"][c]:
-                    # a parent is an unevaluated child of an earlier call: GAOT would have
-                    # scored it the moment it was made, so score the stale rows first
-                    # (phases 2, 3, ...; the final batch keeps phase 1)
+                    # a parent is an unevaluated child: GAOT would have scored it the
+                    # moment it was made, so score the stale rows first (phases 2, 3, ...;
+                    # the final batch keeps phase 1). A deferred arithmetic child alone
+                    # brings forward only the deferred children: the others' batch stays
                     cyc["pair"] = (a, c)
-                    ids = np.flatnonzero(cyc["stale"])
-                    phase = 2 + cyc["heuristic_done"]
-                    self._pending = EvalRequest(
-                        cyc["pop"][ids].copy(), ids, self.generation + 1, phase
-                    )
+                    fresh = any(cyc["stale"][r] and cyc["key"][r, 0] < 0 for r in (a, c))
+                    self._ask_stale(2 + cyc["heuristic_done"], only_keyed=not fresh)
                     return
             else:
                 a, c = cyc["pair"]
@@ -232,14 +236,26 @@ class GaotGA(PopulationCheckpoint):
                 if not np.array_equal(child, x):
                     cyc["pop"][a] = child
                     cyc["stale"][a] = True
+                    cyc["key"][a] = (-1, a)
         if p.reevaluate:
             cyc["stale"][:] = True
             ids = np.arange(self.population + (1 if p.elitism else 0))
             genomes = np.vstack([cyc["pop"], cyc["best_x"][None, :]])[ids]
+            self._pending = EvalRequest(genomes, ids, self.generation + 1, 1)
         else:
-            ids = np.flatnonzero(cyc["stale"])
-            genomes = cyc["pop"][ids].copy()
-        self._pending = EvalRequest(genomes, ids, self.generation + 1, 1)
+            self._ask_stale(1)
+
+    def _ask_stale(self, phase: int, only_keyed: bool = False) -> None:
+        """Ask for every stale row (``only_keyed``: every deferred one): batch ``phase``,
+        each row seeded by its key (a deferred child keeps its own batch's seeds)."""
+        cyc = self._cycle
+        assert cyc is not None
+        want = cyc["stale"] & (cyc["key"][:, 0] >= 0) if only_keyed else cyc["stale"]
+        ids = np.flatnonzero(want)
+        keys = cyc["key"][ids]
+        keys[keys[:, 0] < 0, 0] = phase
+        self._pending = EvalRequest(cyc["pop"][ids].copy(), ids, self.generation + 1, phase,
+                                    seed_keys=keys)  # fmt: skip
 
     def _finish_cycle(self) -> GenerationStats:
         cyc = self._cycle
@@ -262,16 +278,18 @@ class GaotGA(PopulationCheckpoint):
         """Children overwrite rows a and c; a child equal to a parent keeps its fitness."""
         cyc = self._cycle
         assert cyc is not None
-        pa, pc = cyc["pop"][a].copy(), cyc["pop"][c].copy()
-        parents = ((pa, cyc["fit"][a], cyc["stale"][a]), (pc, cyc["fit"][c], cyc["stale"][c]))
+        pop, fit, stale, key = cyc["pop"], cyc["fit"], cyc["stale"], cyc["key"]
+        parents = [(pop[r].copy(), fit[r], stale[r], key[r].copy()) for r in (a, c)]
         for row, child in ((a, ca), (c, cc)):
-            cyc["pop"][row] = child
-            for genes, f, stale in parents:
-                if np.array_equal(child, genes):
-                    cyc["fit"][row], cyc["stale"][row] = f, stale
+            pop[row] = child
+            for genes, f, was_stale, k in parents:
+                if np.array_equal(child, genes):  # its parent's fitness, or seeds
+                    fit[row], stale[row] = f, was_stale
+                    key[row] = k if k[0] >= 0 else (-1, row)
                     break
             else:
-                cyc["stale"][row] = True
+                stale[row] = True
+                key[row] = (-1, row)
 
     def _mask(self, x: np.ndarray) -> np.ndarray | None:
         if not self.params.functional_mutation or self.layout.active is None:

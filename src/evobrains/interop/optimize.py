@@ -66,7 +66,7 @@ def evaluate_genomes(
     episodes: int = 1,
     generation: int = 0,
     ids: np.ndarray | None = None,
-    phase: int = 0,
+    phase: int | np.ndarray = 0,
     out_of_bounds: str = "error",
 ) -> np.ndarray:
     """Fitness (N,) of genomes (N, G): the mean over ``episodes`` episodes, to be maximised.
@@ -85,7 +85,9 @@ def evaluate_genomes(
             episodes (as a run does), or keep it fixed for a deterministic objective.
         ids: (N,) individual ids for the episode seeds; ``arange(N)`` when None. With a GA's
             ``EvalRequest`` ids, generation and phase this reproduces a run's evaluations.
-        phase: the evaluation phase within a generation (GAOT's batches).
+        phase: the evaluation phase within a generation (GAOT's batches), or one per
+            genome: a request's ``seed_keys[:, 0]``, with ``ids = seed_keys[:, 1]``, where it
+            has them (:class:`~evobrains.evolution.base.EvalRequest`).
         out_of_bounds: ``"error"`` (a gene outside :func:`genome_bounds` raises, naming the
             row, the gene and its bounds) or ``"clip"`` (genes are clipped into the box, as
             an optimizer's repair step would).

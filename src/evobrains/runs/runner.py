@@ -331,9 +331,7 @@ def _loop(
                 stage.advance(algo, algo.generation + 1 if algo.started else first)
                 evaluator = stage.evaluator
                 req = algo.ask()
-                seeds = seeding.episode_seeds(
-                    run.seed, req.generation, req.ids, episodes, phase=req.phase
-                )
+                seeds = req.episode_seeds(run.seed, episodes)
                 if wants:
                     fit, desc = evaluator(req.genomes, seeds, descriptors=True)
                     stats = algo.tell(np.asarray(fit, dtype=np.float64).mean(axis=1), desc)

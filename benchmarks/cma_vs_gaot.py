@@ -48,8 +48,9 @@ def run_gaot(config, seed):
     )
     while not ga.done:
         req = ga.ask()  # exactly the evaluations `evobrains run` makes
+        ids, phases = req.seed_rows()
         f = evobrains.evaluate_genomes(
-            cfg, req.genomes, seed=seed, generation=req.generation, ids=req.ids, phase=req.phase
+            cfg, req.genomes, seed=seed, generation=req.generation, ids=ids, phase=phases
         )
         ga.tell(f)
     x, fbest = ga.best()

@@ -148,7 +148,7 @@ def test_ga_loop_improves():
     first = None
     while not ga.done:
         req = ga.ask()
-        seeds = seeding.episode_seeds(3, req.generation, req.ids, 1, phase=req.phase)
+        seeds = req.episode_seeds(3, 1)
         stats = ga.tell(pr.evaluate(req.genomes, seeds).mean(axis=1))
         if stats is not None and first is None:
             first = stats

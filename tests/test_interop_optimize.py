@@ -91,3 +91,29 @@ def test_out_of_bounds_genomes_are_rejected_or_clipped():
     )
     with pytest.raises(ValueError, match="out_of_bounds"):
         evobrains.evaluate_genomes("foraging-lrnn-changing", g, seed=0, out_of_bounds="wrap")
+
+
+def test_a_ga_driven_by_hand_with_seed_rows_is_the_run(tmp_path):
+    """``ids, phase = req.seed_rows()`` give evaluate_genomes a run's own evaluations: the
+    arithmetic children GAOT defers keep their batch's seeds (phase 0) in the final batch."""
+    from evobrains.evolution import GaotGA
+    from evobrains.runs import run_experiment
+    from evobrains.runs.checkpoint import load_checkpoint
+
+    config = load_config(PRESET, ["population=30", "generations=10"], seed=4)
+    run_experiment(config, tmp_path / "run", progress="quiet")
+    arrays, _ = load_checkpoint(tmp_path / "run" / "checkpoint" / "state.npz")
+    ga = GaotGA(build_problem(config.problem_spec()).layout, config.algorithm,
+                population=30, generations=10,
+                rng=seeding.generator(4, seeding.ALGORITHM))  # fmt: skip
+    deferred = 0
+    while not ga.done:
+        req = ga.ask()
+        ids, phases = req.seed_rows()
+        deferred += int(np.sum(phases[: len(ids)] == 0)) if req.generation > 1 else 0
+        ga.tell(evobrains.evaluate_genomes(config, req.genomes, seed=4,
+                                           generation=req.generation, ids=ids,
+                                           phase=phases))  # fmt: skip
+    assert deferred > 0  # arithmetic children were asked with their own batch's seeds
+    np.testing.assert_array_equal(ga.pop, arrays["population"])
+    np.testing.assert_array_equal(ga.fitness, arrays["fitness"])

@@ -40,14 +40,22 @@ class EvalRequest:
     phase: int
     seed_keys: np.ndarray | None = None
 
+    def seed_rows(self) -> tuple[np.ndarray, np.ndarray]:
+        """(ids, phases), each (M,) int64: what seeds each asked row's episodes (with
+        ``generation``), for :func:`evobrains.evaluate_genomes`'s ``ids`` and ``phase``."""
+        if self.seed_keys is None:
+            ids = np.asarray(self.ids, dtype=np.int64).reshape(-1)
+            return ids, np.full(ids.size, self.phase, dtype=np.int64)
+        keys = np.asarray(self.seed_keys, dtype=np.int64).reshape(-1, 2)
+        return keys[:, 1].copy(), keys[:, 0].copy()
+
     def episode_seeds(self, seed: int, episodes: int) -> np.ndarray:
         """(M, episodes) uint64: the episode seeds of the asked rows in run ``seed``."""
         if self.seed_keys is None:
             return seeding.episode_seeds(seed, self.generation, self.ids, episodes,
                                          phase=self.phase)  # fmt: skip
-        keys = np.asarray(self.seed_keys, dtype=np.int64).reshape(-1, 2)
-        return seeding.episode_seeds(seed, self.generation, keys[:, 1], episodes,
-                                     phase=keys[:, 0])  # fmt: skip
+        ids, phases = self.seed_rows()
+        return seeding.episode_seeds(seed, self.generation, ids, episodes, phase=phases)
 
 
 @dataclass(frozen=True)

@@ -83,11 +83,10 @@ def evaluate_genomes(
         episodes: episodes per genome (K).
         generation: the generation counter; give each generation its own to draw fresh
             episodes (as a run does), or keep it fixed for a deterministic objective.
-        ids: (N,) individual ids for the episode seeds; ``arange(N)`` when None. With a GA's
-            ``EvalRequest`` ids, generation and phase this reproduces a run's evaluations.
+        ids: (N,) individual ids for the episode seeds; ``arange(N)`` when None.
         phase: the evaluation phase within a generation (GAOT's batches), or one per
-            genome: a request's ``seed_keys[:, 0]``, with ``ids = seed_keys[:, 1]``, where it
-            has them (:class:`~evobrains.evolution.base.EvalRequest`).
+            genome: ``ids, phase = request.seed_rows()`` of an algorithm's
+            :class:`~evobrains.evolution.base.EvalRequest` reproduces a run's evaluations.
         out_of_bounds: ``"error"`` (a gene outside :func:`genome_bounds` raises, naming the
             row, the gene and its bounds) or ``"clip"`` (genes are clipped into the box, as
             an optimizer's repair step would).

@@ -90,13 +90,19 @@ def _seeded_run(params, population, generations, seed):
     return hashlib.sha256(ga.pop.tobytes() + ga.fitness.tobytes()).hexdigest()[:16]
 
 
+# multi-non-uniform mutation off: numpy's power on arrays may go through SVML on AVX-512
+# machines, whose last bit can differ from libm's; every other step is exact everywhere
+_NO_MULTI = (0, 3.0)
+
+
 @pytest.mark.parametrize(
     ("params", "population", "generations", "seed", "expected"),
     [
-        (GaotParams(), 40, 30, 3, "46709535d9da0f3a"),
-        (GaotParams(heuristic_xover=(6, 3), arith_xover=3, simple_xover=3), 8, 40, 5,
-         "278d5760f7cb5568"),
-        (GaotParams(heuristic_xover=(4, 3), reevaluate=True), 10, 10, 2, "25a82c951ae448ba"),
+        (GaotParams(multi_nonunif_mutation=_NO_MULTI), 40, 30, 3, "75f05a51cb8afae9"),
+        (GaotParams(heuristic_xover=(6, 3), arith_xover=3, simple_xover=3,
+                    multi_nonunif_mutation=_NO_MULTI), 8, 40, 5, "c089e1661b3bc063"),
+        (GaotParams(heuristic_xover=(4, 3), reevaluate=True, multi_nonunif_mutation=_NO_MULTI),
+         10, 10, 2, "65e3c1af71d2b105"),
     ],
 )  # fmt: skip
 def test_deferred_arith_children_change_no_value(params, population, generations, seed,

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["Genomes", "Fitness", "Segment", "GenomeLayout", "check_genomes"]
+__all__ = ["Genomes", "Fitness", "Segment", "StructureKey", "GenomeLayout", "check_genomes"]
 
 Genomes = np.ndarray  # (N, G) float64
 Fitness = np.ndarray  # (N,) float64
@@ -56,6 +56,34 @@ class Segment:
 
 
 ActiveFn = Callable[["GenomeLayout", np.ndarray], np.ndarray]
+
+
+@dataclass(frozen=True)
+class StructureKey:
+    """What a functional-gene mask depends on, as a layout's ``active_key``: the unit counts
+    of the structural segments ``counts`` (``clip(ceil(x), lo, hi)``, as ``decode_int``) and
+    which genes of segment ``flags`` are >= 0.5. Declared rather than computed, so that the
+    masks can be tabulated once (:meth:`GenomeLayout.mask_table`) for compiled operators."""
+
+    counts: tuple[str, ...]
+    flags: str = ""
+
+    def plan(self, lay: GenomeLayout) -> tuple:
+        """((gene, lo, hi) per count, the flag genes' slice or None), found once per layout."""
+        plan = lay._memo.get(self)
+        if plan is None:
+            genes = tuple((lay.slice(n).start, *lay.segment(n).int_range) for n in self.counts)
+            plan = lay._memo[self] = (genes, lay.slice(self.flags) if self.flags else None)
+        return plan
+
+    def __call__(self, lay: GenomeLayout, row: np.ndarray) -> tuple:
+        """The key of one genome ``row`` (G,), in plain Python: asked once per operator call."""
+        genes, flag_genes = self.plan(lay)
+        values = row.tolist()
+        key = [min(max(math.ceil(values[i]), lo), hi) for i, lo, hi in genes]
+        if flag_genes is not None:
+            key.extend(v >= 0.5 for v in values[flag_genes])
+        return tuple(key)
 
 
 @dataclass(frozen=True)
@@ -153,6 +181,49 @@ class GenomeLayout:
                 hit = self._masks[key] = self._compute_mask(g)
             return hit.copy()
         return self._compute_mask(g)
+
+    def mask_table(self, limit: int = 1 << 16) -> tuple | None:
+        """Every functional-gene mask the layout has, for compiled operators: ``(table,
+        genes, lo, hi, flag_start, flag_count)``, ``table`` (K, G) bool indexed by the mixed
+        radix of a row's :class:`StructureKey` (counts first, each ``count - lo`` in base
+        ``hi - lo + 1``, then one bit per flag gene, first the most significant); ``genes``,
+        ``lo``, ``hi`` (C,) int64 the count genes and their ranges. None without a mask, with
+        an ``active_key`` that is not a :class:`StructureKey`, or with more than ``limit``
+        masks."""
+        key = self.active_key
+        if self.active is None or not isinstance(key, StructureKey):
+            return None
+        hit = self._memo.get(("mask_table", limit))
+        if hit is not None:
+            return hit
+        genes, flag_genes = key.plan(self)
+        radix = [hi - lo + 1 for _, lo, hi in genes]
+        n_flags = 0 if flag_genes is None else flag_genes.stop - flag_genes.start
+        size = math.prod(radix) << n_flags
+        if size > limit:
+            return None
+        rows = np.repeat(np.clip(0.0, self.low, self.high)[None, :], size, axis=0)
+        index = np.arange(size)
+        rest = index >> n_flags
+        for (g, lo, _), r in zip(reversed(genes), reversed(radix)):
+            rows[:, g] = lo + rest % r  # ceil of an integer is itself
+            rest //= r
+        for b in range(n_flags):
+            rows[:, flag_genes.start + b] = (index >> (n_flags - 1 - b)) & 1
+        for r in range(size):  # each row reads back as its own index
+            k = key(self, rows[r])
+            at = 0
+            for c, (_, lo, _) in enumerate(genes):
+                at = at * radix[c] + k[c] - lo
+            for bit in k[len(genes) :]:
+                at = at * 2 + int(bit)
+            if at != r:
+                raise ValueError(f"mask_table: row {r} reads back as key {k} (index {at})")
+        gi, lo, hi = (np.array([v[c] for v in genes], dtype=np.int64) for c in range(3))
+        out = (self._compute_mask(rows), gi, lo, hi, flag_genes.start if n_flags else 0,
+               n_flags)  # fmt: skip
+        self._memo[("mask_table", limit)] = out
+        return out
 
     def _compute_mask(self, g: np.ndarray) -> np.ndarray:
         mask = np.asarray(self.active(self, g), dtype=bool)

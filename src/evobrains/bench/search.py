@@ -99,8 +99,10 @@ def measure(name: str, quick: bool = False) -> dict[str, Any]:
     cfg = load_config(preset, small if quick else full, seed=0)
     problem = build_problem(cfg.problem_spec(training=True))
     with tempfile.TemporaryDirectory(prefix="evobrains-bench-") as tmp:
-        warm = load_config(preset, [*(small if quick else full), "generations=1"], seed=0)
-        run_experiment(warm, Path(tmp) / "warm", progress="quiet")  # compile outside the clock
+        # two generations: GAOT's first cycle is its second (the kernels it calls are loaded
+        # from numba's cache, or compiled, outside the clock)
+        warm = load_config(preset, [*(small if quick else full), "generations=2"], seed=0)
+        run_experiment(warm, Path(tmp) / "warm", progress="quiet")
         with _timed_rollouts() as spent:
             t0 = time.perf_counter()
             res = run_experiment(cfg, Path(tmp) / "run", progress="quiet")

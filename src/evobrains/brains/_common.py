@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 from numba import njit
 
+from ..genome import StructureKey
 from ..kernels import fastmath as fm
 
 __all__ = [
@@ -150,26 +151,8 @@ def unit_mask(count: np.ndarray, maximum: int) -> np.ndarray:
     return np.arange(maximum)[None, :] < np.asarray(count).reshape(-1, 1)
 
 
-def structure_key(lay: Any, row: np.ndarray, counts: tuple, flags: str = "") -> tuple:
-    """The decoded structure of one genome ``row``: the unit counts of the structural
-    segments ``counts`` (``clip(ceil(x), lo, hi)``, as ``decode_int``) and which genes of
-    segment ``flags`` are >= 0.5; in plain Python, since it is asked once per operator call."""
-    plan = lay._memo.get(("structure_key", counts, flags))
-    if plan is None:  # the genes to read, found once per layout
-        genes = tuple((lay.slice(n).start, *lay.segment(n).int_range) for n in counts)
-        plan = lay._memo[("structure_key", counts, flags)] = (
-            genes, lay.slice(flags) if flags else None)  # fmt: skip
-    genes, flag_genes = plan
-    values = row.tolist()
-    key = [min(max(math.ceil(values[i]), lo), hi) for i, lo, hi in genes]
-    if flag_genes is not None:
-        key.extend(v >= 0.5 for v in values[flag_genes])
-    return tuple(key)
-
-
-def hidden_count_key(lay: Any, row: np.ndarray) -> tuple:
-    """All a feed-forward or Elman active mask depends on: the hidden-unit count."""
-    return structure_key(lay, row, ("n_hidden",))
+# all a feed-forward or Elman active mask depends on: the hidden-unit count
+hidden_count_key = StructureKey(("n_hidden",))
 
 
 def hidden_units(lay: Any, g: np.ndarray) -> np.ndarray:

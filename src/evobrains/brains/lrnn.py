@@ -28,14 +28,13 @@ from typing import Any
 
 import numpy as np
 
-from ..genome import GenomeLayout, Segment, concat_masks
+from ..genome import GenomeLayout, Segment, StructureKey, concat_masks
 from ._common import (
     WEIGHT_RANGE,
     Packing,
     feedforward_decode,
     feedforward_masks,
     hidden_units,
-    structure_key,
     unit_mask,
 )
 
@@ -78,9 +77,8 @@ def _units(lay: GenomeLayout, g: np.ndarray) -> tuple[np.ndarray, np.ndarray, np
     return hid, mem, con
 
 
-def _active_key(lay: GenomeLayout, row: np.ndarray) -> tuple:
-    """What :func:`_active` reads: unit counts and which memory units are connected."""
-    return structure_key(lay, row, ("n_hidden", "n_memory"), "connect")
+# what _active reads: unit counts and which memory units are connected
+_active_key = StructureKey(("n_hidden", "n_memory"), "connect")
 
 
 def _active(lay: GenomeLayout, g: np.ndarray) -> np.ndarray:

@@ -41,6 +41,7 @@ from ..genome import GenomeLayout
 from ..params import Boolean, Interval, ListOf, Params, param
 from . import operators as ops
 from .base import EvalRequest, GenerationStats, PopulationCheckpoint, population_stats
+from .gaot_tail import NO_MASKS, cycle_tail
 from .selection import norm_geom_select
 
 __all__ = ["GaotParams", "GaotGA"]
@@ -108,7 +109,11 @@ class GaotGA(PopulationCheckpoint):
         population: int,
         generations: int,
         rng: np.random.Generator,
+        compiled: bool = True,
     ) -> None:
+        """``compiled``: the cycle's tail (simple crossovers, mutations) through
+        :func:`.gaot_tail.cycle_tail`, where the layout's masks can be tabulated; False:
+        through the Python operators, its reference (the same numbers)."""
         self.layout, self.params = layout, params
         self.population, self.generations, self.rng = population, generations, rng
         self.low, self.high = layout.low, layout.high
@@ -119,6 +124,7 @@ class GaotGA(PopulationCheckpoint):
         self.started = False
         self._pending: EvalRequest | None = None
         self._cycle: dict[str, Any] | None = None
+        self._tail_masks = self._compiled_masks() if compiled else None
 
     # -- public interface ------------------------------------------------------------------
     @property
@@ -213,6 +219,21 @@ class GaotGA(PopulationCheckpoint):
                 self.low, self.high, rng, retries=retries,
             )  # fmt: skip
             self._put_children(a, c, ca, cc)
+        if self._tail_masks is not None:
+            calls = np.array([p.simple_xover, p.boundary_mutation, p.multi_nonunif_mutation[0],
+                              p.nonunif_mutation[0], p.unif_mutation], dtype=np.int64)  # fmt: skip
+            shapes = np.array([p.multi_nonunif_mutation[1], p.nonunif_mutation[1]])
+            cycle_tail(cyc["pop"], cyc["fit"], cyc["stale"], cyc["key"], self.low, self.high,
+                       rng, calls, shapes, self.generation, self.generations,
+                       *self._tail_masks)  # fmt: skip
+        else:
+            self._python_tail()
+        self._ask_final()
+
+    def _python_tail(self) -> None:
+        """The simple crossovers and the mutations, one operator call at a time."""
+        p, rng, cyc = self.params, self.rng, self._cycle
+        assert cyc is not None
         for _ in range(p.simple_xover):
             a, c = self._two_rows()
             ca, cc = ops.simple_xover(cyc["pop"][a], cyc["pop"][c], rng)
@@ -237,6 +258,10 @@ class GaotGA(PopulationCheckpoint):
                     cyc["pop"][a] = child
                     cyc["stale"][a] = True
                     cyc["key"][a] = (-1, a)
+
+    def _ask_final(self) -> None:
+        p, cyc = self.params, self._cycle
+        assert cyc is not None
         if p.reevaluate:
             cyc["stale"][:] = True
             ids = np.arange(self.population + (1 if p.elitism else 0))
@@ -290,6 +315,13 @@ class GaotGA(PopulationCheckpoint):
             else:
                 stale[row] = True
                 key[row] = (-1, row)
+
+    def _compiled_masks(self) -> tuple | None:
+        """The compiled tail's masks: none to apply, the layout's table, or None when the
+        layout's masks cannot be tabulated (then the Python tail runs)."""
+        if not self.params.functional_mutation or self.layout.active is None:
+            return NO_MASKS
+        return self.layout.mask_table()
 
     def _mask(self, x: np.ndarray) -> np.ndarray | None:
         if not self.params.functional_mutation or self.layout.active is None:

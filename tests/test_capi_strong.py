@@ -124,7 +124,7 @@ def test_the_cli_help_names_every_variant(capsys):
         driver.VARIANTS)  # fmt: skip
 
 
-@pytest.mark.parametrize("variant", driver.STRONG_VARIANTS)
+@pytest.mark.parametrize("variant", driver.STRONG_BRAIN_OVERRIDES)
 def test_strong_variant_maps_memory_where_a_brain_has_it(variant):
     from evobrains.interop import problem_for
 
@@ -236,3 +236,42 @@ def test_quick_strong_subset(tmp_path):
         ("changing-lrnn", 0, 8), ("changing-lrnn", 1, 8)]  # fmt: skip
     assert all(c["level"] in ("bar", "intermediate", "below") for c in confirmed)
     assert "on 8 more episodes: fitness / alternation / level" in page
+
+
+@pytest.mark.slow
+@pytest.mark.ci
+def test_quick_strong_portfolio_chooses_on_selection_episodes(tmp_path):
+    """Two member searches per seed; the reported run is the one whose genome scored higher
+    on the selection episodes (with the alternation gate), copied to runs/, and its
+    remeasured episodes are both searches'."""
+    from evobrains.experiments.capi_doya_2005 import portfolio
+
+    out = tmp_path / "p"
+    driver.reproduce(out, seeds=1, seed_base=0, quick=True, variant="strong-portfolio",
+                     arms=("changing-lrnn",), progress=False)  # fmt: skip
+    members = portfolio.PORTFOLIOS["strong-portfolio"]
+    readings = {}
+    for m in members:
+        best = json.loads((portfolio.member_dir(out, m, "changing-lrnn", 0) / "best.json")
+                          .read_text())  # fmt: skip
+        gate = best["selection"].get("gate")
+        readings[m] = (gate is None or gate["passed"] > 0, best["fitness"], best["genome"])
+    gated = [m for m in members if readings[m][0]] or list(members)
+    want = max(gated, key=lambda m: readings[m][1])
+    (row,) = json.loads((out / "portfolio.json").read_text())
+    assert row["chosen"] == want and set(row["members"]) == set(members)
+    reported = json.loads((out / "runs" / "changing-lrnn-seed0" / "best.json").read_text())
+    assert reported["genome"] == readings[want][2] and reported["portfolio"]["chosen"] == want
+    (again,) = json.loads((out / "remeasured.json").read_text())
+    assert again["episodes"] == sum(r["episodes"] for r in row["members"].values())
+    sparse = (1000 + 12 * 60) * 3 + 30 * 20  # strong-sparse's quick budget, as in the test above
+    assert row["members"]["strong-sparse"]["episodes"] == sparse
+    assert again["episodes"] > sparse
+    info = json.loads((out / "reproduce.json").read_text())
+    assert info["variant"] == "strong-portfolio" and info["members"] == list(members)
+
+
+def test_a_portfolio_has_no_overrides_of_its_own():
+    arm = next(a for a in driver.ARMS if a.id == "changing-lrnn")
+    with pytest.raises(ConfigError, match="a portfolio; allowed: one of its member variants"):
+        driver.arm_overrides(arm, "strong-portfolio")

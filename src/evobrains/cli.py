@@ -73,7 +73,8 @@ def _parser() -> argparse.ArgumentParser:
         "--variant",
         default=None,
         help="a named variant of the driver (capi-doya-2005: paper (default), robust, solve, "
-        "strong, strong-focus, strong-stage, strong-exchange, strong-pool, strong-sparse; "
+        "strong, strong-focus, strong-stage, strong-exchange, strong-pool, strong-sparse, "
+        "strong-portfolio; "
         "zhang-arm: fair (default), as-read)",
     )
     rp.add_argument(

@@ -194,6 +194,8 @@ def remeasured(data: dict[str, Any]) -> list[dict[str, Any]]:
             if "selection" in r["best"]:
                 sel = r["best"]["selection"]
                 spent += sel["candidates"] * sel["episodes"]
+            if "portfolio" in r["best"]:  # every member search's episodes
+                spent = int(r["best"]["portfolio"]["episodes"])
             out.append({
                 "arm": arm,
                 "seed": r["seed"],

@@ -32,6 +32,7 @@ from ...params import ConfigError
 from ...runs import run_jobs
 from ...runs.atomic import atomic_write_json
 from ..claims import Claim, write_claims
+from .portfolio import PORTFOLIOS, choose, member_dir
 
 __all__ = ["ARMS", "DEFAULT_SEEDS", "QUICK_SEEDS", "VARIANTS", "reproduce", "build_report"]
 
@@ -148,8 +149,12 @@ VARIANTS: dict[str, tuple[str, ...]] = {
     "strong-exchange": (*STRONG_OVERRIDES, *FOCUS_OVERRIDES),
     "strong-pool": (*STRONG_OVERRIDES, *FOCUS_OVERRIDES, *STAGE_OVERRIDES),
     "strong-sparse": (*STRONG_OVERRIDES, *FOCUS_OVERRIDES, *SPARSE_OVERRIDES),
+    # two searches per arm and seed, chosen between on selection episodes (portfolio.py):
+    # the members' own overrides, none of its own
+    "strong-portfolio": (),
 }
-STRONG_VARIANTS = tuple(STRONG_BRAIN_OVERRIDES)  # MAP-Elites variants: per-brain maps, ceilings
+# MAP-Elites variants (per-brain maps, ceilings, confirmations), the portfolios of them last
+STRONG_VARIANTS = (*STRONG_BRAIN_OVERRIDES, *PORTFOLIOS)
 VARIANT_NOTES = {
     "paper": "the paper's configuration (GAOT lazy evaluation, 1 episode per evaluation)",
     "robust": (
@@ -189,6 +194,12 @@ VARIANT_NOTES = {
     "strong-sparse": (
         "beyond the paper: strong-focus whose mutations set three in ten of the genes they "
         "touch to 0 (connection removal); 3 M episodes per run (about 560x the paper)"
+    ),
+    "strong-portfolio": (
+        "beyond the paper: strong-sparse and strong-pool on every arm and seed, the "
+        "reported genome the one of the two with the higher fitness on the seed's selection "
+        "episodes (among those that passed the alternation gate); 6.75 M episodes per run "
+        "(about 1,250x the paper)"
     ),
 }
 DEFAULT_VARIANT = "paper"
@@ -243,6 +254,10 @@ def _compare_info(compare: str | None) -> dict[str, Any]:
 def arm_overrides(arm: Arm, variant: str, quick: bool = False) -> list[str]:
     """The overrides of one arm's runs: the arm's own, the variant's (with the strong
     variant's per-brain descriptors), then the quick budget, which wins over the variant's."""
+    if variant in PORTFOLIOS:
+        members = ", ".join(PORTFOLIOS[variant])
+        raise ConfigError(f"variant: got {variant!r}, a portfolio; allowed: one of its member "
+                          f"variants ({members}), each run apart")  # fmt: skip
     per_brain = STRONG_BRAIN_OVERRIDES.get(variant, {}).get(arm.brain, ())
     swapping = CHANGING_OVERRIDES.get(variant, ()) if arm.environment != "fixed" else ()
     late = any(o.startswith("training.from_generation") for o in swapping)
@@ -298,11 +313,14 @@ def reproduce(
     # the quick budget comes last, so that it wins over a variant's budget
     overrides = (*VARIANTS[variant], *(QUICK_OVERRIDES if quick else ()))
     seed_list = [seed_base + k for k in range(seeds)]
+    members = PORTFOLIOS.get(variant)
     jobs = []
     for arm in chosen:
         for s in seed_list:
-            config = load_config(arm.preset, arm_overrides(arm, variant, quick), seed=s)
-            jobs.append((config, run_dir_of(out_dir, arm, s)))
+            for m in members or (variant,):
+                config = load_config(arm.preset, arm_overrides(arm, m, quick), seed=s)
+                jobs.append((config, member_dir(out_dir, m, arm.id, s) if members
+                             else run_dir_of(out_dir, arm, s)))  # fmt: skip
     atomic_write_json(
         out_dir / "reproduce.json",
         {
@@ -316,10 +334,13 @@ def reproduce(
             "overrides": list(overrides),
             # the arms whose food and water swap get these too (strong-stage's stage)
             "changing_overrides": list(CHANGING_OVERRIDES.get(variant, ())),
+            **({"members": list(members)} if members else {}),
             **_compare_info(compare),
         },
     )
     run_jobs(jobs, backend=backend, progress=progress, address=address, workers=workers)
+    if members:
+        choose(out_dir, variant, [a.id for a in chosen], seed_list)
     evolve_s = time.perf_counter() - t0
     return build_report(out_dir, evolve_s=evolve_s, progress=progress)
 

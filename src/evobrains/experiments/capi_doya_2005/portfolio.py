@@ -1,0 +1,91 @@
+"""Portfolio variants: several searches per arm and seed, the reported genome chosen between
+their reported genomes on the seed's selection episodes.
+
+``--variant strong-portfolio`` runs strong-sparse and strong-pool on every arm and seed
+(6.75 M episodes a run of the changing LRNN, inside issue 11's 10 M). Each member search
+is an ordinary run directory under ``searches/<member>/``; each chooses its own genome on
+the seed's 20 selection episodes (``seeding.selection_seeds``), the same episodes for every
+member, so their best.json ``fitness`` values compare like with like. The portfolio reports
+the member whose genome passed its alternation gate (when any did) with the higher of them,
+never reading the test or confirmation episodes; ``runs/<arm>-seed<s>`` is a copy of that
+member's run directory, with the choice and the episodes of every member in its best.json
+(``portfolio``), so the report reads it like any other run. ``portfolio.json`` lists every
+choice.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+from typing import Any
+
+from ...runs.atomic import atomic_write_json
+from ...runs.lock import LOCK_NAME
+from ...runs.rundir import RunDir
+from ...runs.runner import load_run_config
+
+__all__ = ["PORTFOLIOS", "member_dir", "choose"]
+
+# variant -> member variants, in the order a tie goes to
+PORTFOLIOS: dict[str, tuple[str, ...]] = {"strong-portfolio": ("strong-sparse", "strong-pool")}
+
+
+def member_dir(out_dir: Path, member: str, arm_id: str, seed: int) -> Path:
+    return Path(out_dir) / "searches" / member / f"{arm_id}-seed{seed}"
+
+
+def _reading(run: Path) -> dict[str, Any]:
+    """What the choice reads of a member's run: its genome's selection fitness, whether that
+    genome passed the gate, and the episodes the search spent."""
+    best = json.loads((run / "best.json").read_text(encoding="utf-8"))
+    config_episodes = int(load_run_config(RunDir(run)).evaluation.episodes)
+    sel = best.get("selection", {})
+    gate = sel.get("gate")
+    return {
+        "fitness": float(best["fitness"]),
+        "gate_passed": gate is None or int(gate.get("passed", 0)) > 0,
+        "episodes": int(best["evaluations"]) * config_episodes
+        + int(sel.get("candidates", 0)) * int(sel.get("episodes", 0)),
+    }
+
+
+def choose(out_dir: Path, variant: str, arm_ids: list[str], seeds: list[int]) -> list[dict]:
+    """Copy each (arm, seed)'s chosen member run to ``runs/``; write portfolio.json."""
+    out_dir = Path(out_dir)
+    members = PORTFOLIOS[variant]
+    rows = []
+    for arm_id in arm_ids:
+        for seed in seeds:
+            readings = {}
+            for m in members:
+                run = member_dir(out_dir, m, arm_id, seed)
+                if (run / "best.json").is_file():
+                    readings[m] = _reading(run)
+            if not readings:
+                continue
+            gated = [m for m in members if m in readings and readings[m]["gate_passed"]]
+            pool = gated or [m for m in members if m in readings]
+            chosen = max(pool, key=lambda m: readings[m]["fitness"])  # first of a tie
+            total = sum(r["episodes"] for r in readings.values())
+            _publish(member_dir(out_dir, chosen, arm_id, seed),
+                     out_dir / "runs" / f"{arm_id}-seed{seed}",
+                     {"chosen": chosen, "members": readings, "episodes": total})  # fmt: skip
+            rows.append({"arm": arm_id, "seed": seed, "chosen": chosen, "members": readings,
+                         "episodes": total})  # fmt: skip
+    atomic_write_json(out_dir / "portfolio.json", rows)
+    return rows
+
+
+def _publish(src: Path, dst: Path, choice: dict[str, Any]) -> None:
+    """``dst`` becomes a copy of ``src`` whose best.json records the choice (written beside
+    and renamed, so a crash leaves the old copy or the new one)."""
+    tmp = dst.with_name(dst.name + ".tmp")
+    if tmp.exists():
+        shutil.rmtree(tmp)
+    shutil.copytree(src, tmp, ignore=shutil.ignore_patterns(LOCK_NAME))
+    best = json.loads((tmp / "best.json").read_text(encoding="utf-8"))
+    atomic_write_json(tmp / "best.json", {**best, "portfolio": choice})
+    if dst.exists():
+        shutil.rmtree(dst)
+    tmp.rename(dst)

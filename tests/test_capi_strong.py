@@ -107,6 +107,17 @@ def test_strong_sparse_is_strong_focus_with_connection_removal():
         assert a == b, arm_id  # nothing else differs
 
 
+def test_strong_sparse_long_is_strong_sparse_with_twice_the_generations():
+    arm = next(a for a in driver.ARMS if a.id == "changing-lrnn")
+    short = load_config(arm.preset, driver.arm_overrides(arm, "strong-sparse"), seed=1)
+    long = load_config(arm.preset, driver.arm_overrides(arm, "strong-sparse-long"), seed=1)
+    a, b = short.to_dict(), long.to_dict()
+    assert (a["generations"], b["generations"]) == (2000, 4000)
+    b["generations"] = 2000
+    assert a == b  # nothing else differs
+    assert driver.PORTFOLIOS["strong-portfolio-long"] == ("strong-sparse-long", "strong-pool")
+
+
 def test_the_strong_variants_are_the_variants_named_strong():
     # the report names the search by this prefix (figures.write_report)
     assert {v for v in driver.VARIANTS if v.startswith("strong")} == set(driver.STRONG_VARIANTS)

@@ -74,7 +74,7 @@ def _parser() -> argparse.ArgumentParser:
         default=None,
         help="a named variant of the driver (capi-doya-2005: paper (default), robust, solve, "
         "strong, strong-focus, strong-stage, strong-exchange, strong-pool, strong-sparse, "
-        "strong-portfolio; "
+        "strong-sparse-long, strong-portfolio, strong-portfolio-long; "
         "zhang-arm: fair (default), as-read)",
     )
     rp.add_argument(

@@ -96,6 +96,9 @@ POOL_CHANGING_OVERRIDES = (
 # (the certificate's always-on memory units have every input at 0); measured on four hard
 # layouts only (docs/capi-doya-2005.md, "Session 11")
 SPARSE_OVERRIDES = ("map_elites.zero_rate=0.3",)
+# strong-sparse-long (session 12): strong-sparse with twice the generations, 6 M episodes (the
+# archives' best were still rising at 3 M; docs/capi-doya-2005.md, "Session 12")
+LONG_OVERRIDES = ("generations=4000",)
 # per variant, the overrides of the arms whose food and water swap (changing, 2tactile)
 CHANGING_OVERRIDES = {
     "strong-stage": STAGE_CHANGING_OVERRIDES,
@@ -114,6 +117,7 @@ STRONG_BRAIN_OVERRIDES = {
         "strong-exchange",
         "strong-pool",
         "strong-sparse",
+        "strong-sparse-long",
     )
 }
 # named variants: overrides for every arm; "paper" is the faithful configuration
@@ -149,9 +153,11 @@ VARIANTS: dict[str, tuple[str, ...]] = {
     "strong-exchange": (*STRONG_OVERRIDES, *FOCUS_OVERRIDES),
     "strong-pool": (*STRONG_OVERRIDES, *FOCUS_OVERRIDES, *STAGE_OVERRIDES),
     "strong-sparse": (*STRONG_OVERRIDES, *FOCUS_OVERRIDES, *SPARSE_OVERRIDES),
+    "strong-sparse-long": (*STRONG_OVERRIDES, *FOCUS_OVERRIDES, *SPARSE_OVERRIDES, *LONG_OVERRIDES),
     # two searches per arm and seed, chosen between on selection episodes (portfolio.py):
     # the members' own overrides, none of its own
     "strong-portfolio": (),
+    "strong-portfolio-long": (),
 }
 # MAP-Elites variants (per-brain maps, ceilings, confirmations), the portfolios of them last
 STRONG_VARIANTS = (*STRONG_BRAIN_OVERRIDES, *PORTFOLIOS)
@@ -195,11 +201,19 @@ VARIANT_NOTES = {
         "beyond the paper: strong-focus whose mutations set three in ten of the genes they "
         "touch to 0 (connection removal); 3 M episodes per run (about 560x the paper)"
     ),
+    "strong-sparse-long": (
+        "beyond the paper: strong-sparse with twice the generations; 6 M episodes per run "
+        "(about 1,100x the paper)"
+    ),
     "strong-portfolio": (
         "beyond the paper: strong-sparse and strong-pool on every arm and seed, the "
         "reported genome the one of the two with the higher fitness on the seed's selection "
         "episodes (among those that passed the alternation gate); 6.75 M episodes per run "
         "(about 1,250x the paper)"
+    ),
+    "strong-portfolio-long": (
+        "beyond the paper: strong-portfolio with strong-sparse-long in place of strong-sparse; "
+        "9.75 M episodes per run (about 1,800x the paper)"
     ),
 }
 DEFAULT_VARIANT = "paper"

@@ -28,7 +28,10 @@ from ...runs.runner import load_run_config
 __all__ = ["PORTFOLIOS", "member_dir", "choose"]
 
 # variant -> member variants, in the order a tie goes to
-PORTFOLIOS: dict[str, tuple[str, ...]] = {"strong-portfolio": ("strong-sparse", "strong-pool")}
+PORTFOLIOS: dict[str, tuple[str, ...]] = {
+    "strong-portfolio": ("strong-sparse", "strong-pool"),
+    "strong-portfolio-long": ("strong-sparse-long", "strong-pool"),  # 9.75 M episodes
+}
 
 
 def member_dir(out_dir: Path, member: str, arm_id: str, seed: int) -> Path:

@@ -275,6 +275,8 @@ def test_quick_strong_portfolio_chooses_on_selection_episodes(tmp_path):
     assert reported["genome"] == readings[want][2] and reported["portfolio"]["chosen"] == want
     (again,) = json.loads((out / "remeasured.json").read_text())
     assert again["episodes"] == sum(r["episodes"] for r in row["members"].values())
+    assert again["search"] == want  # and the report's per-seed table names it
+    assert f"<td>{want}</td>" in (out / "report.html").read_text()
     sparse = (1000 + 12 * 60) * 3 + 30 * 20  # strong-sparse's quick budget, as in the test above
     assert row["members"]["strong-sparse"]["episodes"] == sparse
     assert again["episodes"] > sparse

@@ -209,6 +209,8 @@ def remeasured(data: dict[str, Any]) -> list[dict[str, Any]]:
                 "cycles": st["cycles"],
                 "episodes": spent,
                 "test_episodes": data["episodes"],
+                **({"search": r["best"]["portfolio"]["chosen"]} if "portfolio" in r["best"]
+                   else {}),
             })  # fmt: skip
     return out
 

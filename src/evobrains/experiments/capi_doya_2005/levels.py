@@ -259,6 +259,8 @@ def seed_levels(remeasured: list[dict[str, Any]],
             "nest alternation": "-" if alt is None else round(alt, 2),
             "level": _level(float(r["fitness"]), alt), "episodes": int(r["episodes"]),
         }  # fmt: skip
+        if "search" in r:  # a portfolio's: the member search whose genome is reported
+            row["search"] = r["search"]
         swap = r.get("swap_first_visit")  # what the near misses get wrong (session 7)
         row[SWAP] = "-" if swap is None or not np.isfinite(swap) else round(float(swap), 2)
         if ceilings is not None:

@@ -103,3 +103,12 @@ def test_the_mask_table_is_every_rows_mask():
             for bit in key[genes.size :]:
                 at = at * 2 + int(bit)
             np.testing.assert_array_equal(table[at], lay.active_mask(row[None])[0], err_msg=name)
+
+
+def test_equal_layouts_share_one_mask_table():
+    from evobrains.brains import lrnn
+
+    first, again, other = lrnn.layout(), lrnn.layout(), lrnn.layout(max_memory=4)
+    assert first is not again and first == again
+    assert first.mask_table() is again.mask_table()
+    assert other.mask_table()[0].shape[1] == other.size != first.size

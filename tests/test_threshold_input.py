@@ -29,6 +29,41 @@ def test_bound_is_the_least_input_that_reaches_the_threshold(t):
     assert fm.sigmoid(float(np.nextafter(b, -np.inf))) < t
 
 
+def _bisected(t: float) -> float:
+    """The bound by plain bisection over every double in [-800, 800] (the readable
+    reference of the compiled bracket-then-bisect)."""
+    if fm.sigmoid(-800.0) >= t:
+        return -np.inf
+    if fm.sigmoid(800.0) < t:
+        return np.inf
+    key = lambda x: int(np.float64(x).view(np.int64))  # noqa: E731
+    lo, hi = -key(800.0), key(800.0)  # negative doubles: -(bits & 0x7FF...)
+
+    def value(k: int) -> float:
+        return float(np.int64(k).view(np.float64)) if k >= 0 else -float(
+            np.int64(-k).view(np.float64))  # fmt: skip
+
+    while hi > lo + 1:
+        mid = (lo + hi) // 2
+        if fm.sigmoid(value(mid)) >= t:
+            hi = mid
+        else:
+            lo = mid
+    return value(hi)
+
+
+def test_bound_is_the_plain_bisections_on_every_kind_of_threshold():
+    rng = np.random.default_rng(3)
+    t = np.concatenate([
+        rng.uniform(0, 1, 300),
+        _sig(rng.normal(0, 8, 200)),  # values the sigmoid takes exactly
+        [0.0, 5e-324, 1e-310, 1e-300, 1e-30, 0.5, 1 - 1e-16, 1 - 2**-53, 1.0, 1.5, 2.0],
+    ])  # fmt: skip
+    got = threshold_input(t)
+    want = np.array([_bisected(float(v)) for v in t])
+    np.testing.assert_array_equal(got, want)
+
+
 def test_bound_edges():
     b = threshold_input(np.array([0.0, 1.0, 2.0, 0.5]))
     assert b[0] == -np.inf  # thresh 0: the certificate's bias units, always on

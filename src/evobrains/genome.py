@@ -55,6 +55,9 @@ class Segment:
             raise ValueError(f"segment {self.name}: int_range must be (lo, hi) with lo <= hi")
 
 
+# (layout, limit) -> GenomeLayout.mask_table's result, shared by equal layouts
+_MASK_TABLES: dict = {}
+
 ActiveFn = Callable[["GenomeLayout", np.ndarray], np.ndarray]
 
 
@@ -193,8 +196,11 @@ class GenomeLayout:
         key = self.active_key
         if self.active is None or not isinstance(key, StructureKey):
             return None
-        hit = self._memo.get(("mask_table", limit))
+        # equal layouts (the same segments, rule and key) have the same table: every run of
+        # a process builds its own layout, and tabulating costs about 10 ms for the LRNN
+        hit = self._memo.get(("mask_table", limit)) or _MASK_TABLES.get((self, limit))
         if hit is not None:
+            self._memo[("mask_table", limit)] = hit
             return hit
         genes, flag_genes = key.plan(self)
         radix = [hi - lo + 1 for _, lo, hi in genes]
@@ -223,6 +229,9 @@ class GenomeLayout:
         out = (self._compute_mask(rows), gi, lo, hi, flag_genes.start if n_flags else 0,
                n_flags)  # fmt: skip
         self._memo[("mask_table", limit)] = out
+        if len(_MASK_TABLES) >= 64:
+            _MASK_TABLES.clear()
+        _MASK_TABLES[(self, limit)] = out
         return out
 
     def _compute_mask(self, g: np.ndarray) -> np.ndarray:

@@ -62,20 +62,50 @@ def _from_ordered(k: np.int64) -> float:
 
 @njit(cache=True, error_model="numpy")
 def _threshold_inputs(t: np.ndarray, out: np.ndarray) -> None:
+    k_min, k_max = _ordered(-800.0), _ordered(800.0)
     for i in range(t.size):
-        if fm.sigmoid(-800.0) >= t.flat[i]:  # fires at any input (fm.exp clamps at -708)
+        ti = t.flat[i]
+        if fm.sigmoid(-800.0) >= ti:  # fires at any input (fm.exp clamps at -708)
             out.flat[i] = -np.inf
-        elif fm.sigmoid(800.0) < t.flat[i]:  # never fires (an absent unit: 2.0)
+            continue
+        if fm.sigmoid(800.0) < ti:  # never fires (an absent unit: 2.0)
             out.flat[i] = np.inf
-        else:  # bisect on the doubles: sigmoid(lo) < t <= sigmoid(hi)
-            lo, hi = _ordered(-800.0), _ordered(800.0)
-            while hi > lo + 1:
-                mid = (lo >> 1) + (hi >> 1) + (lo & hi & 1)  # no overflow: keys span 2**63
-                if fm.sigmoid(_from_ordered(mid)) >= t.flat[i]:
-                    hi = mid
-                else:
-                    lo = mid
-            out.flat[i] = _from_ordered(hi)
+            continue
+        # bracket sigmoid(lo) < t <= sigmoid(hi) around the logit, in the doubles' order,
+        # widening by doubling steps (a few ulps off except where the sigmoid saturates);
+        # the steps stop at 2**61, so no key sum overflows
+        guess = -np.log(1.0 / ti - 1.0) if ti < 1.0 else 800.0
+        k = _ordered(min(max(guess, -800.0), 800.0))
+        step = np.int64(1)
+        if fm.sigmoid(_from_ordered(k)) >= ti:
+            hi = k
+            while True:
+                if hi <= k_min + step:
+                    lo = k_min
+                    break
+                lo = hi - step
+                if fm.sigmoid(_from_ordered(lo)) < ti:
+                    break
+                hi = lo
+                step = min(step * 2, np.int64(1) << 61)
+        else:
+            lo = k
+            while True:
+                if lo >= k_max - step:
+                    hi = k_max
+                    break
+                hi = lo + step
+                if fm.sigmoid(_from_ordered(hi)) >= ti:
+                    break
+                lo = hi
+                step = min(step * 2, np.int64(1) << 61)
+        while hi > lo + 1:  # bisect to adjacent doubles
+            mid = (lo >> 1) + (hi >> 1) + (lo & hi & 1)  # no overflow: keys span 2**63
+            if fm.sigmoid(_from_ordered(mid)) >= ti:
+                hi = mid
+            else:
+                lo = mid
+        out.flat[i] = _from_ordered(hi)
 
 
 def threshold_input(thresh: np.ndarray) -> np.ndarray:
@@ -85,8 +115,9 @@ def threshold_input(thresh: np.ndarray) -> np.ndarray:
     A binary memory unit fires when the sigmoid of its net input reaches its threshold
     (eq. 3). ``fm.sigmoid`` is non-decreasing (tested), so that is ``net >= threshold_input``
     exactly: the kernel compares the sum with this bound and skips the unit's exp and
-    division, 5 of an LRNN's 12 sigmoids a step. Found by bisection on the doubles at
-    packing, about 60 sigmoids per unit."""
+    division, 5 of an LRNN's 12 sigmoids a step. Found at packing by bracketing the logit
+    of ``thresh`` in the order of the doubles and bisecting to adjacent ones, about 6
+    sigmoids per unit (the bound is unique, so the bracket only changes the work)."""
     t = np.ascontiguousarray(thresh, dtype=np.float64)
     out = np.empty_like(t)
     _threshold_inputs(t, out)

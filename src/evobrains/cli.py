@@ -58,6 +58,14 @@ def _parser() -> argparse.ArgumentParser:
     res.add_argument("--backend", choices=("local", "ray"), default=None)
     res.add_argument("--address", default=None)
     res.add_argument("--workers", type=int, default=None)
+    res.add_argument(
+        "--generations",
+        type=int,
+        default=None,
+        metavar="N",
+        help="continue the run, finished or not, to N generations in all: the run a config "
+        "with generations = N makes (only algorithms that never read their total)",
+    )
     res.add_argument("--quiet", action="store_true")
 
     rep = sub.add_parser("report", help="(re)build figures and DIR/report.html")
@@ -195,6 +203,13 @@ def cmd_resume(args: argparse.Namespace) -> int:
     from .experiments.reproduce import resume as resume_reproduction
     from .runs import resume_active, resume_run
 
+    if args.generations is not None and (is_reproduction(args.dir)
+                                         or _is_active_run(Path(args.dir))):  # fmt: skip
+        raise ConfigError(
+            f"--generations: got {args.generations} for {args.dir!r}; allowed: only with a "
+            "search's run directory (a reproduction's runs are continued one at a time: "
+            "evobrains resume DIR/runs/RUN --generations N)"
+        )
     if is_reproduction(args.dir):
         claims = resume_reproduction(
             args.dir,
@@ -226,6 +241,7 @@ def cmd_resume(args: argparse.Namespace) -> int:
         progress="quiet" if args.quiet else "auto",
         backend=args.backend,
         overrides=overrides,
+        generations=args.generations,
     )
     _report_run(result.run_dir)
     if not args.quiet:

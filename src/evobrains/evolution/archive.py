@@ -196,6 +196,14 @@ class ArchiveSearch:
     # the archives of finished searches (``restarts`` > 1), slot k holding search k
     pool_arrays = tuple(f"pool_{k}" for k in ARRAYS) + ("searches_done",)
 
+    @staticmethod
+    def total_dependence(params: ArchiveParams) -> str:
+        """Why a run cannot be continued past its ``generations`` ('' when it can): nothing
+        reads the total but the restarts' schedule."""
+        if params.restarts > 1:
+            return "shares its generations evenly among its restarts"
+        return ""
+
     def __init__(self, layout: object, params: object, *, population: int, generations: int,
                  rng: np.random.Generator) -> None:  # fmt: skip
         self.layout, self.params = layout, params

@@ -101,6 +101,15 @@ class GaotGA(PopulationCheckpoint):
     name = "gaot"
     first_generation = 1  # GAOT counts the initial population as generation 1
 
+    @staticmethod
+    def total_dependence(params: GaotParams) -> str:
+        """Why a run cannot be continued past its ``generations`` to the result of a longer
+        run ('' when it can): GAOT's non-uniform mutations shrink their steps with
+        generation / generations."""
+        if params.multi_nonunif_mutation[0] > 0 or params.nonunif_mutation[0] > 0:
+            return "scales its non-uniform mutations' steps by generation / generations"
+        return ""
+
     def __init__(
         self,
         layout: GenomeLayout,

@@ -54,6 +54,13 @@ class SteadyStateEA(PopulationCheckpoint):
     name = "steady_state"
     first_generation = 0  # the initial population is generation 0
 
+    @staticmethod
+    def total_dependence(params: SteadyStateParams) -> str:
+        """Why a run cannot be continued past its ``generations`` ('' when it can)."""
+        if params.mutation == "nonunif":
+            return "scales its non-uniform mutation's steps by generation / generations"
+        return ""
+
     def __init__(
         self,
         layout: GenomeLayout,

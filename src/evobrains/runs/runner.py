@@ -38,7 +38,7 @@ from ..evolution import ALGORITHMS
 from ..evolution.archive import check_restarts
 from ..params import ConfigError
 from ..tasks import TASKS, Problem, build_problem
-from .atomic import WriteFailed
+from .atomic import WriteFailed, atomic_write_text
 from .checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from .lock import DirectoryLock
 from .progress import Progress
@@ -217,17 +217,28 @@ def resume_run(
     stop_after: int | None = None,
     backend: str | None = None,
     overrides: dict[str, Any] | None = None,
+    generations: int | None = None,
 ) -> RunResult:
     """Continue a stopped or killed run from its last checkpoint to the same result.
 
     ``backend`` (and evaluation ``overrides`` such as ``address``/``workers``) may differ
     from the original run: they change where work runs, never what it computes.
+    ``generations``: continue the run, finished or not, to that many generations in all
+    (written to its config.toml); the result is the run a config with that total makes,
+    which holds only for an algorithm that never reads its total (its
+    ``total_dependence``: MAP-Elites and CMA-ME without restarts, GAOT and the steady-state
+    EA without non-uniform mutations); for the others it is a ConfigError.
     """
     rd = RunDir(out_dir).require()
     try:
         with DirectoryLock(rd.path, what="run directory"):  # before anything is read or changed
             return _resume(
-                rd, progress=progress, stop_after=stop_after, backend=backend, overrides=overrides
+                rd,
+                progress=progress,
+                stop_after=stop_after,
+                backend=backend,
+                overrides=overrides,
+                generations=generations,
             )
     except WriteFailed as e:
         raise _resumable(e, rd.path) from None
@@ -240,9 +251,12 @@ def _resume(
     stop_after: int | None,
     backend: str | None,
     overrides: dict[str, Any] | None,
+    generations: int | None = None,
 ) -> RunResult:
     config = load_run_config(rd)
     _refuse_arm(config)
+    if generations is not None:
+        config = _extended(rd, config, generations)
     if backend is not None or overrides:
         ev = config.evaluation.replace(
             **{**(overrides or {}), **({"backend": backend} if backend else {})}
@@ -299,6 +313,29 @@ def _resume(
     finally:
         if stage is not None:
             stage.close()
+
+
+def _extended(rd: RunDir, config: Config, generations: int) -> Config:
+    """The run's config with ``generations`` in all, written to its config.toml before any
+    work, so that a kill after it resumes to the new total."""
+    have = config.run.generations
+    if isinstance(generations, bool) or not isinstance(generations, int) or generations < have:
+        raise ConfigError(f"--generations: got {generations!r}; allowed: an integer >= the "
+                          f"run's {have}")  # fmt: skip
+    if generations == have:
+        return config
+    name = config.run.algorithm
+    why = getattr(ALGORITHMS[name][1], "total_dependence", lambda p: "may read its total")
+    reason = why(config.algorithm)
+    if reason:
+        raise ConfigError(
+            f"--generations: got {generations}; allowed: {have}, the run's own: {name} "
+            f"{reason}, so continuing it would not give the run a config with "
+            f"generations = {generations} gives (start that run instead)"
+        )
+    longer = config.with_run(generations=generations)
+    atomic_write_text(rd.config_path, longer.to_toml())
+    return longer
 
 
 def _loop(

@@ -38,8 +38,9 @@ from ..evolution import ALGORITHMS
 from ..evolution.archive import check_restarts
 from ..params import ConfigError
 from ..tasks import TASKS, Problem, build_problem
-from .atomic import WriteFailed, atomic_write_text
+from .atomic import WriteFailed
 from .checkpoint import CheckpointError, load_checkpoint, save_checkpoint
+from .extend import extended
 from .lock import DirectoryLock
 from .progress import Progress
 from .rundir import RunDir
@@ -256,7 +257,7 @@ def _resume(
     config = load_run_config(rd)
     _refuse_arm(config)
     if generations is not None:
-        config = _extended(rd, config, generations)
+        config = extended(rd, config, generations)
     if backend is not None or overrides:
         ev = config.evaluation.replace(
             **{**(overrides or {}), **({"backend": backend} if backend else {})}
@@ -313,29 +314,6 @@ def _resume(
     finally:
         if stage is not None:
             stage.close()
-
-
-def _extended(rd: RunDir, config: Config, generations: int) -> Config:
-    """The run's config with ``generations`` in all, written to its config.toml before any
-    work, so that a kill after it resumes to the new total."""
-    have = config.run.generations
-    if isinstance(generations, bool) or not isinstance(generations, int) or generations < have:
-        raise ConfigError(f"--generations: got {generations!r}; allowed: an integer >= the "
-                          f"run's {have}")  # fmt: skip
-    if generations == have:
-        return config
-    name = config.run.algorithm
-    why = getattr(ALGORITHMS[name][1], "total_dependence", lambda p: "may read its total")
-    reason = why(config.algorithm)
-    if reason:
-        raise ConfigError(
-            f"--generations: got {generations}; allowed: {have}, the run's own: {name} "
-            f"{reason}, so continuing it would not give the run a config with "
-            f"generations = {generations} gives (start that run instead)"
-        )
-    longer = config.with_run(generations=generations)
-    atomic_write_text(rd.config_path, longer.to_toml())
-    return longer
 
 
 def _loop(

@@ -42,6 +42,20 @@ def test_a_finished_archive_search_continued_is_the_longer_run(tmp_path):
     assert _rows(tmp_path / "three") == _rows(tmp_path / "six")
 
 
+def test_an_extended_run_is_unfinished_until_it_ends(tmp_path):
+    from evobrains.runs.extend import extended
+    from evobrains.runs.rundir import RunDir
+    from evobrains.runs.runner import load_run_config
+
+    run_experiment(_strong(2), tmp_path / "r", progress="quiet")
+    rd = RunDir(tmp_path / "r")
+    assert rd.info()["status"] == "finished"
+    extended(rd, load_run_config(rd), 4)  # as a kill right after it would leave the run
+    assert rd.info()["status"] == "running" and _config(tmp_path / "r")["generations"] == 4
+    resume_run(tmp_path / "r", progress="quiet")
+    assert rd.info()["status"] == "finished" and _rows(tmp_path / "r")[-1].startswith("4,")
+
+
 def test_a_stopped_run_continued_to_a_new_total(tmp_path):
     run_experiment(_strong(5, seed=1), tmp_path / "five", progress="quiet")
     with pytest.raises(RunStopped):

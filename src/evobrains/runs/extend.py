@@ -33,5 +33,7 @@ def extended(rd: RunDir, config: Config, generations: int) -> Config:
             f"generations = {generations} gives (start that run instead)"
         )
     longer = config.with_run(generations=generations)
+    # a finished run's status first: killed after this, it is unfinished to run_jobs too
+    rd.write_info({**rd.info(), "status": "running"})
     atomic_write_text(rd.config_path, longer.to_toml())
     return longer

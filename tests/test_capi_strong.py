@@ -15,7 +15,8 @@ from evobrains.params import ConfigError
 
 def test_strong_variant_is_the_strong_preset():
     a = load_config(driver.STRONG_PRESET, seed=3).to_dict()
-    b = load_config("foraging-lrnn-changing", list(driver.VARIANTS["strong"]), seed=3).to_dict()
+    base = list(driver.VARIANTS["strong-base"])
+    b = load_config("foraging-lrnn-changing", base, seed=3).to_dict()
     for d in (a, b):
         d.pop("description", None)
     assert a == b
@@ -131,8 +132,31 @@ def test_the_cli_help_names_every_variant(capsys):
     # argparse wraps long words at their hyphens: undo that as well as the line breaks
     text = " ".join(capsys.readouterr().out.split()).replace("- ", "-")
     listed = text.split("capi-doya-2005: ", 1)[1].split(";", 1)[0]
-    assert [v.strip().removesuffix(" (default)") for v in listed.split(",")] == list(
-        driver.VARIANTS)  # fmt: skip
+    names = [v.strip().split(" (")[0] for v in listed.split(",")]
+    assert names == [*driver.VARIANTS, *driver.ALIASES]
+    assert f"strong (the best so far: {driver.ALIASES['strong']})" in listed
+
+
+def test_strong_names_the_best_search_and_a_reproduction_records_what_it_ran(tmp_path, monkeypatch):
+    assert driver.resolve_variant("strong") == "strong-portfolio-long"
+    assert driver.resolve_variant("strong-base") == "strong-base"
+    with pytest.raises(ConfigError, match=r"got 'strong-bse'; allowed: paper, .*strong \(= "):
+        driver.resolve_variant("strong-bse")
+    assert set(driver.ALIASES.values()) <= set(driver.STRONG_VARIANTS)
+    # --variant strong runs the portfolio's member searches and records the portfolio's name
+    ran = []
+    monkeypatch.setattr(driver, "run_jobs", lambda jobs, **kw: ran.extend(p for _, p in jobs))
+    monkeypatch.setattr(driver, "choose", lambda *a: None)
+    monkeypatch.setattr(driver, "build_report", lambda out, **kw: [])
+    driver.reproduce(tmp_path, seeds=1, seed_base=4, quick=True, variant="strong",
+                     arms=("changing-lrnn",), progress=False)  # fmt: skip
+    assert [p.relative_to(tmp_path).as_posix() for p in ran] == [
+        "searches/strong-sparse-long/changing-lrnn-seed4",
+        "searches/strong-pool/changing-lrnn-seed4",
+    ]
+    info = json.loads((tmp_path / "reproduce.json").read_text())
+    assert info["variant"] == "strong-portfolio-long"
+    assert info["members"] == ["strong-sparse-long", "strong-pool"]
 
 
 @pytest.mark.parametrize("variant", driver.STRONG_BRAIN_OVERRIDES)
@@ -218,7 +242,7 @@ def test_unknown_arm_is_one_clear_error(tmp_path):
 @pytest.mark.ci
 def test_quick_strong_subset(tmp_path):
     out = tmp_path / "q"
-    claims = driver.reproduce(out, seeds=2, seed_base=0, quick=True, variant="strong",
+    claims = driver.reproduce(out, seeds=2, seed_base=0, quick=True, variant="strong-base",
                               arms=("changing-lrnn",), progress=False)  # fmt: skip
     assert [c.id for c in claims] == ["memory-encodes-goal"]  # the others need other arms
     assert claims[0].deciding and set(claims[0].deciding) == {"median accuracy",

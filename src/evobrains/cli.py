@@ -81,9 +81,9 @@ def _parser() -> argparse.ArgumentParser:
         "--variant",
         default=None,
         help="a named variant of the driver (capi-doya-2005: paper (default), robust, solve, "
-        "strong, strong-focus, strong-stage, strong-exchange, strong-pool, strong-sparse, "
-        "strong-sparse-long, strong-portfolio, strong-portfolio-long; "
-        "zhang-arm: fair (default), as-read)",
+        "strong-base, strong-focus, strong-stage, strong-exchange, strong-pool, strong-sparse, "
+        "strong-sparse-long, strong-portfolio, strong-portfolio-long, strong (the best so "
+        "far: strong-portfolio-long); zhang-arm: fair (default), as-read)",
     )
     rp.add_argument(
         "--arms",

@@ -34,7 +34,15 @@ from ...runs.atomic import atomic_write_json
 from ..claims import Claim, write_claims
 from .portfolio import PORTFOLIOS, choose, member_dir
 
-__all__ = ["ARMS", "DEFAULT_SEEDS", "QUICK_SEEDS", "VARIANTS", "reproduce", "build_report"]
+__all__ = [
+    "ARMS",
+    "ALIASES",
+    "DEFAULT_SEEDS",
+    "QUICK_SEEDS",
+    "VARIANTS",
+    "reproduce",
+    "build_report",
+]
 
 DEFAULT_SEEDS = 10
 QUICK_SEEDS = 2
@@ -111,7 +119,7 @@ _FFNN_MAP = ('behaviour.descriptors=["in_order_visits", "nest_alternation"]',)
 STRONG_BRAIN_OVERRIDES = {
     v: {"ffnn": _FFNN_MAP}
     for v in (
-        "strong",
+        "strong-base",
         "strong-focus",
         "strong-stage",
         "strong-exchange",
@@ -147,7 +155,8 @@ VARIANTS: dict[str, tuple[str, ...]] = {
     # beyond the paper: the strong search (preset foraging-lrnn-changing-strong): MAP-Elites
     # over what the memory holds x nest alternation with sparse mutations, elites re-scored,
     # the reported genome chosen on held-out selection episodes; 1.5 M episodes per run
-    "strong": STRONG_OVERRIDES,
+    # (named "strong" until session 14, when that name went to the best search: ALIASES)
+    "strong-base": STRONG_OVERRIDES,
     "strong-focus": (*STRONG_OVERRIDES, *FOCUS_OVERRIDES),
     "strong-stage": (*STRONG_OVERRIDES, *FOCUS_OVERRIDES, *STAGE_OVERRIDES),
     "strong-exchange": (*STRONG_OVERRIDES, *FOCUS_OVERRIDES),
@@ -171,7 +180,7 @@ VARIANT_NOTES = {
         "beyond the paper: robust, plus 10x the operator calls per generation and 1000 "
         "generations (about 10x robust's compute)"
     ),
-    "strong": (
+    "strong-base": (
         "beyond the paper: MAP-Elites over what the memory units hold (FFNN: in-order "
         "visits) x nest alternation, sparse mutations, re-scored elites, the reported genome "
         "chosen on 20 held-out selection episodes; 1.5 M episodes per run (about 280x the "
@@ -217,6 +226,20 @@ VARIANT_NOTES = {
     ),
 }
 DEFAULT_VARIANT = "paper"
+# the strong search of issue 11 by the name it is asked for: the best record on the changing
+# LRNN (docs/capi-doya-2005.md, "Session 14"); a reproduction runs and records the variant
+# named here, so its directory reads the same whichever name started it
+ALIASES = {"strong": "strong-portfolio-long"}
+
+
+def resolve_variant(variant: str) -> str:
+    """The variant ``variant`` names (itself, or the one an alias points to); one clear
+    error for a name that is neither."""
+    name = ALIASES.get(variant, variant)
+    if name not in VARIANTS:
+        allowed = ", ".join([*VARIANTS, *(f"{a} (= {v})" for a, v in ALIASES.items())])
+        raise ConfigError(f"--variant: got {variant!r}; allowed: {allowed}")
+    return name
 
 
 @dataclass(frozen=True)
@@ -320,8 +343,7 @@ def reproduce(
     """Evolve every arm (or the ``arms`` named) for every seed (``backend`` 'ray': side by
     side on the cluster at ``address`` with ``workers`` CPUs), then measure and report
     (:func:`build_report`)."""
-    if variant not in VARIANTS:
-        raise ConfigError(f"--variant: got {variant!r}; allowed: {', '.join(VARIANTS)}")
+    variant = resolve_variant(variant)
     chosen = select_arms(arms)
     t0 = time.perf_counter()
     # the quick budget comes last, so that it wins over a variant's budget

@@ -22,10 +22,12 @@ def test_strong_variant_is_the_strong_preset():
     assert a == b
 
 
-def test_the_strong_pool_preset_is_the_strong_pool_variant_of_the_changing_lrnn():
+@pytest.mark.parametrize("member", ["strong-pool", "strong-sparse-long"])
+def test_each_member_of_the_strong_search_is_a_preset_of_the_changing_lrnn(member):
+    assert member in driver.PORTFOLIOS[driver.ALIASES["strong"]]
     arm = next(a for a in driver.ARMS if a.id == "changing-lrnn")
-    a = load_config("foraging-lrnn-changing-strong-pool", seed=3).to_dict()
-    b = load_config(arm.preset, driver.arm_overrides(arm, "strong-pool"), seed=3).to_dict()
+    a = load_config(f"foraging-lrnn-changing-{member}", seed=3).to_dict()
+    b = load_config(arm.preset, driver.arm_overrides(arm, member), seed=3).to_dict()
     for d in (a, b):
         d.pop("description", None)
     assert a == b
@@ -157,6 +159,16 @@ def test_strong_names_the_best_search_and_a_reproduction_records_what_it_ran(tmp
     info = json.loads((tmp_path / "reproduce.json").read_text())
     assert info["variant"] == "strong-portfolio-long"
     assert info["members"] == ["strong-sparse-long", "strong-pool"]
+    # the registry (the CLI's way in) records the variant the alias names, so that a
+    # directory started with either name continues under the other
+    from evobrains.experiments import reproduce as registry
+
+    mod = registry.driver("capi-doya-2005")
+    for name in ("strong", "strong-portfolio-long"):
+        what = registry._what(mod, "capi-doya-2005", 10, 0, False, name, ["changing-lrnn"])
+        assert what["variant"] == "strong-portfolio-long"
+    with pytest.raises(ConfigError, match=r"got 'strog'.*allowed: paper, .*, strong$"):
+        registry.check_variant(mod, "capi-doya-2005", "strog")
 
 
 @pytest.mark.parametrize("variant", driver.STRONG_BRAIN_OVERRIDES)

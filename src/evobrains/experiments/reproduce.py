@@ -16,8 +16,9 @@ must therefore continue what it finds: ``run_jobs`` keeps finished runs and resu
 others; the zhang-arm driver keeps each method run whose ``run.json`` is written.
 
 A driver may also offer named variants: a ``VARIANTS`` mapping (name -> overrides) and a
-``variant`` keyword on its ``reproduce``. ``variant`` is passed on only to such drivers; for
-any other it is an error, as is a name the driver does not know.
+``variant`` keyword on its ``reproduce``, and ``ALIASES`` (alias -> variant name), recorded
+as the variant they name. ``variant`` is passed on only to such drivers; for any other it is
+an error, as is a name the driver does not know.
 """
 
 from __future__ import annotations
@@ -191,7 +192,9 @@ def _what(
     if seed_base < 0:
         raise ConfigError(f"--seed-base: got {seed_base}; allowed: an integer >= 0")
     if variant is not None:
-        check_variant(mod, paper, variant)
+        # an alias is recorded as the variant it names, so a reproduction reads (and
+        # continues) the same whichever name started it
+        variant = getattr(mod, "ALIASES", {}).get(check_variant(mod, paper, variant), variant)
     elif variants(mod):  # the driver's default, named: `--variant paper` is the same run
         default = inspect.signature(mod.reproduce).parameters["variant"].default
         variant = default if isinstance(default, str) else None
@@ -276,7 +279,9 @@ def variants(mod: Any) -> tuple[str, ...]:
 
 
 def check_variant(mod: Any, paper: str, variant: str) -> str:
-    names = variants(mod)
+    """``variant``, if the driver offers it by that name or by an alias (``ALIASES``: alias
+    -> variant); else one clear error naming both."""
+    names = (*variants(mod), *getattr(mod, "ALIASES", {}))
     if not names:
         raise ConfigError(f"--variant: got {variant!r}; allowed: none ({paper} has no variants)")
     if variant not in names:

@@ -6,6 +6,7 @@ controllers and the six claims), ``figures`` (Figs. 4-10, the animation, the rep
 """
 
 from .driver import (
+    ALIASES,
     ARMS,
     DEFAULT_SEEDS,
     QUICK_SEEDS,
@@ -14,4 +15,12 @@ from .driver import (
     reproduce,
 )
 
-__all__ = ["ARMS", "DEFAULT_SEEDS", "QUICK_SEEDS", "VARIANTS", "reproduce", "build_report"]
+__all__ = [
+    "ALIASES",
+    "ARMS",
+    "DEFAULT_SEEDS",
+    "QUICK_SEEDS",
+    "VARIANTS",
+    "reproduce",
+    "build_report",
+]

@@ -129,7 +129,9 @@ def levels_figure(levels: dict[str, Any], names: dict[str, str]) -> tuple[Any, s
     ax.set_xticks(np.arange(len(arms)), arms)
     ax.set_ylabel("fitness on held-out episodes")
     ax.axhline(0, color="k", lw=0.5)
-    ax.legend(fontsize=8, ncol=len(names))
+    # above the axes: inside, the scripted ceiling's bars (about 24) ran under it
+    ax.legend(fontsize=8, ncol=len(names), loc="lower center", bbox_to_anchor=(0.5, 1.0),
+              frameon=False)  # fmt: skip
     fig.tight_layout()
     caption = (
         "What each brain can represent (certificate: a hand-built controller in the paper's "

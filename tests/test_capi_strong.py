@@ -324,3 +324,25 @@ def test_a_portfolio_has_no_overrides_of_its_own():
     arm = next(a for a in driver.ARMS if a.id == "changing-lrnn")
     with pytest.raises(ConfigError, match="a portfolio; allowed: one of its member variants"):
         driver.arm_overrides(arm, "strong-portfolio")
+
+
+def test_the_claims_of_both_searches_side_by_side(tmp_path):
+    from evobrains.experiments.capi_doya_2005.levels import claims_side_by_side
+    from evobrains.experiments.claims import Claim, write_claims
+
+    paper = [Claim("changing-order", "LRNN > GRNN > FFNN", {}, False,
+                   deciding={"p": [0.6473, 0.455]}),
+             Claim("memory-encodes-goal", "memory", {}, False,
+                   deciding={"median accuracy": 0.5831})]  # fmt: skip
+    write_claims(tmp_path / "claims.json", paper)
+    here = [Claim("memory-encodes-goal", "memory", {}, True, deciding={"median accuracy": 0.81})]
+    rows = claims_side_by_side(here, str(tmp_path), "strong-portfolio-long", "paper")
+    assert rows == [
+        {"claim": "changing-order", "strong-portfolio-long (this run)": "not measured",
+         "paper (compared)": "does not hold (p [0.647, 0.455])"},
+        {"claim": "memory-encodes-goal",
+         "strong-portfolio-long (this run)": "holds (median accuracy 0.81)",
+         "paper (compared)": "does not hold (median accuracy 0.583)"},
+    ]  # fmt: skip
+    assert claims_side_by_side(here, None, "strong", "paper") == []
+    assert claims_side_by_side(here, str(tmp_path / "none"), "strong", "paper") == []

@@ -307,6 +307,12 @@ def write_report(
     if data.get("not_measured"):
         blocks.append(("text", "Not measured (their arms were not run): "
                                + ", ".join(data["not_measured"]) + "."))  # fmt: skip
+    from .levels import claims_side_by_side
+
+    both = claims_side_by_side(claims, info.get("compare"), variant,
+                               info.get("compare_variant", "other"))  # fmt: skip
+    if both:
+        blocks += [("heading", "The claims under both searches"), ("table", both)]
     if explanations:
         blocks.append(("heading", "What was measured and what may explain it"))
         blocks += [("text", f"{cid}: {text}") for cid, text in explanations.items()]

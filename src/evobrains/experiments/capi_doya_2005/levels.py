@@ -308,3 +308,30 @@ def seed_levels_summary(rows: list[dict[str, Any]]) -> str:
                 f"{len(tops)} at or above the bar's fitness."
             )
     return "\n\n".join(lines)
+
+
+def claims_side_by_side(claims: list, compare: str | None, variant: str,
+                        compare_variant: str) -> list[dict[str, str]]:  # fmt: skip
+    """One row per claim of this reproduction or the compared one: each one's verdict and
+    deciding numbers, "not measured" where its arms were not run (the compared directory's
+    claims.json; [] without one)."""
+    if not compare or not (Path(compare) / "claims.json").is_file():
+        return []
+    other = json.loads((Path(compare) / "claims.json").read_text(encoding="utf-8"))
+    here = {c.id: {"passed": c.passed, "deciding": c.deciding or {}} for c in claims}
+    there = {c["id"]: c for c in other}
+
+    def num(v: Any) -> str:
+        if isinstance(v, (list, tuple)):
+            return "[" + ", ".join(num(x) for x in v) + "]"
+        return f"{v:.3g}" if isinstance(v, float) else str(v)
+
+    def cell(c: dict | None) -> str:
+        if c is None:
+            return "not measured"
+        nums = ", ".join(f"{k} {num(v)}" for k, v in (c.get("deciding") or {}).items())
+        return ("holds" if c["passed"] else "does not hold") + (f" ({nums})" if nums else "")
+
+    ids = [*there, *(i for i in here if i not in there)]
+    return [{"claim": i, f"{variant} (this run)": cell(here.get(i)),
+             f"{compare_variant} (compared)": cell(there.get(i))} for i in ids]  # fmt: skip

@@ -21,7 +21,7 @@ from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
-__all__ = ["write_html_report", "environment"]
+__all__ = ["write_html_report", "environment", "short"]
 
 _MIME = {".png": "image/png", ".svg": "image/svg+xml", ".gif": "image/gif", ".jpg": "image/jpeg"}
 
@@ -103,27 +103,29 @@ def _cell(v: Any) -> str:
     return "" if v is None else str(v)
 
 
-def _short(v: Any) -> str:
+def short(v: Any, digits: int = 4) -> str:
+    """One measured value in a line: floats to ``digits`` significant digits, flat lists
+    element by element."""
     if isinstance(v, bool) or v is None:
         return json.dumps(v)
     if isinstance(v, float):
-        return f"{v:.4g}"
+        return f"{v:.{digits}g}"
     if isinstance(v, (list, tuple)) and all(not isinstance(x, (dict, list)) for x in v):
-        return "[" + ", ".join(_short(x) for x in v) + "]"
+        return "[" + ", ".join(short(x, digits) for x in v) + "]"
     return json.dumps(v, default=str) if not isinstance(v, (int, str)) else str(v)
 
 
 def compact(obj: Any, indent: int = 0) -> str:
     """Nested measurements as short indented ``key: value`` lines, numbers to 4 digits."""
     if not isinstance(obj, dict):
-        return " " * indent + _short(obj)
+        return " " * indent + short(obj)
     lines = []
     for k, v in obj.items():
         if isinstance(v, dict):
             lines.append(" " * indent + f"{k}:")
             lines.append(compact(v, indent + 2))
         else:
-            lines.append(" " * indent + f"{k}: {_short(v)}")
+            lines.append(" " * indent + f"{k}: {short(v)}")
     return "\n".join(lines)
 
 

@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from ...config import load_config
+from ...report.html import short
 from ...seeding import TUNING, confirmation_seeds, generator, held_out_seeds, tuning_seeds
 from ...tasks import build_problem
 from ..claims import nanmean
@@ -321,15 +322,10 @@ def claims_side_by_side(claims: list, compare: str | None, variant: str,
     here = {c.id: {"passed": c.passed, "deciding": c.deciding or {}} for c in claims}
     there = {c["id"]: c for c in other}
 
-    def num(v: Any) -> str:
-        if isinstance(v, (list, tuple)):
-            return "[" + ", ".join(num(x) for x in v) + "]"
-        return f"{v:.3g}" if isinstance(v, float) else str(v)
-
     def cell(c: dict | None) -> str:
         if c is None:
             return "not measured"
-        nums = ", ".join(f"{k} {num(v)}" for k, v in (c.get("deciding") or {}).items())
+        nums = ", ".join(f"{k} {short(v, 3)}" for k, v in (c.get("deciding") or {}).items())
         return ("holds" if c["passed"] else "does not hold") + (f" ({nums})" if nums else "")
 
     ids = [*there, *(i for i in here if i not in there)]

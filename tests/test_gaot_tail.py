@@ -1,5 +1,6 @@
-"""The compiled tail of GAOT's cycle (simple crossovers, the four mutations) against the
-Python operators it replaces: the same populations, fitness, staleness and generator state."""
+"""The compiled cycle of GAOT's GA (the head: selection, arithmetic and heuristic crossovers;
+the tail: simple crossovers, the four mutations) against the Python operators it replaces:
+the same populations, fitness, staleness, requests and generator state."""
 
 import math
 
@@ -9,6 +10,8 @@ import pytest
 from evobrains import seeding
 from evobrains.brains import BRAINS
 from evobrains.evolution import GaotGA, GaotParams
+from evobrains.evolution.gaot_head import rank_weights
+from evobrains.evolution.selection import norm_geom_probabilities
 from evobrains.genome import GenomeLayout, Segment
 
 
@@ -19,16 +22,27 @@ def _numpy_power_is_libm() -> bool:
     return bool(np.array_equal(x**3.0, np.array([math.pow(v, 3.0) for v in x])))
 
 
-def _drive(layout, params, compiled, population=40, generations=25, seed=1):
+def _drive(layout, params, compiled, population=40, generations=25, seed=1, ties=False):
     ga = GaotGA(layout, params, population=population, generations=generations,
                 rng=seeding.generator(seed), compiled=compiled)  # fmt: skip
     fit = np.random.default_rng(seed + 100)  # fitness apart from the GA's own generator
     asks = []
     while not ga.done:
         req = ga.ask()
-        asks.append((req.ids.copy(), None if req.seed_keys is None else req.seed_keys.copy()))
-        ga.tell(fit.normal(size=len(req.ids)))
+        asks.append((req.ids.copy(), None if req.seed_keys is None else req.seed_keys.copy(),
+                     req.phase))  # fmt: skip
+        # ties: three values, so rank order among equal rows decides selection
+        ga.tell(fit.integers(0, 3, size=len(req.ids)) if ties else fit.normal(size=len(req.ids)))
     return ga, asks
+
+
+def _assert_same_asks(fast_asks, slow_asks):
+    for (ia, ka, pa), (ib, kb, pb) in zip(fast_asks, slow_asks, strict=True):
+        np.testing.assert_array_equal(ia, ib)
+        assert pa == pb
+        assert (ka is None) == (kb is None)
+        if ka is not None:
+            np.testing.assert_array_equal(ka, kb)
 
 
 def _layouts():
@@ -52,16 +66,44 @@ def test_compiled_tail_is_the_python_tail(name, layout, functional, multi):
     assert slow._tail_masks is None
     assert fast.rng.bit_generator.state == slow.rng.bit_generator.state
     assert fast.evaluations == slow.evaluations
-    for (ia, ka), (ib, kb) in zip(fast_asks, slow_asks, strict=True):
-        np.testing.assert_array_equal(ia, ib)
-        assert (ka is None) == (kb is None)
-        if ka is not None:
-            np.testing.assert_array_equal(ka, kb)
+    _assert_same_asks(fast_asks, slow_asks)
     np.testing.assert_array_equal(fast.fitness, slow.fitness)
     if multi and not _numpy_power_is_libm():  # last bits of numpy's SVML power
         np.testing.assert_allclose(fast.pop, slow.pop, rtol=1e-12, atol=1e-12)
     else:
         np.testing.assert_array_equal(fast.pop, slow.pop)
+
+
+@pytest.mark.parametrize(
+    ("population", "xovers"),
+    [(40, {}), (9, {"heuristic_xover": (7, 2), "arith_xover": 4}), (1, {}),
+     (6, {"heuristic_xover": (0, 3)}), (12, {"arith_xover": 0, "heuristic_xover": (5, 0)})],
+)  # fmt: skip
+def test_compiled_head_is_the_python_head(population, xovers):
+    """Ties in fitness (selection's stable ranks), small populations where heuristic calls
+    often read stale children (mid-generation batches), no or zero-retry heuristic calls."""
+    layout = BRAINS["lrnn"].layout(7, 2, max_hidden=5, max_memory=5)
+    params = GaotParams(multi_nonunif_mutation=(0, 3.0), **xovers)
+    for ties in (True, False):
+        fast, fast_asks = _drive(layout, params, True, population, 30, seed=3, ties=ties)
+        slow, slow_asks = _drive(layout, params, False, population, 30, seed=3, ties=ties)
+        assert fast.rng.bit_generator.state == slow.rng.bit_generator.state
+        _assert_same_asks(fast_asks, slow_asks)
+        np.testing.assert_array_equal(fast.fitness, slow.fitness)
+        np.testing.assert_array_equal(fast.pop, slow.pop)
+    if population == 9:
+        assert any(phase >= 2 for _, _, phase in fast_asks)  # the mid-generation batches ran
+
+
+def test_rank_weights_are_the_selection_probabilities():
+    rng = np.random.default_rng(0)
+    for n, q in ((1, 0.08), (7, 0.5), (500, 0.08), (64, 1e-9)):
+        f = rng.integers(0, 4, size=n).astype(float)  # ties
+        order = np.argsort(f, kind="stable")
+        w = rank_weights(q, n)
+        p = np.empty(n)
+        p[order] = w[::-1]
+        np.testing.assert_array_equal(p, norm_geom_probabilities(f, q))
 
 
 def test_functional_masks_hold_in_the_compiled_tail():

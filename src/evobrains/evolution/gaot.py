@@ -41,6 +41,7 @@ from ..genome import GenomeLayout
 from ..params import Boolean, Interval, ListOf, Params, param
 from . import operators as ops
 from .base import EvalRequest, GenerationStats, PopulationCheckpoint, population_stats
+from .gaot_head import begin_cycle, heuristic_calls, rank_weights
 from .gaot_tail import NO_MASKS, cycle_tail
 from .selection import norm_geom_select
 
@@ -120,9 +121,11 @@ class GaotGA(PopulationCheckpoint):
         rng: np.random.Generator,
         compiled: bool = True,
     ) -> None:
-        """``compiled``: the cycle's tail (simple crossovers, mutations) through
-        :func:`.gaot_tail.cycle_tail`, where the layout's masks can be tabulated; False:
-        through the Python operators, its reference (the same numbers)."""
+        """``compiled``: the cycle through the compiled kernels of :mod:`.gaot_head`
+        (selection, arithmetic and heuristic crossovers) and :func:`.gaot_tail.cycle_tail`
+        (simple crossovers, mutations; it runs in Python where the layout's masks cannot be
+        tabulated); False: all of it through the Python operators, its reference (the same
+        numbers)."""
         self.layout, self.params = layout, params
         self.population, self.generations, self.rng = population, generations, rng
         self.low, self.high = layout.low, layout.high
@@ -133,7 +136,9 @@ class GaotGA(PopulationCheckpoint):
         self.started = False
         self._pending: EvalRequest | None = None
         self._cycle: dict[str, Any] | None = None
+        self.compiled = compiled
         self._tail_masks = self._compiled_masks() if compiled else None
+        self._weights = rank_weights(params.selection_q, population) if compiled else None
 
     # -- public interface ------------------------------------------------------------------
     @property
@@ -181,24 +186,31 @@ class GaotGA(PopulationCheckpoint):
     def _begin_cycle(self) -> None:
         p, rng = self.params, self.rng
         b = int(np.argmax(self.fitness))
-        sel = norm_geom_select(self.fitness, p.selection_q, rng)
-        cyc = {
+        cyc: dict[str, Any] = {
             "best_x": self.pop[b].copy(),
             "best_f": float(self.fitness[b]),
-            "pop": self.pop[sel],  # fancy indexing: new arrays already
-            "fit": self.fitness[sel],
-            "stale": np.zeros(self.population, dtype=bool),
-            # (phase, id) whose episodes score a stale row; phase -1: the batch it lands in
-            "key": np.stack([np.full(self.population, -1), np.arange(self.population)], 1),
             "heuristic_done": 0,
             "pair": None,
+            "progress": np.array([0, -1, -1], dtype=np.int64),  # the compiled calls' own
         }
         self._cycle = cyc
+        keyed = p.heuristic_xover[0] > 0  # GAOT scores them before any heuristic call could
+        if self.compiled:
+            cyc["pop"], cyc["fit"], cyc["stale"], cyc["key"] = begin_cycle(
+                self.pop, self.fitness, self._weights, rng, p.arith_xover, keyed)
+            self._second_half()
+            return
+        sel = norm_geom_select(self.fitness, p.selection_q, rng)
+        cyc["pop"] = self.pop[sel]  # fancy indexing: new arrays already
+        cyc["fit"] = self.fitness[sel]
+        cyc["stale"] = np.zeros(self.population, dtype=bool)
+        # (phase, id) whose episodes score a stale row; phase -1: the batch it lands in
+        cyc["key"] = np.stack([np.full(self.population, -1), np.arange(self.population)], 1)
         for _ in range(p.arith_xover):
             a, c = self._two_rows()
             ca, cc = ops.arith_xover(cyc["pop"][a], cyc["pop"][c], rng)
             self._put_children(a, c, ca, cc)
-        if p.heuristic_xover[0] > 0:  # GAOT scores them before any heuristic call could
+        if keyed:
             ids = np.flatnonzero(cyc["stale"])
             cyc["key"][ids, 0] = 0
         self._second_half()
@@ -207,7 +219,14 @@ class GaotGA(PopulationCheckpoint):
         p, rng, cyc = self.params, self.rng, self._cycle
         assert cyc is not None
         calls, retries = p.heuristic_xover
-        while cyc["heuristic_done"] < calls:
+        if self.compiled:
+            phase, fresh = heuristic_calls(cyc["pop"], cyc["fit"], cyc["stale"], cyc["key"],
+                                           self.low, self.high, rng, int(calls), int(retries),
+                                           cyc["progress"])  # fmt: skip
+            if phase:
+                self._ask_stale(int(phase), only_keyed=not fresh)
+                return
+        while not self.compiled and cyc["heuristic_done"] < calls:
             if cyc["pair"] is None:
                 a, c = self._two_rows()
                 if cyc["stale"][a] or cyc["stale"][c]:

@@ -205,3 +205,13 @@ def test_training_swaps_alternate_the_layout_in_training_specs_only():
     assert moved[1].tolist() == [T // 3, (2 * T) // 3]  # the paper's: at T/3, back at 2T/3
     with pytest.raises(ConfigError, match="training.swaps: got 2; allowed: 0 unless"):
         TASKS["foraging"].check(load_config("foraging-lrnn-fixed", ["training.swaps=2"]))
+
+
+def test_an_empty_batch_scores_no_rows():
+    """Packing takes a batch of no genomes (an algorithm may ask for none)."""
+    from evobrains.tasks import build_problem
+
+    for preset in ("foraging-lrnn-changing", "foraging-grnn-fixed", "foraging-ffnn-fixed"):
+        pr = build_problem(load_config(preset, [], seed=0).problem_spec(training=True))
+        fit = pr.evaluate(np.zeros((0, pr.layout.size)), np.zeros((0, 3), dtype=np.uint64))
+        assert fit.shape == (0, 3)

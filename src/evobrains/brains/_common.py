@@ -162,7 +162,8 @@ class Packing:
         off = self.offsets
         for k, name in enumerate(self.shapes()):
             if name in parts:
-                out[:, off[k] : off[k + 1]] = np.asarray(parts[name]).reshape(n, -1)
+                out[:, off[k] : off[k + 1]] = np.asarray(parts[name]).reshape(
+                    n, off[k + 1] - off[k])  # fmt: skip
             elif name == "thresh":
                 out[:, off[k] : off[k + 1]] = 2.0
         t, b = _PACKED.index("thresh"), _PACKED.index("thresh_input")

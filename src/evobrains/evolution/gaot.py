@@ -197,7 +197,8 @@ class GaotGA(PopulationCheckpoint):
         keyed = p.heuristic_xover[0] > 0  # GAOT scores them before any heuristic call could
         if self.compiled:
             cyc["pop"], cyc["fit"], cyc["stale"], cyc["key"] = begin_cycle(
-                self.pop, self.fitness, self._weights, rng, p.arith_xover, keyed)
+                self.pop, self.fitness, self._weights, rng, p.arith_xover, keyed
+            )
             self._second_half()
             return
         sel = norm_geom_select(self.fitness, p.selection_q, rng)

@@ -243,11 +243,16 @@ def _run_block(
                 tr_i[a, t, 1] = visit[a]
         if want_stats:
             changed = t > 0 and layout_phase(t - 1, w) != ph
-            for a in range(n):
-                if changed:
+            # one loop per count, each agent's in the same order (swap, visit, memory): a
+            # visit is rare, so the branch-heavy visit_stats runs only for the agents with one
+            if changed:
+                for a in range(n):
                     swap_stats(goal[a], armed, st, a)
-                visit_stats(visit[a], goal[a], prev, last_dest, armed, st, a)
-                if memory_stats:
+            for a in range(n):
+                if visit[a] >= 0:
+                    visit_stats(visit[a], goal[a], prev, last_dest, armed, st, a)
+            if memory_stats:
+                for a in range(n):
                     memory_goal_stats(M, goal[a], m, st, a)
 
 

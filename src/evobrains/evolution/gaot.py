@@ -26,6 +26,11 @@ are evaluated only when a heuristic call reads one (about 2 % of the paper's cyc
 with the rest (``EvalRequest.seed_keys``): the same fitness in one call of the rollout
 instead of two, and none for a child overwritten before the end of its cycle.
 
+The cycle's arithmetic runs compiled (:mod:`.gaot_head`: selection, arithmetic and heuristic
+crossovers; :mod:`.gaot_tail`: simple crossovers, mutations), the batching between its
+phases here; ``compiled=False`` runs :mod:`.operators` instead, the reference it is tested
+against (the same numbers).
+
 Generation counting is GAOT's: the initial population is generation 1 and ``generations``
 (maxGen) = 100 runs 99 cycles; operators see gen = 1..99.
 """

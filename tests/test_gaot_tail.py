@@ -6,6 +6,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from evobrains import seeding
 from evobrains.brains import BRAINS
@@ -154,3 +156,41 @@ def test_equal_layouts_share_one_mask_table():
     assert first is not again and first == again
     assert first.mask_table() is again.mask_table()
     assert other.mask_table()[0].shape[1] == other.size != first.size
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    population=st.integers(1, 24),
+    q=st.floats(0.01, 0.9),
+    arith=st.integers(0, 5),
+    heuristic=st.tuples(st.integers(0, 8), st.integers(0, 4)),
+    simple=st.integers(0, 3),
+    levels=st.integers(1, 6),
+    seed=st.integers(0, 2**32 - 1),
+)
+def test_compiled_cycle_is_the_python_cycle_for_any_settings(population, q, arith, heuristic,
+                                                              simple, levels, seed):  # fmt: skip
+    """Any population size, selection pressure and crossover counts; fitness drawn from
+    ``levels`` values, so ties are common (one level: every row ties)."""
+    layout = GenomeLayout((Segment("x", (5,), -1.0, 2.0),))
+    params = GaotParams(selection_q=q, arith_xover=arith, heuristic_xover=heuristic,
+                        simple_xover=simple, multi_nonunif_mutation=(0, 3.0))  # fmt: skip
+    runs = []
+    for compiled in (True, False):
+        ga = GaotGA(layout, params, population=population, generations=6,
+                    rng=seeding.generator(seed), compiled=compiled)  # fmt: skip
+        fit = np.random.default_rng(seed)
+        asks = []
+        while not ga.done:
+            req = ga.ask()
+            asks.append((req.ids.copy(), req.phase))
+            ga.tell(fit.integers(0, levels, size=len(req.ids)).astype(float))
+        runs.append((ga, asks))
+    (fast, fa), (slow, sa) = runs
+    assert len(fa) == len(sa)
+    for (ia, pa), (ib, pb) in zip(fa, sa):
+        np.testing.assert_array_equal(ia, ib)
+        assert pa == pb
+    np.testing.assert_array_equal(fast.pop, slow.pop)
+    np.testing.assert_array_equal(fast.fitness, slow.fitness)
+    assert fast.rng.bit_generator.state == slow.rng.bit_generator.state

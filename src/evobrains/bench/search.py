@@ -19,6 +19,10 @@ search's own calls of the compiled rollout, timed around each call) separates:
 ``outside_kernel_calls`` (``1 - kernel_calls_s / wall``: Python, the operators, bookkeeping,
 checkpoints) and ``small_batch_cost`` (``(kernel_calls_s - kernel time) / wall``: what the
 search's batches of a few dozen rows cost beyond the same episodes in one batch).
+
+``paper_ga`` also holds ``cycle_ms``: GAOT's ask/tell alone, milliseconds a generation with
+random fitness and no episodes (:func:`gaot_cycle_ms`), ``compiled`` (the run's cycle) and
+``python`` (its reference, the same numbers): what the GA's own arithmetic costs.
 """
 
 from __future__ import annotations
@@ -33,12 +37,14 @@ from typing import Any
 
 import numpy as np
 
+from .. import seeding
 from ..config import load_config
+from ..evolution import GaotGA
 from ..runs.runner import run_experiment
 from ..tasks import build_problem
 from ..worlds import foraging
 
-__all__ = ["run", "SEARCHES"]
+__all__ = ["run", "SEARCHES", "gaot_cycle_ms"]
 
 # name -> (preset, overrides at full scale, overrides in quick mode)
 SEARCHES: dict[str, tuple[str, tuple[str, ...], tuple[str, ...]]] = {
@@ -71,6 +77,24 @@ def _kernel_time(problem: Any, episodes: int, descriptors: bool) -> float:
     t0 = time.perf_counter()
     fn(g, seeds)
     return time.perf_counter() - t0
+
+
+def gaot_cycle_ms(layout: Any, params: Any, population: int, generations: int, *,
+                  compiled: bool, warm: int = 3) -> float:  # fmt: skip
+    """Milliseconds a generation of :class:`GaotGA`'s ask/tell alone (fitness from a
+    generator of its own, no episodes), after ``warm`` cycles that load its kernels."""
+    ga = GaotGA(layout, params, population=population, generations=generations,
+                rng=seeding.generator(0), compiled=compiled)  # fmt: skip
+    fit = np.random.default_rng(5)
+    for _ in range(1 + warm):  # the initial population, then the warm cycles
+        req = ga.ask()
+        ga.tell(fit.normal(size=len(req.ids)))
+    start = ga.generation
+    t0 = time.perf_counter()
+    while not ga.done:
+        req = ga.ask()
+        ga.tell(fit.normal(size=len(req.ids)))
+    return (time.perf_counter() - t0) / max(1, ga.generation - start) * 1e3
 
 
 @contextmanager
@@ -111,6 +135,14 @@ def measure(name: str, quick: bool = False) -> dict[str, Any]:
     episodes = res.evaluations * ev.episodes + (ev.select_top * ev.select_episodes
                                                 if ev.select_top else 0)  # fmt: skip
     kernel = _kernel_time(problem, episodes, descriptors=name == "strong_search")
+    extra: dict[str, Any] = {}
+    if cfg.run.algorithm == "gaot":
+        gens = max(cfg.run.generations, 10)  # a few cycles after the warm ones
+        extra["cycle_ms"] = {}
+        for kind in ("compiled", "python"):
+            extra["cycle_ms"][kind] = gaot_cycle_ms(problem.layout, cfg.algorithm,
+                                                    cfg.run.population, gens,
+                                                    compiled=kind == "compiled")  # fmt: skip
     return {
         "preset": preset,
         "population": cfg.run.population,
@@ -126,6 +158,7 @@ def measure(name: str, quick: bool = False) -> dict[str, Any]:
         "kernel_calls_s": spent[0],
         "outside_kernel_calls": max(0.0, 1.0 - spent[0] / wall),
         "small_batch_cost": max(0.0, (spent[0] - kernel) / wall),
+        **extra,
     }
 
 
@@ -142,4 +175,8 @@ def run(json: bool = False, quick: bool = False) -> dict[str, Any]:
                 f"{100 * r['overhead']:.0f} % ({100 * r['outside_kernel_calls']:.0f} % outside "
                 f"its kernel calls, {100 * r['small_batch_cost']:.0f} % its small batches)"
             )
+            if "cycle_ms" in r:
+                c = r["cycle_ms"]
+                print(f"  its GA cycle alone: {c['compiled']:.3f} ms a generation "
+                      f"(the Python reference {c['python']:.3f})")  # fmt: skip
     return out

@@ -37,7 +37,7 @@ ALLOWED: dict[str, set[str]] = {
     | {"runs", "config", "evaluate", "evolution", "active", "tasks", "worlds", "brains"},
     "experiments": BASE
     | {"report", "runs", "config", "evaluate", "evolution", "active", "tasks", "worlds", "brains"},
-    "bench": BASE | {"worlds", "brains", "tasks", "config", "runs"},
+    "bench": BASE | {"worlds", "brains", "tasks", "config", "runs", "evolution"},
     "interop": BASE | {"runs", "config", "evaluate", "tasks", "worlds", "brains"},
     "cli": BASE
     | {"bench", "experiments", "report", "runs", "config", "evaluate", "interop", "tasks"},

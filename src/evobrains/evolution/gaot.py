@@ -191,21 +191,18 @@ class GaotGA(PopulationCheckpoint):
     def _begin_cycle(self) -> None:
         p, rng = self.params, self.rng
         b = int(np.argmax(self.fitness))
-        cyc: dict[str, Any] = {
-            "best_x": self.pop[b].copy(),
-            "best_f": float(self.fitness[b]),
-            "heuristic_done": 0,
-            "pair": None,
-            "progress": np.array([0, -1, -1], dtype=np.int64),  # the compiled calls' own
-        }
+        cyc: dict[str, Any] = {"best_x": self.pop[b].copy(), "best_f": float(self.fitness[b])}
         self._cycle = cyc
         keyed = p.heuristic_xover[0] > 0  # GAOT scores them before any heuristic call could
         if self.compiled:
+            # heuristic calls done, then the pair a mid-cycle batch interrupted (-1: none)
+            cyc["progress"] = np.array([0, -1, -1], dtype=np.int64)
             cyc["pop"], cyc["fit"], cyc["stale"], cyc["key"] = begin_cycle(
                 self.pop, self.fitness, self._weights, rng, p.arith_xover, keyed
             )
             self._second_half()
             return
+        cyc["heuristic_done"], cyc["pair"] = 0, None
         sel = norm_geom_select(self.fitness, p.selection_q, rng)
         cyc["pop"] = self.pop[sel]  # fancy indexing: new arrays already
         cyc["fit"] = self.fitness[sel]

@@ -226,30 +226,15 @@ class GaotGA(PopulationCheckpoint):
             phase, fresh = heuristic_calls(cyc["pop"], cyc["fit"], cyc["stale"], cyc["key"],
                                            self.low, self.high, rng, int(calls), int(retries),
                                            cyc["progress"])  # fmt: skip
-            if phase:
-                self._ask_stale(int(phase), only_keyed=not fresh)
-                return
-        while not self.compiled and cyc["heuristic_done"] < calls:
-            if cyc["pair"] is None:
-                a, c = self._two_rows()
-                if cyc["stale"][a] or cyc["stale"][c]:
-                    # a parent is an unevaluated child: GAOT would have scored it the
-                    # moment it was made, so score the stale rows first (phases 2, 3, ...;
-                    # the final batch keeps phase 1). A deferred arithmetic child alone
-                    # brings forward only the deferred children: the others' batch stays
-                    cyc["pair"] = (a, c)
-                    fresh = any(cyc["stale"][r] and cyc["key"][r, 0] < 0 for r in (a, c))
-                    self._ask_stale(2 + cyc["heuristic_done"], only_keyed=not fresh)
-                    return
-            else:
-                a, c = cyc["pair"]
-                cyc["pair"] = None
-            cyc["heuristic_done"] += 1
-            ca, cc = ops.heuristic_xover(
-                cyc["pop"][a], cyc["pop"][c], cyc["fit"][a], cyc["fit"][c],
-                self.low, self.high, rng, retries=retries,
-            )  # fmt: skip
-            self._put_children(a, c, ca, cc)
+        else:
+            phase, fresh = self._python_heuristic_calls(calls, retries)
+        if phase:
+            # a parent is an unevaluated child: GAOT would have scored it the moment it was
+            # made, so score the stale rows first (phases 2, 3, ...; the final batch keeps
+            # phase 1). A deferred arithmetic child alone brings forward only the deferred
+            # children: the others' batch stays
+            self._ask_stale(int(phase), only_keyed=not fresh)
+            return
         if self._tail_masks is not None:
             calls = np.array([p.simple_xover, p.boundary_mutation, p.multi_nonunif_mutation[0],
                               p.nonunif_mutation[0], p.unif_mutation], dtype=np.int64)  # fmt: skip
@@ -260,6 +245,30 @@ class GaotGA(PopulationCheckpoint):
         else:
             self._python_tail()
         self._ask_final()
+
+    def _python_heuristic_calls(self, calls: int, retries: int) -> tuple[int, bool]:
+        """The heuristic crossover calls, one at a time, until they are done ((0, False)) or a
+        call's parents include a stale row: then (its batch phase, whether such a parent is
+        a child not yet keyed to a batch), the pair kept for when the batch is told."""
+        cyc = self._cycle
+        assert cyc is not None
+        while cyc["heuristic_done"] < calls:
+            if cyc["pair"] is None:
+                a, c = self._two_rows()
+                if cyc["stale"][a] or cyc["stale"][c]:
+                    cyc["pair"] = (a, c)
+                    fresh = any(cyc["stale"][r] and cyc["key"][r, 0] < 0 for r in (a, c))
+                    return 2 + cyc["heuristic_done"], fresh
+            else:
+                a, c = cyc["pair"]
+                cyc["pair"] = None
+            cyc["heuristic_done"] += 1
+            ca, cc = ops.heuristic_xover(
+                cyc["pop"][a], cyc["pop"][c], cyc["fit"][a], cyc["fit"][c],
+                self.low, self.high, self.rng, retries=retries,
+            )  # fmt: skip
+            self._put_children(a, c, ca, cc)
+        return 0, False
 
     def _python_tail(self) -> None:
         """The simple crossovers and the mutations, one operator call at a time."""

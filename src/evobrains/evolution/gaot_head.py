@@ -65,7 +65,7 @@ def begin_cycle(pop: np.ndarray, fitness: np.ndarray, weights: np.ndarray,
         ac = rng.integers(0, N, size=2)
         a, c = ac[0], ac[1]
         r = rng.random()
-        x, y = mating[a].copy(), mating[c].copy()
+        x, y = mating[a], mating[c]  # both children are new arrays before either is put
         ca, cc = r * x + (1.0 - r) * y, (1.0 - r) * x + r * y
         _put_children(mating, fit, stale, key, a, c, ca, cc)
     if keyed:
@@ -112,5 +112,5 @@ def heuristic_calls(pop: np.ndarray, fit: np.ndarray, stale: np.ndarray, key: np
             if inside:
                 first = child
                 break
-        _put_children(pop, fit, stale, key, a, c, first, better.copy())
+        _put_children(pop, fit, stale, key, a, c, first, better)
     return 0, False

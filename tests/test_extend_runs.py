@@ -66,7 +66,11 @@ def test_a_stopped_run_continued_to_a_new_total(tmp_path):
 
 
 def _rastrigin(*extra):
-    return load_config("rastrigin-10", ["population=30", "checkpoint_every=3", *extra], seed=2)
+    return load_config(
+        "rastrigin-10",
+        ["population=30", "checkpoint_every=3", "checkpoint_min_s=0", *extra],
+        seed=2,
+    )
 
 
 def test_gaot_without_non_uniform_mutations_continues_exactly(tmp_path):

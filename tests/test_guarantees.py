@@ -27,7 +27,13 @@ from evobrains.runs.lock import DirectoryLocked
 from test_lock import HOLD
 
 HERE = Path(__file__).resolve().parent
-RUN = ["generations=300", "population=30", "checkpoint_every=5", "function.noise_sd=0.3"]
+RUN = [
+    "generations=300",
+    "population=30",
+    "checkpoint_every=5",
+    "checkpoint_min_s=0",
+    "function.noise_sd=0.3",
+]
 RUN += ["evaluation.episodes=2"]
 
 

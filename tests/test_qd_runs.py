@@ -17,6 +17,7 @@ SMALL = [
     "evaluation.select_top=5",
     "evaluation.select_episodes=3",
     "checkpoint_every=2",
+    "checkpoint_min_s=0",
 ]
 
 

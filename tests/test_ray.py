@@ -205,6 +205,8 @@ RESUMABLE = [
     "--set",
     "checkpoint_every=4",
     "--set",
+    "checkpoint_min_s=0",
+    "--set",
     "function.noise_sd=0.5",
     "--set",
     "evaluation.episodes=6",

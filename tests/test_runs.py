@@ -32,7 +32,9 @@ def best(path):
 
 def cfg(*extra, seed=1):
     return load_config(
-        "rastrigin-10", ["generations=40", "population=60", "checkpoint_every=3", *extra], seed=seed
+        "rastrigin-10",
+        ["generations=40", "population=60", "checkpoint_every=3", "checkpoint_min_s=0", *extra],
+        seed=seed,
     )
 
 
@@ -43,6 +45,31 @@ def test_same_seed_same_run(tmp_path):
     assert best(a.run_dir) == best(b.run_dir)
     c = run_experiment(cfg(seed=2), tmp_path / "c", progress="quiet")
     assert metrics_without_wall(a.run_dir) != metrics_without_wall(c.run_dir)
+
+
+def test_checkpoints_are_at_least_checkpoint_min_s_apart(tmp_path, monkeypatch):
+    """checkpoint_every=3 over 40 generations: 13 multiples and the last; with an hour
+    between checkpoints only the first multiple and the last are written. What is written
+    at the end and every result are the same either way."""
+    from evobrains.runs import runner
+
+    saved = []
+    real = runner.save_checkpoint
+
+    def counting(path, arrays, meta):
+        saved.append(path)
+        return real(path, arrays, meta)
+
+    monkeypatch.setattr(runner, "save_checkpoint", counting)
+    every = run_experiment(cfg(), tmp_path / "every", progress="quiet")
+    n_every, saved[:] = len(saved), []
+    hourly = run_experiment(cfg("checkpoint_min_s=3600"), tmp_path / "hourly", progress="quiet")
+    assert n_every == 14 and len(saved) == 2
+    assert metrics_without_wall(every.run_dir) == metrics_without_wall(hourly.run_dir)
+    assert best(every.run_dir) == best(hourly.run_dir)
+    a, _ = load_checkpoint(Path(every.run_dir) / "checkpoint" / "state.npz")
+    b, _ = load_checkpoint(Path(hourly.run_dir) / "checkpoint" / "state.npz")
+    assert a.keys() == b.keys() and all(np.array_equal(a[k], b[k]) for k in a)
 
 
 def test_run_directory_contents(tmp_path):
@@ -73,7 +100,7 @@ def test_resume_after_stop_equals_uninterrupted(tmp_path, stop):
 
 def test_resume_of_steady_state(tmp_path):
     over = ['algorithm="steady_state"', "population=40", "generations=30"]
-    c = load_config("rastrigin-10", [*over, "checkpoint_every=4"], seed=3)
+    c = load_config("rastrigin-10", [*over, "checkpoint_every=4", "checkpoint_min_s=0"], seed=3)
     full = run_experiment(c, tmp_path / "full", progress="quiet")
     with pytest.raises(RunStopped):
         run_experiment(c, tmp_path / "part", progress="quiet", stop_after=13)
@@ -102,6 +129,8 @@ def test_sigkill_then_resume_equals_uninterrupted(tmp_path):
         "population=100",
         "--set",
         "checkpoint_every=7",
+        "--set",
+        "checkpoint_min_s=0",
         "--set",
         "function.noise_sd=0.2",
     ]

@@ -58,5 +58,14 @@ def test_episode_seeds_with_a_phase_per_row_are_each_rows_own():
         np.testing.assert_array_equal(
             got[r], seeding.episode_seeds(11, 6, ids[r : r + 1], 3, phase=int(phases[r]))[0]
         )
+        np.testing.assert_array_equal(
+            got[r], _numpy_episode_seeds(11, 6, ids[r : r + 1], 3, int(phases[r]))[0]
+        )
+    # a phase or id of two words: numpy's own path, row by row, the same values
+    big = seeding.episode_seeds(11, 6, np.array([2**32, 1]), 2, phase=np.array([2**33, 2]))
+    np.testing.assert_array_equal(big[0], _numpy_episode_seeds(11, 6, [2**32], 2, 2**33)[0])
+    np.testing.assert_array_equal(big[1], _numpy_episode_seeds(11, 6, [1], 2, 2)[0])
+    with pytest.raises(ValueError, match="counter: got -1"):
+        seeding.episode_seeds(11, 6, ids, 3, phase=np.array([0, 1, -1, 0, 0]))
     with pytest.raises(ValueError, match="phase: got 2 phases"):
         seeding.episode_seeds(11, 6, ids, 3, phase=phases[:2])

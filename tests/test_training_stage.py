@@ -25,6 +25,7 @@ SMALL = [
     "evaluation.select_top=4",
     "evaluation.select_episodes=2",
     "checkpoint_every=1",
+    "checkpoint_min_s=0",
     "world.lifetime=60",
 ]
 STAGED = [*SMALL, "training.swaps=3", "training.from_generation=4"]

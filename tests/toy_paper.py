@@ -23,7 +23,7 @@ ARMS = {
     "plain": ["function.noise_sd=0.3", "evaluation.episodes=2"],
     "noisy": ["function.noise_sd=1.0", "evaluation.episodes=2"],
 }
-BUDGET = ["population=30", "generations=60", "checkpoint_every=4"]
+BUDGET = ["population=30", "generations=60", "checkpoint_every=4", "checkpoint_min_s=0"]
 QUICK = ["generations=30"]
 
 

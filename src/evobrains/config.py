@@ -70,6 +70,13 @@ class RunSettings(Params):
     generations: int = param(100, Interval(int, 1, 1_000_000), "generations (GAOT's maxGen)")
     algorithm: str = param("gaot", Options(tuple(ALGORITHMS)), "the evolutionary algorithm")
     checkpoint_every: int = param(10, Interval(int, 1, None), "generations between checkpoints")
+    checkpoint_min_s: float = param(
+        1.0,
+        Interval(float, 0, None),
+        "seconds of wall time at least between two checkpoints (each still at a multiple of "
+        "checkpoint_every; the last generation, a stop and an interrupt always write one); "
+        "0: every checkpoint_every generations",
+    )
     traces: bool = param(
         True, Boolean(), "build the run report (figures of the best individual) at the end"
     )

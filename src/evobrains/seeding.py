@@ -87,21 +87,22 @@ def episode_seeds(
         phases = np.asarray(phase, dtype=np.int64).reshape(-1)
         if phases.shape != ids.shape:
             raise ValueError(f"phase: got {phases.size} phases; allowed: one per id ({ids.size})")
-        out = np.empty((ids.size, episodes), dtype=np.uint64)
-        for ph in np.unique(phases):
-            rows = phases == ph
-            out[rows] = episode_seeds(seed, generation, ids[rows], episodes, phase=int(ph))
-        return out
-    if ids.size and (ids.min() < 0 or ids.max() >= 2**32 or episodes > 2**32):
+    else:
+        _words(int(phase))  # a negative phase is refused even for no rows
+        phases = np.full(ids.size, int(phase), dtype=np.int64)
+    prefix = [*_words(_check_seed(seed)), *_words(EPISODE), *_words(int(generation))]
+    if not phases.size:
+        return np.empty((0, episodes), dtype=np.uint64)
+    _words(int(phases.min()))
+    if ids.min() < 0 or ids.max() >= 2**32 or episodes > 2**32 or phases.max() >= 2**32:
         out = np.empty((ids.size, episodes), dtype=np.uint64)
         for r, ident in enumerate(ids):  # counters of more than one word: numpy's own way
             for k in range(episodes):
-                ss = stream(seed, EPISODE, generation, phase, int(ident), k)
+                ss = stream(seed, EPISODE, generation, int(phases[r]), int(ident), k)
                 out[r, k] = ss.generate_state(1, dtype=np.uint64)[0]
         return out
-    prefix = [*_words(_check_seed(seed)), *_words(EPISODE), *_words(int(generation)),
-              *_words(int(phase))]  # fmt: skip
-    return _episode_seeds(np.array(prefix, dtype=np.uint64), ids.astype(np.uint64), episodes)
+    return _episode_seeds(np.array(prefix, dtype=np.uint64), phases.astype(np.uint64),
+                          ids.astype(np.uint64), episodes)  # fmt: skip
 
 
 def _words(x: int) -> list[int]:
@@ -167,15 +168,19 @@ def seed_sequence_u64(entropy: np.ndarray) -> np.uint64:
 
 
 @njit(cache=True)
-def _episode_seeds(prefix: np.ndarray, ids: np.ndarray, episodes: int) -> np.ndarray:
+def _episode_seeds(prefix: np.ndarray, phases: np.ndarray, ids: np.ndarray,
+                   episodes: int) -> np.ndarray:  # fmt: skip
+    """Row r's seeds: entropy ``prefix`` (seed, tag, generation), then its one-word phase,
+    id and episode index (a phase per row: GAOT's deferred children in one call)."""
     p = prefix.size
-    ent = np.empty(p + 2, np.uint64)
+    ent = np.empty(p + 3, np.uint64)
     ent[:p] = prefix
     out = np.empty((ids.size, episodes), np.uint64)
     for r in range(ids.size):
-        ent[p] = ids[r]
+        ent[p] = phases[r]
+        ent[p + 1] = ids[r]
         for k in range(episodes):
-            ent[p + 1] = np.uint64(k)
+            ent[p + 2] = np.uint64(k)
             out[r, k] = seed_sequence_u64(ent)
     return out
 

@@ -6,7 +6,8 @@
 ``baseline_agent_steps_per_s``: the same episodes by :func:`plain_rollout`, the plain
 ``prange`` kernel a user would write first (one agent per iteration, scalar loops, libm math),
 measured in the same run; ``speedup`` is the ratio. Timings are the best of ``repeats`` runs
-(the machine is shared; ratios from the same run are what count).
+(5; quick: 2), kernel and baseline taken in turn (the machine is shared; ratios from the
+same run are what count).
 """
 
 from __future__ import annotations
@@ -150,18 +151,21 @@ def plain_rollout(
     return fit
 
 
-def _best_time(fn: Any, args: tuple, repeats: int) -> float:
-    best = math.inf
+def _best_times(calls: list[tuple[Any, tuple]], repeats: int) -> list[float]:
+    """The best of ``repeats`` timings of each call, the calls taken in turn: a slow spell
+    of the shared machine falls on all of them, not on one side of a ratio."""
+    best = [math.inf] * len(calls)
     for _ in range(repeats):
-        t = time.perf_counter()
-        fn(*args)
-        best = min(best, time.perf_counter() - t)
+        for i, (fn, args) in enumerate(calls):
+            t = time.perf_counter()
+            fn(*args)
+            best[i] = min(best[i], time.perf_counter() - t)
     return best
 
 
 def run(json: bool = False, quick: bool = False) -> dict[str, Any]:
     """Benchmark every brain on the paper's world (changing environment, T = 2000)."""
-    n_agents, lifetime, repeats = (200, 20.0, 2) if quick else (1000, 100.0, 3)
+    n_agents, lifetime, repeats = (200, 20.0, 2) if quick else (1000, 100.0, 5)
     threads = min(2, numba.config.NUMBA_NUM_THREADS)
     prev = numba.get_num_threads()
     world = ForagingParams(environment="changing", lifetime=lifetime)
@@ -189,11 +193,10 @@ def run(json: bool = False, quick: bool = False) -> dict[str, Any]:
             plain_rollout(*(a[:1] if i < 2 else a for i, a in enumerate(args)))
             compile_base = time.perf_counter() - t0
             work = n_agents * world.steps
-            fast = _best_time(pr.evaluate, (g, seeds), repeats)
-            base = _best_time(plain_rollout, args, repeats)
+            pair = [(pr.evaluate, (g, seeds)), (plain_rollout, args)]
+            fast, base = _best_times(pair, repeats)
             numba.set_num_threads(1)
-            fast1 = _best_time(pr.evaluate, (g, seeds), repeats)
-            base1 = _best_time(plain_rollout, args, repeats)
+            fast1, base1 = _best_times(pair, repeats)
             agree = float(np.mean(pr.evaluate(g, seeds)[:, 0] == plain_rollout(*args)))
             out["brains"][name] = {
                 "agent_steps_per_s": work / fast,

@@ -50,7 +50,7 @@ __all__ = ["run", "SEARCHES", "gaot_cycle_ms"]
 SEARCHES: dict[str, tuple[str, tuple[str, ...], tuple[str, ...]]] = {
     "paper_ga": (
         "foraging-lrnn-changing",
-        ("generations=30",),
+        (),  # the paper's run as the reproduction runs it: 100 generations
         ("generations=3", "population=100"),
     ),  # fmt: skip
     "strong_search": (
@@ -118,23 +118,31 @@ def _timed_rollouts() -> Iterator[list[float]]:
         foraging.rollout = inner
 
 
-def measure(name: str, quick: bool = False) -> dict[str, Any]:
+def measure(name: str, quick: bool = False, repeats: int | None = None) -> dict[str, Any]:
+    """One search's figures from the fastest of ``repeats`` whole runs (3; quick: 1), the
+    kernel alone the fastest of as many timings: the machine is shared, and a run's shares
+    come from that one run, so they still add up."""
     preset, full, small = SEARCHES[name]
+    repeats = repeats or (1 if quick else 3)
     cfg = load_config(preset, small if quick else full, seed=0)
     problem = build_problem(cfg.problem_spec(training=True))
+    runs = []
     with tempfile.TemporaryDirectory(prefix="evobrains-bench-") as tmp:
         # two generations: GAOT's first cycle is its second (the kernels it calls are loaded
         # from numba's cache, or compiled, outside the clock)
         warm = load_config(preset, [*(small if quick else full), "generations=2"], seed=0)
         run_experiment(warm, Path(tmp) / "warm", progress="quiet")
-        with _timed_rollouts() as spent:
-            t0 = time.perf_counter()
-            res = run_experiment(cfg, Path(tmp) / "run", progress="quiet")
-            wall = time.perf_counter() - t0
+        for k in range(repeats):
+            with _timed_rollouts() as spent:
+                t0 = time.perf_counter()
+                res = run_experiment(cfg, Path(tmp) / f"run{k}", progress="quiet")
+                runs.append((time.perf_counter() - t0, spent[0], res))
+    wall, calls, res = min(runs, key=lambda r: r[0])
     ev = cfg.evaluation
     episodes = res.evaluations * ev.episodes + (ev.select_top * ev.select_episodes
                                                 if ev.select_top else 0)  # fmt: skip
-    kernel = _kernel_time(problem, episodes, descriptors=name == "strong_search")
+    kernel = min(_kernel_time(problem, episodes, descriptors=name == "strong_search")
+                 for _ in range(repeats))  # fmt: skip
     extra: dict[str, Any] = {}
     if cfg.run.algorithm == "gaot":
         gens = max(cfg.run.generations, 10)  # a few cycles after the warm ones
@@ -155,9 +163,10 @@ def measure(name: str, quick: bool = False) -> dict[str, Any]:
         "evaluations_per_s": res.evaluations / wall,
         "kernel_episodes_per_s": episodes / kernel,
         "overhead": max(0.0, 1.0 - kernel / wall),
-        "kernel_calls_s": spent[0],
-        "outside_kernel_calls": max(0.0, 1.0 - spent[0] / wall),
-        "small_batch_cost": max(0.0, (spent[0] - kernel) / wall),
+        "kernel_calls_s": calls,
+        "outside_kernel_calls": max(0.0, 1.0 - calls / wall),
+        "small_batch_cost": max(0.0, (calls - kernel) / wall),
+        "repeats": repeats,
         **extra,
     }
 

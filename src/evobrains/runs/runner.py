@@ -20,6 +20,7 @@ is built by whoever asks for it (``evobrains run`` does, unless ``--no-report`` 
 
 from __future__ import annotations
 
+import math
 import platform
 import sys
 import time
@@ -334,11 +335,15 @@ def _loop(
     done_before = (algo.generation - first + 1) if algo.started else 0
     total = run.generations - first + 1
     last_state: tuple | None = None
+    # a checkpoint of GAOT's 500 rows costs ~4 ms (most of it the fsync): at 10 ms a
+    # generation, every 10th would be 4 % of the run; at most one a checkpoint_min_s
+    last_saved = [-math.inf]
 
     def checkpoint(state: tuple) -> None:
         arrays, meta = state
         rd.sync_metrics()  # the rows the checkpoint counts on are on disk before it is
         save_checkpoint(rd.checkpoint_path, arrays, meta)
+        last_saved[0] = time.perf_counter()
 
     with Progress(total, rd.path.name, mode=progress, initial=done_before) as bar:
         try:
@@ -370,7 +375,10 @@ def _loop(
                 arrays, meta = algo.state()
                 last_state = (arrays, {"algo": meta, "seed": run.seed, "wall_s": wall})
                 bar.update(1, best=stats.best, mean=stats.mean)
-                if stats.generation % run.checkpoint_every == 0 or algo.done:
+                due = stats.generation % run.checkpoint_every == 0 and (
+                    time.perf_counter() - last_saved[0] >= run.checkpoint_min_s
+                )
+                if due or algo.done:
                     checkpoint(last_state)
                 if stop_after is not None and stats.generation >= stop_after and not algo.done:
                     raise RunStopped(f"stopped after generation {stats.generation}")

@@ -175,3 +175,26 @@ def test_cached_one_row_masks_are_the_computed_ones(name):
     for row in (*range(300), *range(300)):  # the second pass reads the cache
         np.testing.assert_array_equal(lay.active_mask(g[row : row + 1])[0], direct[row])
     assert 0 < len(lay._masks) < 300  # structures recur
+
+
+@pytest.mark.parametrize("sizes", [(7, 2, 5, 5), (6, 2, 3, 4), (3, 1, 1, 1)])
+def test_lrnn_compiled_pack_is_the_reference_bit_for_bit(sizes):
+    """Random genomes and the edge cases (one and all units, every connect pattern of a
+    row, structural genes at their bounds): the same bytes, signed zeros included."""
+    n_in, n_out, H, M = sizes
+    lay = lrnn.layout(n_in, n_out, max_hidden=H, max_memory=M)
+    pk = Packing(n_in, n_out, H, M)
+    rng = np.random.default_rng(7)
+    g = lay.random(rng, 200)
+    g[:20] = lay.low  # every weight at its lower bound (negative: the zeroed ones are -0.0)
+    g[20:40] = lay.high
+    g[40:, lay.slice("connect")] = rng.integers(0, 2, (160, M)) * 0.999
+    g[::3, lay.slice("n_hidden")] = 0.0  # ceil 0 -> clipped to 1 unit
+    g[1::3, lay.slice("n_memory")] = float(M)
+    fast, ref = lrnn.pack(g, lay, pk), lrnn.pack_reference(g, lay, pk)
+    assert fast.shape == ref.shape == (200, pk.size)
+    assert np.array_equal(fast.view(np.uint64), ref.view(np.uint64))
+    assert np.signbit(ref).any() and (fast == 0).any()  # the cases above were there
+    assert lrnn.pack(g[:0], lay, pk).shape == (0, pk.size)
+    with pytest.raises(ValueError, match="packing"):
+        lrnn.pack(g, lay, Packing(n_in, n_out, H + 1, M))

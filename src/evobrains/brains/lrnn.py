@@ -27,6 +27,7 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+from numba import njit
 
 from ..genome import GenomeLayout, Segment, StructureKey, concat_masks
 from ._common import (
@@ -35,10 +36,12 @@ from ._common import (
     feedforward_decode,
     feedforward_masks,
     hidden_units,
+    threshold_input,
     unit_mask,
 )
 
-__all__ = ["layout", "decode", "pack", "USES_CONTEXT", "USES_MEMORY", "lateral_pairs"]
+__all__ = ["layout", "decode", "pack", "pack_reference", "USES_CONTEXT", "USES_MEMORY",
+           "lateral_pairs"]  # fmt: skip
 
 USES_CONTEXT = False
 USES_MEMORY = True
@@ -46,7 +49,8 @@ USES_MEMORY = True
 
 def lateral_pairs(M: int) -> np.ndarray:
     """(M(M-1), 2) (from j, to i) of the ``mem_lateral`` genes, in gene order."""
-    return np.array([(j, i) for j in range(M) for i in range(M) if i != j], dtype=np.int64)
+    pairs = [(j, i) for j in range(M) for i in range(M) if i != j]
+    return np.array(pairs, dtype=np.int64).reshape(-1, 2)  # (0, 2) for one unit
 
 
 def layout(n_inputs: int = 7, n_outputs: int = 2, *, max_hidden: int = 5,
@@ -129,6 +133,73 @@ def decode(genome: np.ndarray, lay: GenomeLayout) -> dict[str, Any]:
 
 
 def pack(genomes: np.ndarray, lay: GenomeLayout, packing: Packing) -> np.ndarray:
+    """(N, packing.size) rows for the compiled kernel, as :func:`pack_reference` makes them
+    bit for bit (signed zeros too), in one compiled pass: the numpy form costs ~130 us for
+    the paper GA's 20 rows a generation, 3-4 % of its run."""
+    g = np.ascontiguousarray(np.atleast_2d(genomes), dtype=np.float64)
+    n = g.shape[0]
+    out = np.zeros((n, packing.size))
+    if n == 0:
+        return out
+    n_in, n_out = lay.segment("w_ih").shape[0], lay.segment("w_ho").shape[1]
+    H, M = lay.segment("w_ih").shape[1], lay.segment("w_im").shape[1]
+    if (n_in, n_out, H, M) != (packing.n_in, packing.n_out, packing.H, packing.M):
+        raise ValueError(f"packing: got {packing}; allowed: the layout's sizes "
+                         f"({n_in}, {n_out}, {H}, {M})")  # fmt: skip
+    starts = np.array([lay.slice(name).start for name in _GENES], dtype=np.int64)
+    _pack_rows(g, starts, packing.offsets, n_in, n_out, H, M,
+               lay.decode_int(g, "n_hidden")[:, 0], lay.decode_int(g, "n_memory")[:, 0],
+               out)  # fmt: skip
+    t = slice(packing.offsets[6], packing.offsets[7])  # thresh, then its threshold_input
+    out[:, packing.offsets[9] : packing.offsets[10]] = threshold_input(out[:, t])
+    return out
+
+
+# the segments _pack_rows reads, in this order
+_GENES = ("w_ih", "w_ho", "w_im", "mem_self", "mem_lateral", "w_mh", "thresh", "m0", "connect")
+
+
+@njit(cache=True)
+def _pack_rows(g: np.ndarray, s: np.ndarray, off: np.ndarray, n_in: int, n_out: int, H: int,
+               M: int, n_hidden: np.ndarray, n_memory: np.ndarray,
+               out: np.ndarray) -> None:  # fmt: skip
+    """:func:`pack_reference`'s products in its order (a weight times its units' 1.0 or
+    0.0), row by row into zeroed ``out``; ``s``: the starts of ``_GENES``, ``off``: the
+    packing's offsets (``_common._PACKED``)."""
+    con = np.zeros(M, np.bool_)
+    for r in range(g.shape[0]):
+        nh, nm = n_hidden[r], n_memory[r]
+        for i in range(M):
+            con[i] = i < nm and g[r, s[8] + i] >= 0.5
+        for j in range(n_in):
+            for k in range(H):
+                out[r, off[0] + j * H + k] = g[r, s[0] + j * H + k] * (1.0 if k < nh else 0.0)
+        for k in range(H):
+            for o in range(n_out):
+                out[r, off[3] + k * n_out + o] = g[r, s[1] + k * n_out + o] * (
+                    1.0 if k < nh else 0.0
+                )
+        for j in range(n_in):
+            for i in range(M):
+                out[r, off[4] + j * M + i] = g[r, s[2] + j * M + i] * (1.0 if i < nm else 0.0)
+        p = 0
+        for j in range(M):  # w_mm (from j, to i): the diagonal, then lateral_pairs' order
+            out[r, off[5] + j * M + j] = g[r, s[3] + j] * (1.0 if con[j] else 0.0)
+            for i in range(M):
+                if i != j:
+                    link = 1.0 if con[j] and con[i] else 0.0
+                    out[r, off[5] + j * M + i] = g[r, s[4] + p] * link
+                    p += 1
+        for i in range(M):
+            m = 1.0 if i < nm else 0.0
+            for k in range(H):
+                out[r, off[2] + i * H + k] = g[r, s[5] + i * H + k] * m * (1.0 if k < nh else 0.0)
+            out[r, off[6] + i] = g[r, s[6] + i] if i < nm else 2.0
+            out[r, off[8] + i] = 1.0 if g[r, s[7] + i] >= 0.5 and i < nm else 0.0
+
+
+def pack_reference(genomes: np.ndarray, lay: GenomeLayout, packing: Packing) -> np.ndarray:
+    """The readable form of :func:`pack`, in numpy: tests hold the two equal."""
     g = np.atleast_2d(genomes)
     hid, mem, con = _units(lay, g)
     h, m = hid.astype(np.float64), mem.astype(np.float64)

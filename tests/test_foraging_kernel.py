@@ -127,6 +127,33 @@ def test_a_small_batch_is_shared_among_the_threads():
         numba.set_num_threads(prev)
 
 
+def test_stack_rows_are_zeroed_c_arrays_and_bound_the_block():
+    """The brain's rows on the stack: zeros, C order, writable inside the function; a block
+    whose rows would pass STACK_BYTES is cut (an LRNN's 128 is not; a wide brain's is)."""
+    from numba import njit
+
+    from evobrains.kernels.stack import stack_zeros_2d
+    from evobrains.worlds.foraging_kernel import STACK_BYTES, stack_block
+
+    @njit
+    def fill(r, c):
+        a = stack_zeros_2d(r, c)
+        zero = True
+        for i in range(r):
+            for j in range(c):
+                zero = zero and a[i, j] == 0.0
+                a[i, j] = i * c + j
+        return zero, a.copy(), a.strides[0]
+
+    zero, a, stride0 = fill(3, 5)
+    assert zero and stride0 == 5 * 8
+    np.testing.assert_array_equal(a, np.arange(15.0).reshape(3, 5))
+    assert stack_block(128, (7, 2, 5, 5)) == 128
+    assert stack_block(4096, (7, 2, 5, 5)) == STACK_BYTES // (8 * 30)
+    assert stack_block(128, (7, 2, 500, 500)) == STACK_BYTES // (8 * 2010)
+    assert stack_block(128, (7, 2, 10**6, 1)) == 1
+
+
 def test_padded_blocks_give_each_row_its_own_numbers():
     """Blocks short of a whole vector are padded with copies; fitness and visit counts of
     every row are what it gets alone (a block of one row is never padded)."""

@@ -33,6 +33,7 @@ from numba import njit, prange
 from ..brains._common import fixed_step, sizes_tag, tag_size
 from ..kernels import fastmath as fm
 from ..kernels.lanes import share_block, simd_lanes
+from ..kernels.stack import stack_zeros_2d
 from .foraging_physics import (  # re-exported: the kernel's API names them
     FOOD,
     NEST,
@@ -127,6 +128,18 @@ def memory_goal_stats(M: int, goal: int, m: np.ndarray, st: np.ndarray, a: int) 
 
 
 # -- driver 1: the brain rollout ---------------------------------------------------------------
+# the bytes a block's brain rows may take on the thread's stack (..kernels.stack): 256 KB,
+# 1,092 agents of an LRNN; an agent's result never depends on its block
+STACK_BYTES = 1 << 18
+
+
+def stack_block(block: int, dims: tuple[int, int, int, int]) -> int:
+    """``block``, or fewer agents where its brain rows would pass ``STACK_BYTES``."""
+    n_in, n_out, H, M = dims
+    rows = n_in + n_out + 2 * H + 2 * M + 1  # x, y, h, m and the scratch of _run_block
+    return max(1, min(block, STACK_BYTES // (8 * rows)))
+
+
 @njit(cache=True, error_model="numpy")
 def _run_block(
     packed: np.ndarray,
@@ -152,8 +165,8 @@ def _run_block(
     spare, z = np.zeros(n), np.zeros(n)
     inside, tact = np.zeros((3, n)), np.zeros((3, n))
     target = np.full(n, w.start, np.int64)
-    x, h, m = np.zeros((n_in, n)), np.zeros((H, n)), np.zeros((M, n))
-    y, work = np.zeros((n_out, n)), np.zeros((H + M + 1, n))
+    x, h, m = stack_zeros_2d(n_in, n), stack_zeros_2d(H, n), stack_zeros_2d(M, n)
+    y, work = stack_zeros_2d(n_out, n), stack_zeros_2d(H + M + 1, n)
     v, cw, sw = np.zeros(n), np.zeros(n), np.zeros(n)
     rew, visit, goal = np.zeros(n), np.zeros(n, np.int64), np.zeros(n, np.int64)
     want_stats = st.shape[0] > 0
@@ -284,6 +297,7 @@ def rollout(
     (:func:`~evobrains.brains._common.sizes_tag`): one compilation (cached on disk) per shape."""
     sizes = sizes_tag(dims, use_ctx, use_mem)
     st = np.zeros((0, N_VISIT_STATS), np.int64) if stats is None else stats
+    block = stack_block(block, dims)
     return _rollout(packed, seeds, lm, w, off, sizes, share_block(packed.shape[0], block),
                     rec, tr_f, tr_i, acts, st, simd_lanes())  # fmt: skip
 

@@ -64,5 +64,7 @@ def test_search_throughput_splits_the_time_outside_the_kernel():
         assert abs(total - 1.0) < 1e-9
     # the split never loses part of the overhead (equal when the batches cost at least one)
     assert r["outside_kernel_calls"] + r["small_batch_cost"] >= r["overhead"] - 1e-9
+    per_gen = 1e3 * r["wall_s"] * r["outside_kernel_calls"] / r["generations"]
+    assert abs(r["outside_ms_per_generation"] - per_gen) < 1e-9 * max(1.0, per_gen)
     assert set(r["cycle_ms"]) == {"compiled", "python"}
     assert all(v > 0 for v in r["cycle_ms"].values())

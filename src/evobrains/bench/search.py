@@ -17,7 +17,8 @@ share of the search's wall time spent outside the kernel, ``1 - kernel time / wa
 ``overhead`` counts two costs together, which ``kernel_calls_s`` (the wall time of the
 search's own calls of the compiled rollout, timed around each call) separates:
 ``outside_kernel_calls`` (``1 - kernel_calls_s / wall``: Python, the operators, bookkeeping,
-checkpoints) and ``small_batch_cost`` (``(kernel_calls_s - kernel time) / wall``: what the
+checkpoints; ``outside_ms_per_generation`` the same time a generation, which moves less with
+the kernel's speed) and ``small_batch_cost`` (``(kernel_calls_s - kernel time) / wall``: what the
 search's batches of a few dozen rows cost beyond the same episodes in one batch).
 
 ``paper_ga`` also holds ``cycle_ms``: GAOT's ask/tell alone, milliseconds a generation with
@@ -166,6 +167,7 @@ def measure(name: str, quick: bool = False, repeats: int | None = None) -> dict[
         "kernel_calls_s": calls,
         "outside_kernel_calls": max(0.0, 1.0 - calls / wall),
         "small_batch_cost": max(0.0, (calls - kernel) / wall),
+        "outside_ms_per_generation": 1e3 * (wall - calls) / max(1, res.generations),
         "repeats": repeats,
         **extra,
     }
@@ -182,7 +184,8 @@ def run(json: bool = False, quick: bool = False) -> dict[str, Any]:
                 f"{r['episodes_per_s']:.0f} episodes/s (kernel alone "
                 f"{r['kernel_episodes_per_s']:.0f}/s); outside the kernel "
                 f"{100 * r['overhead']:.0f} % ({100 * r['outside_kernel_calls']:.0f} % outside "
-                f"its kernel calls, {100 * r['small_batch_cost']:.0f} % its small batches)"
+                f"its kernel calls, {r['outside_ms_per_generation']:.2f} ms a generation; "
+                f"{100 * r['small_batch_cost']:.0f} % its small batches)"
             )
             if "cycle_ms" in r:
                 c = r["cycle_ms"]

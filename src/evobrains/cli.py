@@ -71,6 +71,15 @@ def _parser() -> argparse.ArgumentParser:
     rep = sub.add_parser("report", help="(re)build figures and DIR/report.html")
     rep.add_argument("dir")
 
+    arc = sub.add_parser(
+        "archive",
+        help="copy the finished runs of a run or reproduction without their checkpoints, "
+        "merging with what DEST holds (`evobrains report DEST` reads them; a copy of DEST "
+        "resumes)",
+    )
+    arc.add_argument("src")
+    arc.add_argument("dest")
+
     rp = sub.add_parser("reproduce", help="reproduce a paper's experiments and claims")
     rp.add_argument("paper", help="capi-doya-2005, zhang-arm or zhang-transport")
     rp.add_argument("--seeds", type=int, default=None)
@@ -276,6 +285,14 @@ def cmd_report(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_archive(args: argparse.Namespace) -> int:
+    from .experiments.archive import archive
+
+    dest = Path(args.dest)
+    print(archive(args.src, dest).summary(dest))
+    return 0
+
+
 def cmd_reproduce(args: argparse.Namespace) -> int:
     from .experiments.reproduce import reproduce
 
@@ -377,6 +394,7 @@ COMMANDS = {
     "run": cmd_run,
     "resume": cmd_resume,
     "report": cmd_report,
+    "archive": cmd_archive,
     "reproduce": cmd_reproduce,
     "bench": cmd_bench,
 }

@@ -2,6 +2,8 @@ import hashlib
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from evobrains import seeding
 from evobrains.evolution import GaotGA, GaotParams, SteadyStateEA, SteadyStateParams
@@ -238,3 +240,14 @@ def test_steady_state_replaces_the_worst_five_percent():
         assert worst.max() <= kept.min()
     assert ea.fitness.mean() > start_mean
     assert ea.generation == 30
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.floats(-1e12, 1e12, allow_nan=False), min_size=1, max_size=700))
+def test_population_stats_are_numpys_mean_and_std_bit_for_bit(values):
+    from evobrains.evolution.base import population_stats
+
+    f = np.array(values)
+    s = population_stats(3, 7, f)
+    assert (s.generation, s.evaluations) == (3, 7)
+    assert (s.best, s.mean, s.std) == (float(f.max()), float(f.mean()), float(f.std()))

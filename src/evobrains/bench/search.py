@@ -120,19 +120,19 @@ def _timed_rollouts() -> Iterator[list[float]]:
 
 
 def measure(name: str, quick: bool = False, repeats: int | None = None) -> dict[str, Any]:
-    """One search's figures from the fastest of ``repeats`` whole runs (3; quick: 1), the
+    """One search's figures from the fastest of ``repeats`` whole runs (5; quick: 1), the
     kernel alone the fastest of as many timings: the machine is shared, and a run's shares
     come from that one run, so they still add up."""
     preset, full, small = SEARCHES[name]
-    repeats = repeats or (1 if quick else 3)
+    repeats = repeats or (1 if quick else 5)
     cfg = load_config(preset, small if quick else full, seed=0)
     problem = build_problem(cfg.problem_spec(training=True))
     runs = []
     with tempfile.TemporaryDirectory(prefix="evobrains-bench-") as tmp:
-        # two generations: GAOT's first cycle is its second (the kernels it calls are loaded
-        # from numba's cache, or compiled, outside the clock)
-        warm = load_config(preset, [*(small if quick else full), "generations=2"], seed=0)
-        run_experiment(warm, Path(tmp) / "warm", progress="quiet")
+        # the whole run once, outside the clock: each compiled function is loaded from
+        # numba's cache (or compiled) when first called, 20-50 ms each, and some are called
+        # only in the odd generation (GAOT's mid-cycle batches)
+        run_experiment(cfg, Path(tmp) / "warm", progress="quiet")
         for k in range(repeats):
             with _timed_rollouts() as spent:
                 t0 = time.perf_counter()

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -68,8 +69,14 @@ class GenerationStats:
 
 
 def population_stats(generation: int, evaluations: int, fitness: np.ndarray) -> GenerationStats:
-    f = np.asarray(fitness, dtype=np.float64)
-    return GenerationStats(generation, evaluations, float(f.max()), float(f.mean()), float(f.std()))
+    """Best, mean and standard deviation: numpy's ``mean`` and ``std`` operation for
+    operation (the same pairwise sums, so the same bits), without their wrappers, which cost
+    more than the arithmetic on a population of hundreds (once a generation)."""
+    f = np.asarray(fitness, dtype=np.float64).reshape(-1)
+    mean = np.add.reduce(f) / f.size
+    d = f - mean
+    std = math.sqrt(np.add.reduce(d * d) / f.size)
+    return GenerationStats(generation, evaluations, float(f.max()), float(mean), std)
 
 
 def checkpoint_meta(algo: Any) -> dict[str, Any]:

@@ -45,9 +45,15 @@ import numpy as np
 from ..genome import GenomeLayout
 from ..params import Boolean, Interval, ListOf, Params, param
 from . import operators as ops
-from .base import EvalRequest, GenerationStats, PopulationCheckpoint, population_stats
-from .gaot_head import begin_cycle, heuristic_calls, rank_weights
-from .gaot_tail import NO_MASKS, cycle_tail
+from .base import (
+    EvalRequest,
+    GenerationStats,
+    PopulationCheckpoint,
+    checkpoint_meta,
+    population_stats,
+)
+from .gaot_head import begin_cycle, heuristic_calls, rank_weights, rest_of_cycle, whole_cycle
+from .gaot_tail import NO_MASKS
 from .selection import norm_geom_select
 
 __all__ = ["GaotParams", "GaotGA"]
@@ -143,6 +149,12 @@ class GaotGA(PopulationCheckpoint):
         self._cycle: dict[str, Any] | None = None
         self.compiled = compiled
         self._tail_masks = self._compiled_masks() if compiled else None
+        p = params
+        self._tail_counts = (
+            np.array([p.simple_xover, p.boundary_mutation, p.multi_nonunif_mutation[0],
+                      p.nonunif_mutation[0], p.unif_mutation], dtype=np.int64),
+            np.array([p.multi_nonunif_mutation[1], p.nonunif_mutation[1]]),
+        )  # fmt: skip
         self._weights = rank_weights(params.selection_q, population) if compiled else None
 
     # -- public interface ------------------------------------------------------------------
@@ -168,7 +180,9 @@ class GaotGA(PopulationCheckpoint):
         """Fitness of the asked rows. Returns the generation's stats when it completes."""
         req, f = self._take_fitness(fitness)
         if not self.started:
-            return self._first_generation(f)
+            stats = self._first_generation(f)
+            self._freeze()
+            return stats
         cyc = self._cycle
         assert cyc is not None
         self._store(req.ids, f)
@@ -181,12 +195,12 @@ class GaotGA(PopulationCheckpoint):
     def _store(self, ids: np.ndarray, f: np.ndarray) -> None:
         cyc = self._cycle
         assert cyc is not None
-        for i, v in zip(ids, f):
-            if i == self.population:  # the re-measured elite
-                cyc["best_f"] = float(v)
-            else:
-                cyc["fit"][i] = v
-                cyc["stale"][i] = False
+        ids = np.asarray(ids)
+        rows = ids != self.population  # the others: the re-measured elite
+        if not rows.all():
+            cyc["best_f"] = float(f[~rows][-1])
+        cyc["fit"][ids[rows]] = f[rows]
+        cyc["stale"][ids[rows]] = False
 
     def _begin_cycle(self) -> None:
         p, rng = self.params, self.rng
@@ -197,6 +211,15 @@ class GaotGA(PopulationCheckpoint):
         if self.compiled:
             # heuristic calls done, then the pair a mid-cycle batch interrupted (-1: none)
             cyc["progress"] = np.array([0, -1, -1], dtype=np.int64)
+            if self._tail_masks is not None:  # the whole cycle in one compiled call
+                calls, retries = p.heuristic_xover
+                (cyc["pop"], cyc["fit"], cyc["stale"], cyc["key"], phase, fresh) = whole_cycle(
+                    self.pop, self.fitness, self._weights, rng, p.arith_xover, keyed,
+                    self.low, self.high, int(calls), int(retries), cyc["progress"],
+                    *self._tail_args(), *self._tail_masks,
+                )  # fmt: skip
+                self._after_heuristics(int(phase), bool(fresh))
+                return
             cyc["pop"], cyc["fit"], cyc["stale"], cyc["key"] = begin_cycle(
                 self.pop, self.fitness, self._weights, rng, p.arith_xover, keyed
             )
@@ -222,29 +245,38 @@ class GaotGA(PopulationCheckpoint):
         p, rng, cyc = self.params, self.rng, self._cycle
         assert cyc is not None
         calls, retries = p.heuristic_xover
+        if self.compiled and self._tail_masks is not None:
+            phase, fresh = rest_of_cycle(cyc["pop"], cyc["fit"], cyc["stale"], cyc["key"],
+                                         self.low, self.high, rng, int(calls), int(retries),
+                                         cyc["progress"], *self._tail_args(),
+                                         *self._tail_masks)  # fmt: skip
+            self._after_heuristics(int(phase), bool(fresh))
+            return
         if self.compiled:
             phase, fresh = heuristic_calls(cyc["pop"], cyc["fit"], cyc["stale"], cyc["key"],
                                            self.low, self.high, rng, int(calls), int(retries),
                                            cyc["progress"])  # fmt: skip
         else:
             phase, fresh = self._python_heuristic_calls(calls, retries)
+        if not phase:
+            self._python_tail()
+        self._after_heuristics(int(phase), bool(fresh))
+
+    def _after_heuristics(self, phase: int, fresh: bool) -> None:
+        """Ask for what the cycle needs next: the stale rows a heuristic call waits for
+        (``phase`` > 0), or, the tail done, the generation's final batch."""
         if phase:
             # a parent is an unevaluated child: GAOT would have scored it the moment it was
             # made, so score the stale rows first (phases 2, 3, ...; the final batch keeps
             # phase 1). A deferred arithmetic child alone brings forward only the deferred
             # children: the others' batch stays
-            self._ask_stale(int(phase), only_keyed=not fresh)
+            self._ask_stale(phase, only_keyed=not fresh)
             return
-        if self._tail_masks is not None:
-            calls = np.array([p.simple_xover, p.boundary_mutation, p.multi_nonunif_mutation[0],
-                              p.nonunif_mutation[0], p.unif_mutation], dtype=np.int64)  # fmt: skip
-            shapes = np.array([p.multi_nonunif_mutation[1], p.nonunif_mutation[1]])
-            cycle_tail(cyc["pop"], cyc["fit"], cyc["stale"], cyc["key"], self.low, self.high,
-                       rng, calls, shapes, self.generation, self.generations,
-                       *self._tail_masks)  # fmt: skip
-        else:
-            self._python_tail()
         self._ask_final()
+
+    def _tail_args(self) -> tuple:
+        """The compiled tail's counts, shapes and generation counters."""
+        return (*self._tail_counts, self.generation, self.generations)
 
     def _python_heuristic_calls(self, calls: int, retries: int) -> tuple[int, bool]:
         """The heuristic crossover calls, one at a time, until they are done ((0, False)) or a
@@ -331,9 +363,32 @@ class GaotGA(PopulationCheckpoint):
             pop[w] = cyc["best_x"]
             fit[w] = cyc["best_f"]
         self.pop, self.fitness = pop, fit
+        self._freeze()
         self.generation += 1
         self._cycle = None
         return population_stats(self.generation, self.evaluations, self.fitness)
+
+    def _freeze(self) -> None:
+        """A completed generation's rows and fitness never change: each cycle breeds into
+        arrays of its own. Read-only, they are the state as they are (no copy a generation;
+        a write to them would be an error, not a changed checkpoint)."""
+        self.pop.flags.writeable = False
+        self.fitness.flags.writeable = False
+
+    def state(self) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+        """Plain arrays and JSON-able scalars; only between generations."""
+        if not self._between_generations():
+            raise RuntimeError("state() is only defined between generations")
+        arrays = {k: v if not v.flags.writeable else v.copy()
+                  for k, v in (("population", self.pop), ("fitness", self.fitness))}  # fmt: skip
+        return arrays, checkpoint_meta(self)
+
+    @classmethod
+    def from_state(cls, *args: Any, **kwargs: Any) -> GaotGA:
+        algo = super().from_state(*args, **kwargs)
+        if algo.started:
+            algo._freeze()
+        return algo
 
     def _two_rows(self) -> tuple[int, int]:
         a, c = self.rng.integers(0, self.population, size=2)

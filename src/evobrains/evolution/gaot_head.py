@@ -19,9 +19,9 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .gaot_tail import _put_children
+from .gaot_tail import _put_children, cycle_tail
 
-__all__ = ["rank_weights", "begin_cycle", "heuristic_calls"]
+__all__ = ["rank_weights", "begin_cycle", "heuristic_calls", "rest_of_cycle", "whole_cycle"]
 
 
 def rank_weights(q: float, n: int) -> np.ndarray:
@@ -114,3 +114,42 @@ def heuristic_calls(pop: np.ndarray, fit: np.ndarray, stale: np.ndarray, key: np
                 break
         _put_children(pop, fit, stale, key, a, c, first, better)
     return 0, False
+
+
+# Each call of a compiled function with a np.random.Generator costs about 10 us to unbox it
+# (three ctypes casts), as much as the draws of a whole cycle: a generation of the paper's GA
+# makes one call where its heuristic crossovers read no stale row (most generations), not
+# three. Both are these functions in sequence, so the same bits (tests/test_gaot_tail.py).
+
+
+@njit(cache=True)
+def rest_of_cycle(pop: np.ndarray, fit: np.ndarray, stale: np.ndarray, key: np.ndarray,
+                  low: np.ndarray, high: np.ndarray, rng: np.random.Generator,
+                  calls: int, retries: int, progress: np.ndarray, tail_calls: np.ndarray,
+                  shapes: np.ndarray, gen: int, max_gen: int, table: np.ndarray,
+                  genes: np.ndarray, lo: np.ndarray, hi: np.ndarray, flag_start: int,
+                  n_flags: int) -> tuple:  # fmt: skip
+    """:func:`heuristic_calls`, then, once every call is done, :func:`.gaot_tail.cycle_tail`;
+    returns what :func:`heuristic_calls` returns."""
+    phase, fresh = heuristic_calls(pop, fit, stale, key, low, high, rng, calls, retries,
+                                   progress)  # fmt: skip
+    if phase == 0:
+        cycle_tail(pop, fit, stale, key, low, high, rng, tail_calls, shapes, gen, max_gen,
+                   table, genes, lo, hi, flag_start, n_flags)  # fmt: skip
+    return phase, fresh
+
+
+@njit(cache=True)
+def whole_cycle(pop: np.ndarray, fitness: np.ndarray, weights: np.ndarray,
+                rng: np.random.Generator, arith: int, keyed: bool, low: np.ndarray,
+                high: np.ndarray, calls: int, retries: int, progress: np.ndarray,
+                tail_calls: np.ndarray, shapes: np.ndarray, gen: int, max_gen: int,
+                table: np.ndarray, genes: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+                flag_start: int, n_flags: int) -> tuple:  # fmt: skip
+    """:func:`begin_cycle` then :func:`rest_of_cycle`: (mating rows, fitness, staleness,
+    seed keys, phase, fresh)."""
+    mating, fit, stale, key = begin_cycle(pop, fitness, weights, rng, arith, keyed)
+    phase, fresh = rest_of_cycle(mating, fit, stale, key, low, high, rng, calls, retries,
+                                 progress, tail_calls, shapes, gen, max_gen, table, genes,
+                                 lo, hi, flag_start, n_flags)  # fmt: skip
+    return mating, fit, stale, key, phase, fresh

@@ -291,11 +291,12 @@ def test_quick_strong_portfolio_chooses_on_selection_episodes(tmp_path):
     """Two member searches per seed; the reported run is the one whose genome scored higher
     on the selection episodes (with the alternation gate), copied to runs/, and its
     remeasured episodes are both searches'."""
+    from evobrains.experiments import reproduce as registry
     from evobrains.experiments.capi_doya_2005 import portfolio
 
     out = tmp_path / "p"
-    driver.reproduce(out, seeds=1, seed_base=0, quick=True, variant="strong-portfolio",
-                     arms=("changing-lrnn",), progress=False)  # fmt: skip
+    registry.reproduce("capi-doya-2005", out, seeds=1, quick=True, variant="strong-portfolio",
+                       arms=["changing-lrnn"], progress=False)  # fmt: skip
     members = portfolio.PORTFOLIOS["strong-portfolio"]
     readings = {}
     for m in members:
@@ -318,6 +319,26 @@ def test_quick_strong_portfolio_chooses_on_selection_episodes(tmp_path):
     assert again["episodes"] > sparse
     info = json.loads((out / "reproduce.json").read_text())
     assert info["variant"] == "strong-portfolio" and info["members"] == list(members)
+    # its archive (evobrains archive: the runs without checkpoints) reports the same, and a
+    # copy of it without one member run runs only that one and chooses the same again
+    import shutil
+
+    from evobrains.experiments.archive import archive
+
+    done = archive(out, tmp_path / "arc")
+    assert sorted(done.copied) == sorted(
+        [f"searches/{m}/changing-lrnn-seed0" for m in members] + ["runs/changing-lrnn-seed0"]
+    )
+    registry.build_report(tmp_path / "arc")
+    for f in ("remeasured.json", "claims.json"):
+        assert (tmp_path / "arc" / f).read_bytes() == (out / f).read_bytes(), f
+    work = tmp_path / "work"
+    shutil.copytree(tmp_path / "arc", work)
+    shutil.rmtree(portfolio.member_dir(work, members[1], "changing-lrnn", 0))
+    registry.resume(work, progress=False)
+    assert not (portfolio.member_dir(work, members[0], "changing-lrnn", 0) / "checkpoint").exists()
+    for f in ("remeasured.json", "claims.json", "portfolio.json"):
+        assert (work / f).read_bytes() == (out / f).read_bytes(), f
 
 
 def test_a_portfolio_has_no_overrides_of_its_own():

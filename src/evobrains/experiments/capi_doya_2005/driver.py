@@ -375,8 +375,6 @@ def reproduce(
         },
     )
     run_jobs(jobs, backend=backend, progress=progress, address=address, workers=workers)
-    if members:
-        choose(out_dir, variant, [a.id for a in chosen], seed_list)
     evolve_s = time.perf_counter() - t0
     return build_report(out_dir, evolve_s=evolve_s, progress=progress)
 
@@ -390,6 +388,8 @@ def build_report(
 
     out_dir = Path(out_dir)
     info = arm_seeds(out_dir)
+    if info.get("members"):  # each seed whose member searches have all finished
+        choose(out_dir, info["variant"], info["arms"], info["seeds"])
     t0 = time.perf_counter()
     data = measure.collect(
         out_dir,

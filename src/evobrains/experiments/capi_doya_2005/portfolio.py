@@ -10,7 +10,8 @@ the member whose genome passed its alternation gate (when any did) with the high
 never reading the test or confirmation episodes; ``runs/<arm>-seed<s>`` is a copy of that
 member's run directory, with the choice and the episodes of every member in its best.json
 (``portfolio``), so the report reads it like any other run. ``portfolio.json`` lists every
-choice.
+choice. The report makes the choices (:func:`choose`), for the seeds whose member searches have
+all finished: a reproduction in progress, or an archive of one, reports those seeds.
 """
 
 from __future__ import annotations
@@ -60,15 +61,12 @@ def choose(out_dir: Path, variant: str, arm_ids: list[str], seeds: list[int]) ->
     rows = []
     for arm_id in arm_ids:
         for seed in seeds:
-            readings = {}
-            for m in members:
-                run = member_dir(out_dir, m, arm_id, seed)
-                if (run / "best.json").is_file():
-                    readings[m] = _reading(run)
-            if not readings:
-                continue
-            gated = [m for m in members if m in readings and readings[m]["gate_passed"]]
-            pool = gated or [m for m in members if m in readings]
+            runs = {m: member_dir(out_dir, m, arm_id, seed) for m in members}
+            if not all((run / "best.json").is_file() for run in runs.values()):
+                continue  # a member still running: no choice yet (a report shows the others)
+            readings = {m: _reading(run) for m, run in runs.items()}
+            gated = [m for m in members if readings[m]["gate_passed"]]
+            pool = gated or list(members)
             chosen = max(pool, key=lambda m: readings[m]["fitness"])  # first of a tie
             total = sum(r["episodes"] for r in readings.values())
             _publish(member_dir(out_dir, chosen, arm_id, seed),

@@ -1,0 +1,66 @@
+"""The archives kept in results/ (evobrains archive): each holds only finished runs, every
+one of them a run its reproduction makes with today's presets, so that `evobrains resume` on
+a copy keeps them and `evobrains report` reads them."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from evobrains.experiments import reproduce as registry
+from evobrains.experiments.archive import finished_runs
+from evobrains.runs import RunDir
+from evobrains.runs.jobs import _existing
+
+RESULTS = Path(__file__).resolve().parents[1] / "results"
+ARCHIVES = sorted(p.parent for p in RESULTS.glob("*/arguments.json"))
+
+
+def _jobs(arc: Path, tmp_path: Path, monkeypatch) -> dict[str, object]:
+    """The reproduction's runs, by path relative to its folder, as its driver makes them."""
+    args = registry.read_arguments(arc)
+    mod = registry.driver(args["paper"])
+    driver = __import__(f"{mod.__name__}.driver", fromlist=["driver"])
+    jobs: dict[str, object] = {}
+    monkeypatch.setattr(driver, "run_jobs", lambda js, **kw: jobs.update(
+        {p.relative_to(tmp_path).as_posix(): c for c, p in js}))  # fmt: skip
+    monkeypatch.setattr(driver, "build_report", lambda out, **kw: [])
+    if hasattr(driver, "choose"):
+        monkeypatch.setattr(driver, "choose", lambda *a: None)
+    extra = {"variant": args["variant"]} if args.get("variant") else {}
+    if args.get("arms") is not None:
+        extra["arms"] = tuple(args["arms"])
+    driver.reproduce(tmp_path, seeds=args["seeds"], seed_base=args["seed_base"],
+                     quick=args["quick"], progress=False, **extra)  # fmt: skip
+    return jobs
+
+
+def test_results_has_an_archive():
+    assert ARCHIVES, "results/ holds no archive (a folder with arguments.json)"
+
+
+@pytest.mark.parametrize("arc", ARCHIVES, ids=lambda p: p.name)
+def test_an_archive_holds_finished_runs_of_its_reproduction(arc, tmp_path, monkeypatch):
+    done, unfinished = finished_runs(arc)
+    assert done and not unfinished
+    assert not list(arc.rglob("state.npz")), "an archive keeps no checkpoints"
+    jobs = _jobs(arc, tmp_path, monkeypatch)
+    for run in done:
+        rel = run.relative_to(arc).as_posix()
+        rd = RunDir(run)
+        best = rd.best()
+        if rel.startswith("runs/") and "portfolio" in best:  # a portfolio's chosen member
+            member = best["portfolio"]["chosen"]
+            source = f"searches/{member}/{run.name}"
+            assert (arc / source / "best.json").is_file(), rel
+            assert best["genome"] == RunDir(arc / source).best()["genome"], rel
+            continue
+        assert rel in jobs, f"{rel}: not a run of the reproduction its arguments.json names"
+        assert _existing(jobs[rel], run) == "finished", rel  # resume keeps it as it is
+        rows = rd.metrics()
+        config = jobs[rel]
+        assert rows["generation"][-1] == config.run.generations == best["generation"], rel
+        genome = np.array(best["genome"])
+        info = json.loads((run / "run.json").read_text())
+        assert info["status"] == "finished" and genome.ndim == 1 and np.all(np.isfinite(genome))

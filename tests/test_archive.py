@@ -27,7 +27,8 @@ def made(tmp_path_factory):
 
 
 def _files(root):
-    return sorted(p.relative_to(root).as_posix() for p in root.rglob("*") if p.is_file())
+    return sorted(p.relative_to(root).as_posix() for p in root.rglob("*")
+                  if p.is_file() and p.name != ".lock")  # fmt: skip
 
 
 def test_an_archive_holds_the_numbers_without_checkpoints_and_reports_the_same(made, tmp_path):
@@ -119,11 +120,12 @@ def test_what_cannot_be_archived_is_one_clear_error(made, tmp_path):
     want = r"an archive of another reproduction.*seeds 3.*allowed: the same reproduction .*seeds 2"
     with pytest.raises(ConfigError, match=want):
         archive(made, other)
-    work = tmp_path / "work"
-    shutil.copytree(made, work)
-    (work / "runs" / "fixed-ffnn-seed0" / "run.json").write_text('{"status": "running"}')
-    with pytest.raises(ConfigError, match="holds an unfinished run"):
-        archive(made, work)
+    other_config = tmp_path / "oc"
+    archive(made, other_config)
+    toml = other_config / "runs" / "fixed-ffnn-seed0" / "config.toml"
+    toml.write_text(toml.read_text().replace("seed = 0", "seed = 7"))
+    with pytest.raises(ConfigError, match="holds a run of another config than"):
+        archive(made, other_config)
     cli = subprocess.run([sys.executable, "-m", "evobrains.cli", "archive",
                           str(tmp_path / "nothing"), str(tmp_path / "x")],
                          capture_output=True, text=True)  # fmt: skip
@@ -140,3 +142,39 @@ def test_one_run_directory_archives_as_itself(made, tmp_path):
     assert cli.returncode == 0
     dest = tmp_path / "one"
     assert cli.stdout.strip() == f"archived 1 finished runs in {dest} (0 new, 1 already there)"
+
+
+def test_unfinished_runs_travel_with_their_checkpoints_and_resume(made, tmp_path):
+    from evobrains.runs import RunDir, RunStopped, load_run_config, run_experiment
+
+    src = tmp_path / "src"
+    shutil.copytree(made, src)
+    part = src / "runs" / "fixed-ffnn-seed1"
+    config = load_run_config(RunDir(part))
+    shutil.rmtree(part)
+    with pytest.raises(RunStopped):
+        run_experiment(config, part, progress="quiet", stop_after=5)
+    assert archive(src, tmp_path / "plain").left_out == ["runs/fixed-ffnn-seed1"]
+    dest = tmp_path / "arc"
+    done = archive(src, dest, unfinished=True)
+    assert done.copied == ["runs/fixed-ffnn-seed0"] and done.carried == ["runs/fixed-ffnn-seed1"]
+    assert "1 unfinished, with their checkpoints: runs/fixed-ffnn-seed1" in done.summary(dest)
+    assert (dest / "runs" / "fixed-ffnn-seed1" / "checkpoint" / "state.npz").is_file()
+    assert not (dest / "runs" / "fixed-ffnn-seed0" / "checkpoint").exists()
+    again = archive(src, dest, unfinished=True)  # as far as the one there: kept
+    assert again.kept == ["runs/fixed-ffnn-seed0", "runs/fixed-ffnn-seed1"]
+    work = tmp_path / "work"
+    shutil.copytree(dest, work)
+    resume(work, progress=False)  # the unfinished run goes on from generation 5
+    for f in ("runs/fixed-ffnn-seed1/best.json", *DERIVED):
+        assert (work / f).read_bytes() == (made / f).read_bytes(), f
+    cut = (work / "runs" / "fixed-ffnn-seed1" / "metrics.csv").read_text().splitlines()
+    whole = (made / "runs" / "fixed-ffnn-seed1" / "metrics.csv").read_text().splitlines()
+    assert [r.rsplit(",", 1)[0] for r in cut] == [r.rsplit(",", 1)[0] for r in whole]
+    final = archive(work, dest)  # the finished run replaces the unfinished one
+    assert final.copied == ["runs/fixed-ffnn-seed1"]
+    assert not (dest / "runs" / "fixed-ffnn-seed1" / "checkpoint").exists()
+    test_files = _files(dest / "runs" / "fixed-ffnn-seed1")
+    assert test_files == sorted(
+        f for f in ARCHIVED_FILES if (made / "runs" / "fixed-ffnn-seed1" / f).is_file()
+    )

@@ -1,6 +1,6 @@
-"""The archives kept in results/ (evobrains archive): each holds only finished runs, every
-one of them a run its reproduction makes with today's presets, so that `evobrains resume` on
-a copy keeps them and `evobrains report` reads them."""
+"""The archives kept in results/ (evobrains archive): finished runs (and unfinished ones with
+their checkpoints), every one of them a run its reproduction makes with today's presets, so
+that `evobrains resume` on a copy keeps or continues them and `evobrains report` reads them."""
 
 import json
 from pathlib import Path
@@ -43,9 +43,13 @@ def test_results_has_an_archive():
 @pytest.mark.parametrize("arc", ARCHIVES, ids=lambda p: p.name)
 def test_an_archive_holds_finished_runs_of_its_reproduction(arc, tmp_path, monkeypatch):
     done, unfinished = finished_runs(arc)
-    assert done and not unfinished
-    assert not list(arc.rglob("state.npz")), "an archive keeps no checkpoints"
+    assert done
+    checkpoints = {p.parent.parent for p in arc.rglob("state.npz")}
+    assert checkpoints == set(unfinished), "a checkpoint for each unfinished run, no other"
     jobs = _jobs(arc, tmp_path, monkeypatch)
+    for run in unfinished:  # archived with --unfinished: resume continues it
+        rel = run.relative_to(arc).as_posix()
+        assert rel in jobs and _existing(jobs[rel], run) == "partial", rel
     for run in done:
         rel = run.relative_to(arc).as_posix()
         rd = RunDir(run)

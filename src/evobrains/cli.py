@@ -79,6 +79,12 @@ def _parser() -> argparse.ArgumentParser:
     )
     arc.add_argument("src")
     arc.add_argument("dest")
+    arc.add_argument(
+        "--unfinished",
+        action="store_true",
+        help="the unfinished runs too, whole, with their last checkpoint (a copy of DEST "
+        "resumes them)",
+    )
 
     rp = sub.add_parser("reproduce", help="reproduce a paper's experiments and claims")
     rp.add_argument("paper", help="capi-doya-2005, zhang-arm or zhang-transport")
@@ -289,7 +295,7 @@ def cmd_archive(args: argparse.Namespace) -> int:
     from .experiments.archive import archive
 
     dest = Path(args.dest)
-    print(archive(args.src, dest).summary(dest))
+    print(archive(args.src, dest, unfinished=args.unfinished).summary(dest))
     return 0
 
 

@@ -13,7 +13,10 @@ arms) come together in one folder that is small enough to keep or send:
   and starts the missing ones.
 
 A run that is not finished is left out and named: without its checkpoint it could only
-start again. A run that DEST already holds is kept when it is the same result (its
+start again. With ``--unfinished`` it is archived whole, with its last checkpoint, so that a
+copy resumes it where it was (a run still going may be archived: its checkpoint is copied
+before its metrics, which then cover it); the next archive of it, finished or further on,
+replaces it. A finished run that DEST already holds is kept when it is the same result (its
 ``config.toml`` and ``best.json`` byte-equal) and is an error otherwise: two results of one
 config mean two versions of the code, and which to keep is the user's choice. Two
 reproductions merge when they are the same one but for their arms (the same paper, seeds,
@@ -21,7 +24,8 @@ seed base, quick and variant); DEST's arguments then name the arms of both. Deri
 (claims, figures, the report) are not copied: they are rebuilt from the merged runs.
 
 Each run's files are written into a temporary folder beside their place and renamed into
-it, so a crash leaves a run archived whole or not at all.
+it, so a crash leaves a run archived whole or not at all; DEST's lock is held meanwhile (one
+writer at a time).
 """
 
 from __future__ import annotations
@@ -36,7 +40,8 @@ from typing import Any
 from ..params import ConfigError
 from ..runs import RunDir
 from ..runs.atomic import atomic_write_bytes, atomic_write_json, write_errors
-from ..runs.lock import LOCK_NAME
+from ..runs.checkpoint import CheckpointError, load_checkpoint
+from ..runs.lock import LOCK_NAME, DirectoryLock
 from .reproduce import ARGUMENTS, WHAT, read_arguments
 
 __all__ = ["ARCHIVED_FILES", "Archived", "archive", "finished_runs"]
@@ -50,6 +55,7 @@ ARCHIVED_FILES = (
     "result.json",
     "examples.csv",
 )
+CHECKPOINT = "checkpoint/state.npz"  # an unfinished run's, archived with ``unfinished``
 # a reproduction's own file that names its runs' arms besides ARGUMENTS
 _DRIVER_RECORD = "reproduce.json"
 
@@ -59,14 +65,18 @@ class Archived:
     """What one :func:`archive` call did, by run path relative to SRC."""
 
     copied: list[str] = field(default_factory=list)
-    kept: list[str] = field(default_factory=list)  # DEST held the same result
+    kept: list[str] = field(default_factory=list)  # DEST held the same result, or one ahead
     left_out: list[str] = field(default_factory=list)  # not finished
+    carried: list[str] = field(default_factory=list)  # not finished, with their checkpoint
 
     def summary(self, dest: Path) -> str:
         text = (
             f"archived {len(self.copied) + len(self.kept)} finished runs in {dest} "
             f"({len(self.copied)} new, {len(self.kept)} already there)"
         )
+        if self.carried:
+            text += (f"; {len(self.carried)} unfinished, with their checkpoints: "
+                     f"{', '.join(self.carried)}")  # fmt: skip
         if self.left_out:
             text += f"; left out {len(self.left_out)} unfinished: {', '.join(self.left_out)}"
         return text
@@ -94,8 +104,9 @@ def finished_runs(root: Path) -> tuple[list[Path], list[Path]]:
     return done, [d for d in dirs if d not in done]
 
 
-def archive(src: str | Path, dest: str | Path) -> Archived:
-    """Copy the numbers of every finished run under ``src`` to ``dest`` (see the module)."""
+def archive(src: str | Path, dest: str | Path, *, unfinished: bool = False) -> Archived:
+    """Copy the numbers of every finished run under ``src`` to ``dest`` (see the module);
+    ``unfinished``: the unfinished runs too, whole, with their last checkpoint."""
     src, dest = Path(src), Path(dest)
     is_run = (src / "config.toml").is_file()
     args = None if is_run else read_arguments(src)
@@ -107,25 +118,21 @@ def archive(src: str | Path, dest: str | Path) -> Archived:
     if src.resolve() == dest.resolve():
         raise ConfigError(f"DEST: got {str(dest)!r}, which is SRC; allowed: another folder")
     plan = _plan_top(src, dest, args) if args is not None else {}
-    done, unfinished = finished_runs(src)
-    out = Archived(left_out=[_name(p, src) for p in unfinished])
-    pairs = [(run, dest / run.relative_to(src)) for run in done]
-    for run, there in pairs:  # every conflict is found before anything is written
-        if _same_result(run, there) is False:
-            raise ConfigError(
-                f"DEST: {str(there)!r} holds another result of the run {_name(run, src)!r} "
-                "(config.toml or best.json differ); allowed: the same result, or remove it "
-                "from DEST to archive this one"
-            )
-    with write_errors(dest):
+    done, partial = finished_runs(src)
+    carry = [p for p in partial if (p / CHECKPOINT).is_file()] if unfinished else []
+    out = Archived(left_out=[_name(p, src) for p in partial if p not in carry])
+    moves = []  # every conflict is found before anything is written
+    for run in [*done, *carry]:
+        there = dest / run.relative_to(src)
+        moves.append((run, there, _decide(run, there, run in carry, _name(run, src))))
+    with DirectoryLock(dest, what="archive"), write_errors(dest):
         for name, data in plan.items():
             atomic_write_json(dest / name, data)
-        for run, there in pairs:
-            if _same_result(run, there):
-                out.kept.append(_name(run, src))
-            else:
-                _copy_run(run, there)
-                out.copied.append(_name(run, src))
+        for run, there, copy in moves:
+            if copy:
+                _copy_run(run, there, with_checkpoint=run in carry)
+            lands = out.kept if not copy else out.carried if run in carry else out.copied
+            lands.append(_name(run, src))
     return out
 
 
@@ -134,29 +141,53 @@ def _name(run: Path, root: Path) -> str:
     return rel if rel != "." else run.name
 
 
-def _same_result(run: Path, there: Path) -> bool | None:
-    """None: DEST has no finished run there (an unfinished one is an error of its own)."""
-    if not there.exists():
-        return None
-    if not _is_finished(RunDir(there)):
+def _generation(run: Path) -> int:
+    """The generation of a run's last checkpoint (-1: none readable)."""
+    try:
+        return int(load_checkpoint(run / CHECKPOINT)[1]["algo"]["generation"])
+    except (CheckpointError, KeyError, TypeError, ValueError):
+        return -1
+
+
+def _decide(run: Path, there: Path, is_partial: bool, name: str) -> bool:
+    """Whether ``run`` is copied over what DEST holds at ``there`` (False: DEST's is kept).
+    A finished run replaces an unfinished one and keeps an equal one; an unfinished run
+    replaces one that is less far; another config, or another result, is an error."""
+    if RunDir.is_new(there):  # nothing there, or what a crash or a released lock left
+        return True
+    held = there / "config.toml"
+    if not held.is_file() or held.read_bytes() != (run / "config.toml").read_bytes():
         raise ConfigError(
-            f"DEST: {str(there)!r} holds an unfinished run; allowed: an archive, whose runs "
-            "are all finished (archive into another folder, or finish that run first)"
+            f"DEST: {str(there)!r} holds a run of another config than {name!r}; allowed: a "
+            "run of the same config, or remove it from DEST to archive this one"
         )
-    return all(
-        (run / f).read_bytes() == (there / f).read_bytes() for f in ("config.toml", "best.json")
-    )
+    there_done = _is_finished(RunDir(there))
+    if is_partial:  # DEST's finished run is ahead of it; of two unfinished, the further
+        return not there_done and _generation(run) > _generation(there)
+    if not there_done:
+        return True
+    if (there / "best.json").read_bytes() != (run / "best.json").read_bytes():
+        raise ConfigError(
+            f"DEST: {str(there)!r} holds another result of the run {name!r} (best.json "
+            "differs); allowed: the same result, or remove it from DEST to archive this one"
+        )
+    return False
 
 
-def _copy_run(run: Path, there: Path) -> None:
+def _copy_run(run: Path, there: Path, *, with_checkpoint: bool) -> None:
     tmp = there.with_name(f".tmp-{there.name}")
     if tmp.exists():
         shutil.rmtree(tmp)
     tmp.mkdir(parents=True)
+    # the checkpoint before metrics.csv: a run still going syncs every row its checkpoint
+    # counts on before it writes it, so the rows read after it cover it (resume drops the rest)
+    if with_checkpoint:
+        (tmp / CHECKPOINT).parent.mkdir()
+        atomic_write_bytes(tmp / CHECKPOINT, (run / CHECKPOINT).read_bytes())
     for f in ARCHIVED_FILES:
         if (run / f).is_file():
             atomic_write_bytes(tmp / f, (run / f).read_bytes())
-    if there.exists():  # an equal config's older copy was refused above; this is a rerun
+    if there.exists():  # an unfinished run, or a less far one, that this one replaces
         shutil.rmtree(there)
     os.replace(tmp, there)
 

@@ -136,8 +136,9 @@ def levels_figure(levels: dict[str, Any], names: dict[str, str]) -> tuple[Any, s
     fig.tight_layout()
     caption = (
         "What each brain can represent (certificate: a hand-built controller in the paper's "
-        "genome layout) against what each search finds, and the scripted ceiling; mean "
-        "fitness over the seeds' layouts on the same held-out test episodes."
+        "genome layout, so a lower bound, which a search may pass) against what each search "
+        "finds, and the scripted ceiling; mean fitness over the seeds' layouts on the same "
+        "held-out test episodes."
     )
     return fig, caption
 

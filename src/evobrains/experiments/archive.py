@@ -98,7 +98,10 @@ def finished_runs(root: Path) -> tuple[list[Path], list[Path]]:
     dirs = sorted(
         p.parent
         for p in root.rglob("config.toml")
-        if not any(part.startswith(".tmp") or part.endswith(".tmp") for part in p.parts)
+        if not any(
+            part.startswith(".tmp") or part.endswith(".tmp")  # half-written copies
+            for part in p.relative_to(root).parts
+        )
     )
     done = [d for d in dirs if _is_finished(RunDir(d))]
     return done, [d for d in dirs if d not in done]

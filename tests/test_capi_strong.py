@@ -274,6 +274,9 @@ def test_quick_strong_subset(tmp_path):
     assert "What each brain can represent" in page and "<details>" in page
     assert "Not measured" in page and "changing-order" in page
     assert "Per seed: the level each search reached" in page and "of 2 seeds at the bar" in page
+    assert all({"hidden_goal_accuracy", "memory_goal_accuracy", "goal_baseline"} <= set(r)
+               for r in rows)  # fmt: skip
+    assert "next target from hidden / memory / baseline" in page
     ceilings = json.loads((out / "ceilings.json").read_text())
     assert [(c["arm"], c["seed"]) for c in ceilings] == [("changing-lrnn", 0), ("changing-lrnn", 1)]
     assert all(c["fitness"] > 10 and len(c["gains"]) == 6 for c in ceilings)
@@ -367,3 +370,26 @@ def test_the_claims_of_both_searches_side_by_side(tmp_path):
     ]  # fmt: skip
     assert claims_side_by_side(here, None, "strong", "paper") == []
     assert claims_side_by_side(here, str(tmp_path / "none"), "strong", "paper") == []
+
+
+def test_state_goal_accuracy_reads_the_hidden_units_and_the_memory_alike():
+    from evobrains.experiments.capi_doya_2005.claims import state_goal_accuracy
+
+    rng = np.random.default_rng(3)
+
+    def trace(memory_units):
+        goal = np.repeat(rng.integers(0, 3, size=50), 8)  # (400,) targets held a while
+        hidden = np.stack([(goal == 0) * 0.9, np.full(goal.size, 0.2)], axis=1)
+        memory = (goal[:, None] == 1).astype(float) if memory_units else np.zeros((400, 0))
+        return {"goal": goal, "hidden": hidden, "memory": memory}
+
+    grnn = state_goal_accuracy([trace(False) for _ in range(6)])
+    assert grnn["memory_goal_accuracy"] is None  # no memory units to read
+    # hidden unit 0 tells food from the rest, not water from the nest: about 2/3 right
+    assert 0.55 < grnn["hidden_goal_accuracy"] < 0.8
+    assert grnn["hidden_goal_accuracy"] > grnn["goal_baseline"] + 0.2
+    lrnn = state_goal_accuracy([trace(True) for _ in range(6)])
+    assert lrnn["memory_goal_accuracy"] is not None
+    assert lrnn["memory_goal_accuracy"] > lrnn["goal_baseline"] + 0.1
+    flat = state_goal_accuracy([{**trace(False), "hidden": np.full((400, 2), 0.2)}] * 4)
+    assert flat["hidden_goal_accuracy"] == flat["goal_baseline"]  # a constant state: nothing

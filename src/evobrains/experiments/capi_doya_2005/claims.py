@@ -183,6 +183,22 @@ def _pooled(rows: list[dict[str, float]]) -> dict[str, float]:
     }
 
 
+def state_goal_accuracy(traces: list[dict[str, Any]]) -> dict[str, float | None]:
+    """What a brain's state holds of the sequence, for every brain alike: how well its hidden
+    units, read as on/off at 0.5, predict the next target (:func:`memory_code_accuracy`'s
+    lookup table, cross-fitted), its binary memory units' the same (None: a brain without
+    them), and the baseline (always the commonest target). An Elman network can keep the
+    phase in its context as the LRNN keeps it in its memory units; this measures both."""
+    hidden = memory_code_accuracy([{**tr, "memory": tr["hidden"]} for tr in traces])
+    has_memory = any(np.size(tr["memory"]) for tr in traces)
+    memory = memory_code_accuracy(traces)["accuracy"] if has_memory else None
+    return {
+        "hidden_goal_accuracy": hidden["accuracy"],
+        "memory_goal_accuracy": memory,
+        "goal_baseline": hidden["baseline"],
+    }
+
+
 def remeasured(data: dict[str, Any]) -> list[dict[str, Any]]:
     """One entry per run: its reported genome re-measured on the test episodes, and the
     episodes its search spent (evaluations x episodes each, plus the selection's)."""
@@ -209,6 +225,7 @@ def remeasured(data: dict[str, Any]) -> list[dict[str, Any]]:
                 "cycles": st["cycles"],
                 "episodes": spent,
                 "test_episodes": data["episodes"],
+                **state_goal_accuracy(r["traces"]),
                 **({"search": r["best"]["portfolio"]["chosen"]} if "portfolio" in r["best"]
                    else {}),
             })  # fmt: skip

@@ -182,6 +182,7 @@ TUNING_EPISODES = 20
 CONFIRM_EPISODES = 200
 CEILING = "ceiling (tuned certificate)"
 SWAP = "first visit after a swap right"  # swap_first_visit of remeasured.json
+STATE_GOAL = "next target from hidden / memory / baseline"  # remeasured.json's *_goal_*
 CONFIRMED = "on {n} more episodes: fitness / alternation / level"
 
 
@@ -267,6 +268,11 @@ def seed_levels(remeasured: list[dict[str, Any]],
             row["search"] = r["search"]
         swap = r.get("swap_first_visit")  # what the near misses get wrong (session 7)
         row[SWAP] = "-" if swap is None or not np.isfinite(swap) else round(float(swap), 2)
+        if "hidden_goal_accuracy" in r:  # where the brain keeps the phase, if anywhere
+            mem = r.get("memory_goal_accuracy")
+            row[STATE_GOAL] = (f"{r['hidden_goal_accuracy']:.2f} / "
+                               f"{'-' if mem is None else format(mem, '.2f')} / "
+                               f"{r['goal_baseline']:.2f}")  # fmt: skip
         if ceilings is not None:
             c = top.get((r["arm"], r["seed"]))
             row[CEILING] = "-" if c is None else round(c["fitness"], 2)

@@ -129,3 +129,35 @@ def test_swap_counts_follow_every_change_of_layout():
     fixed = problem_for("foraging-lrnn-fixed", seed=5)
     _, still = fixed.evaluate_visits(g, seeds)
     assert not still[..., 4:6].any()
+
+
+def test_a_brain_without_memory_units_counts_its_hidden_units_as_its_state():
+    """The GRNN's state is its hidden (context) layer: memory=True counts its hidden units'
+    on/off pattern against the goal, so memory_information is a real descriptor for it
+    (it was 0 for every GRNN, its dummy memory row never set)."""
+    from evobrains.worlds.foraging import memory_information
+
+    pr = problem_for("foraging-grnn-changing", seed=5)
+    assert pr.state_units == pr.packing.H == 5
+    rng = np.random.default_rng(2)
+    g = pr.layout.random(rng, 12)
+    seeds = rng.integers(0, 2**63, size=(12, 2), dtype=np.uint64)
+    f, counts = pr.evaluate_visits(g, seeds, memory=True)
+    f4, counts4 = pr.evaluate_visits(g, seeds)
+    assert np.array_equal(f, f4) and np.array_equal(counts[..., :N_VISIT_STATS], counts4)
+    assert counts.shape[2] == N_VISIT_STATS + 4 * 2**5
+    tb = pr.trace_batch(np.repeat(g, 2, axis=0), seeds.reshape(-1))
+    flat = counts.reshape(24, -1)
+    for r in range(24):
+        bits = (tb["hidden"][r] >= 0.5).astype(int)  # unused units: 0 in the trace
+        pattern = (bits * (1 << np.arange(bits.shape[1]))).sum(axis=1)
+        want = np.zeros((32, 4), np.int64)
+        np.add.at(want, (pattern, tb["goal"][r]), 1)
+        assert np.array_equal(flat[r, N_VISIT_STATS:].reshape(32, 4), want)
+        assert (
+            abs(memory_information(flat[r]) - _mutual_information_ratio(pattern, tb["goal"][r]))
+            < 1e-9
+        )
+    assert np.max(memory_information(counts.sum(axis=1))) > 0  # no longer 0 for every GRNN
+    lrnn = problem_for("foraging-lrnn-changing", seed=5)
+    assert lrnn.state_units == lrnn.packing.M  # the LRNN's: its memory units, as before

@@ -244,9 +244,10 @@ class ForagingProblem:
     genome's episodes: ``nest_alternation`` (alternating nest departures / departures after
     the first), ``in_order_visits`` (per episode / ``DESCRIPTOR_VISITS``, clipped) and
     ``memory_information`` (what the memory units' states tell of the goal:
-    :func:`memory_information`) and ``swap_first_visit`` (of the changes of layout while
-    the goal is food or water, the share whose first visit afterwards is the goal:
-    :func:`swap_first_visit`; 0 without such a change).
+    :func:`memory_information`; for a brain without memory units, what its hidden units'
+    states tell, read the same way, :attr:`state_units`) and ``swap_first_visit`` (of the
+    changes of layout while the goal is food or water, the share whose first visit
+    afterwards is the goal: :func:`swap_first_visit`; 0 without such a change).
 
     ## Arguments
     ``ForagingProblem(world: ForagingParams, brain: BrainParams, seed=0, block_size=128,
@@ -335,8 +336,9 @@ class ForagingProblem:
         is the goal]
         (``foraging_kernel.visit_stats``). The counts come from the same compiled rollout
         as :meth:`evaluate`, at its speed, for searches that use behaviour descriptors.
-        With ``memory``, the counts have ``6 + 4 * 2**M`` columns: then the control steps
-        per (memory pattern, goal) pair (``foraging_kernel.memory_goal_stats``; see
+        With ``memory``, the counts have ``6 + 4 * 2**S`` columns (S = :attr:`state_units`:
+        the memory units, or the hidden units of a brain without them): then the control
+        steps per (state pattern, goal) pair (``foraging_kernel.memory_goal_stats``; see
         :func:`memory_information`)."""
         return self._rollout_counts(genomes, seeds, counted=True, memory=memory)
 
@@ -347,7 +349,7 @@ class ForagingProblem:
         s = self._seeds(seeds, g.shape[0])
         N, K = s.shape
         packed = np.repeat(self.brain.pack(g, self.layout, self.packing), K, axis=0)
-        C = N_VISIT_STATS + (4 << self.packing.M if memory else 0)
+        C = N_VISIT_STATS + (4 << self.state_units if memory else 0)
         counts = np.zeros((N * K, C), np.int64) if counted else None
         flat = s.reshape(-1)
         fit = np.empty(N * K)
@@ -375,6 +377,13 @@ class ForagingProblem:
                 if rows.any():
                     groups.append((rows, lm, consts))
         return groups
+
+    @property
+    def state_units(self) -> int:
+        """The units whose on/off pattern ``memory=True`` counts against the goal: the memory
+        units of a brain that has them (LRNN), else the hidden units (an Elman network keeps
+        its state there; a feed-forward one has only what it sees)."""
+        return self.packing.M if self.brain.USES_MEMORY else self.packing.H
 
     def evaluate_descriptors(self, genomes: np.ndarray, seeds: np.ndarray) -> tuple:
         """Fitness (N, K) and behaviour descriptors (N, D) in [0, 1], pooled over the K

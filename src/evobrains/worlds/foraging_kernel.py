@@ -120,7 +120,9 @@ def memory_goal_stats(M: int, goal: int, m: np.ndarray, st: np.ndarray, a: int) 
     memory units' states read as bits (>= 0.5: 1; unit i is bit i), the goal the landmark the
     sequence asks for while the controller decides; column ``6 + 4 * pattern + goal`` (goal
     3 unused). What the memory holds about the sequence, for descriptors
-    (``foraging.memory_information``)."""
+    (``foraging.memory_information``). ``m``: the memory rows of an LRNN, the hidden rows
+    (``M`` = H) of a brain without memory units, whose state (an Elman network's context)
+    is its hidden layer."""
     pattern = 0
     for i in range(M):
         pattern += (1 << i) if m[i, a] >= 0.5 else 0
@@ -264,9 +266,12 @@ def _run_block(
             for a in range(n):
                 if visit[a] >= 0:
                     visit_stats(visit[a], goal[a], prev, last_dest, armed, st, a)
-            if memory_stats:
+            if memory_stats and tag_size(sizes[5]) == 1:
                 for a in range(n):
                     memory_goal_stats(M, goal[a], m, st, a)
+            elif memory_stats:  # a brain without memory units: its state is its hidden layer
+                for a in range(n):
+                    memory_goal_stats(H, goal[a], h, st, a)
 
 
 def rollout(

@@ -47,7 +47,7 @@ def test_an_archive_holds_the_numbers_without_checkpoints_and_reports_the_same(m
     build_report(dest)
     for f in DERIVED:  # the report from the archive is the reproduction's own
         assert (dest / f).read_bytes() == (made / f).read_bytes(), f
-    assert (dest / "report.html").is_file()
+    assert (dest / "report.html").is_file() and "So far" not in (dest / "report.html").read_text()
     again = archive(made, dest)  # archiving again keeps what is there
     assert again.copied == [] and sorted(again.kept) == sorted(done.copied)
 
@@ -90,6 +90,9 @@ def test_an_unfinished_run_is_left_out_and_named(made, tmp_path):
     assert done.left_out == ["runs/fixed-ffnn-seed1"]
     assert "left out 1 unfinished: runs/fixed-ffnn-seed1" in done.summary(tmp_path / "arc")
     assert not (tmp_path / "arc" / "runs" / "fixed-ffnn-seed1").exists()
+    build_report(tmp_path / "arc")  # the report says what it is missing
+    page = (tmp_path / "arc" / "report.html").read_text()
+    assert "So far 1 of its 2 runs have finished and are reported here" in page
 
 
 def test_another_result_of_a_run_is_refused_before_anything_is_written(made, tmp_path):

@@ -276,6 +276,13 @@ def write_report(
         "claims hold. A claim that does not hold is reported with its numbers; see "
         "docs/capi-doya-2005.md for what may explain it."
     )
+    have = sum(len(runs) for runs in data["runs"].values())
+    want = len(data["runs"]) * len(info["seeds"])
+    if have < want:  # a reproduction in progress, or an archive of one
+        intro += (
+            f" So far {have} of its {want} runs have finished and are reported here; the "
+            "others are in none of these numbers."
+        )
     intro += f"\n\nVariant: {variant}, {info.get('variant_note', 'the paper configuration')}."
     if info.get("quick"):
         intro += (

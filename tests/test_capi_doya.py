@@ -107,8 +107,8 @@ def test_memory_code_accuracy_matches_its_readable_twin(n_traces, steps, units, 
 
 def test_sequence_position_tells_the_two_nests_apart():
     tr = {"goal": np.array([0, 2, 2, 1, 2, 0])}
-    assert an._seq_pos(tr).tolist() == [0, 1, 1, 2, 3, 0]
-    assert an._seq_pos({"goal": np.array([2, 2, 1, 2])}).tolist() == [1, 1, 2, 3]  # food first
+    assert an.seq_pos(tr).tolist() == [0, 1, 1, 2, 3, 0]
+    assert an.seq_pos({"goal": np.array([2, 2, 1, 2])}).tolist() == [1, 1, 2, 3]  # food first
 
 
 def _readable_seq_pos(goal):
@@ -124,7 +124,7 @@ def _readable_seq_pos(goal):
 
 @given(st.lists(st.integers(0, 2), max_size=60))
 def test_sequence_position_matches_a_readable_loop(goal):
-    got = an._seq_pos({"goal": np.array(goal, dtype=np.int64)})
+    got = an.seq_pos({"goal": np.array(goal, dtype=np.int64)})
     assert got.dtype == np.int64 and got.tolist() == _readable_seq_pos(goal)
 
 

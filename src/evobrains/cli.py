@@ -77,8 +77,8 @@ def _parser() -> argparse.ArgumentParser:
         "merging with what DEST holds (`evobrains report DEST` reads them; a copy of DEST "
         "resumes)",
     )
-    arc.add_argument("src")
-    arc.add_argument("dest")
+    arc.add_argument("src", help="a run directory, or a reproduction")
+    arc.add_argument("dest", help="a new folder, or an archive of the same reproduction")
     arc.add_argument(
         "--unfinished",
         action="store_true",

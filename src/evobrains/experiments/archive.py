@@ -41,7 +41,7 @@ from ..params import ConfigError
 from ..runs import RunDir
 from ..runs.atomic import atomic_write_bytes, atomic_write_json, write_errors
 from ..runs.checkpoint import CheckpointError, load_checkpoint
-from ..runs.lock import LOCK_NAME, DirectoryLock
+from ..runs.lock import DirectoryLock, vacant
 from .reproduce import ARGUMENTS, WHAT, read_arguments
 
 __all__ = ["ARCHIVED_FILES", "Archived", "archive", "finished_runs"]
@@ -199,7 +199,7 @@ def _plan_top(src: Path, dest: Path, args: dict[str, Any]) -> dict[str, dict[str
     """DEST's arguments and driver record after the merge (checked, not yet written)."""
     plan: dict[str, dict[str, Any]] = {}
     theirs = read_arguments(dest) if (dest / ARGUMENTS).is_file() else None
-    if theirs is None and dest.exists() and any(p.name != LOCK_NAME for p in dest.iterdir()):
+    if theirs is None and not vacant(dest):
         raise ConfigError(
             f"DEST: got {str(dest)!r}; allowed: a new or empty folder, or an archive of the "
             "same reproduction"

@@ -231,3 +231,21 @@ def test_checkpoint_roundtrip_and_version(tmp_path):
     np.savez(tmp_path / "v.npz", a=np.arange(5.0), __meta__=raw)
     with pytest.raises(CheckpointError, match="format version 99"):
         load_checkpoint(tmp_path / "v.npz")
+
+
+def test_is_finished_needs_status_and_result(tmp_path):
+    # One reading of "finished" for jobs, arm runs and the archive: run.json says so and the
+    # result it announces is there; anything else is resumed from its checkpoint.
+    rd = RunDir.create(tmp_path / "r", "[run]\n")
+    assert not rd.is_finished()
+    rd.write_info({"status": "finished"})
+    assert not rd.is_finished()  # best.json missing: written before run.json, so not done
+    rd.write_best({"fitness": 1.0})
+    assert rd.is_finished()
+    assert not rd.is_finished("result.json")
+    rd.write_info({"status": "running"})
+    assert not rd.is_finished()
+    rd.info_path.write_text("{not json", encoding="utf-8")
+    assert not rd.is_finished()
+    rd.info_path.write_text('["finished"]', encoding="utf-8")
+    assert not rd.is_finished()

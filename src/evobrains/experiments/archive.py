@@ -85,12 +85,7 @@ class Archived:
 def _is_finished(rd: RunDir) -> bool:
     """run.json says finished, and the result it announces is there (a search's best.json,
     an arm run's result.json): both are written before run.json."""
-    if not rd.is_run() or not (rd.best_path.is_file() or (rd.path / "result.json").is_file()):
-        return False
-    try:
-        return rd.info().get("status") == "finished"
-    except ValueError:
-        return False
+    return rd.is_finished() or rd.is_finished("result.json")
 
 
 def finished_runs(root: Path) -> tuple[list[Path], list[Path]]:

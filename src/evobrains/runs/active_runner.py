@@ -118,7 +118,7 @@ def resume_active(
     try:
         with DirectoryLock(rd.path, what="run directory"):  # before anything is read or changed
             config = _check(load_run_config(rd))
-            if _finished(rd):
+            if rd.is_finished(RESULT):
                 return load_active_result(rd.path)
             with threadpool_limits(1):
                 loop, wall = _restore(rd, config)
@@ -216,10 +216,6 @@ def _loop(
     return result
 
 
-def _finished(rd: RunDir) -> bool:
-    return (rd.path / RESULT).is_file() and rd.info().get("status") == "finished"
-
-
 def load_active_result(run_dir: str | Path, *, file: str = RESULT) -> ActiveResult:
     """The result of a finished arm run, read back from its ``result.json`` (``file``: another
     file of the same shape, such as the run.json of a zhang-arm reproduction made before its
@@ -255,7 +251,7 @@ def active_run_state(config: ArmConfig, path: str | Path) -> str:
             f"run directory: got {str(path)!r}, which holds a run of another config; "
             "allowed: a new or empty directory, or a run of the same config"
         )
-    return "finished" if _finished(rd) else "partial"
+    return "finished" if rd.is_finished(RESULT) else "partial"
 
 
 def run_or_resume_active(

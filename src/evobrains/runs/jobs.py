@@ -77,13 +77,7 @@ def _existing(config: Config, path: Path) -> str:
             f"run directory: got {str(path)!r}, which holds a run of another config; "
             "allowed: a new or empty directory, or a run of the same config"
         )
-    status = ""
-    if rd.best_path.is_file() and rd.info_path.is_file():
-        try:
-            status = json.loads(rd.info_path.read_text(encoding="utf-8")).get("status", "")
-        except (ValueError, AttributeError):
-            status = ""  # unreadable: resume_run decides from the checkpoint
-    return "finished" if status == "finished" else "partial"
+    return "finished" if rd.is_finished() else "partial"
 
 
 def _finished(path: Path) -> RunResult:

@@ -187,6 +187,18 @@ class RunDir:
             return {}
         return json.loads(self.info_path.read_text(encoding="utf-8"))
 
+    def is_finished(self, result: str = "best.json") -> bool:
+        """run.json says finished and the ``result`` file it announces is there (a search's
+        best.json, an arm run's result.json; both are written before run.json). An unreadable
+        run.json is not finished: resume decides from the checkpoint."""
+        if not self.is_run() or not (self.path / result).is_file():
+            return False
+        try:
+            info = self.info()
+        except ValueError:
+            return False
+        return isinstance(info, dict) and info.get("status") == "finished"
+
 
 def _fmt(v: Any) -> str:
     if isinstance(v, (float, np.floating)):

@@ -89,3 +89,41 @@ def test_save_figure_keeps_the_tight_box_of_savefig(tmp_path):
     fig2, _ = _line_figure(3)
     got = Image.open(save_figure(fig2, tmp_path, "x")["png"]).size
     assert abs(got[0] - want[0]) <= 2 and abs(got[1] - want[1]) <= 2
+
+
+def _cells(line):
+    # split a pipe-table row on unescaped pipes
+    return re.split(r"(?<!\\)\|", line.strip())[1:-1]
+
+
+def test_markdown_beside_the_page_links_figures_and_keeps_tables_whole(tmp_path):
+    fig, ax = plt.subplots()
+    ax.plot([0, 1], [1, 0])
+    png = save_figure(fig, tmp_path / "figs", "line")["png"]
+    claims = [Claim("c1", "a claim", {"x": 1.0}, True, note="rule 1", deciding={"x": 1.0}),
+              Claim("c2", "b | c", {"y": [1, 2]}, False)]  # fmt: skip
+    rows = [{"arm": "a|b", "fitness": 15.123456, "note": "two\nlines"}, {"arm": "c"}]
+    write_html_report(
+        tmp_path / "out" / "report.html",
+        "T",
+        [("heading", "H"), ("text", "one\n\ntwo"), ("figure", png, "cap [1]"),
+         ("table", rows), ("claims", claims), ("config", {"population": 5})],  # fmt: skip
+    )
+    md = (tmp_path / "out" / "report.md").read_text()
+    assert md.startswith("# T\n\n## H\n\none\n\ntwo\n\n")
+    link = re.search(r"!\[cap \(1\)\]\(([^)]+)\)", md).group(1)
+    assert link == "../figs/line.png" and (tmp_path / "out" / link).is_file()
+    tables = [[ln for ln in block.splitlines()] for block in md.split("\n\n") if block[:1] == "|"]
+    assert len(tables) == 3  # rows, claims, environment
+    for t in tables:
+        assert len({len(_cells(ln)) for ln in t}) == 1, t  # every row as wide as the header
+    assert _cells(tables[0][2]) == [" a\\|b ", " 15.12 ", " two<br>lines "]
+    assert _cells(tables[0][3]) == [" c ", "  ", "  "]
+    assert "**c1**: a claim" in tables[1][2] and "**holds**" in tables[1][2]
+    assert "b \\| c" in tables[1][3] and "**does not hold**" in tables[1][3]
+    assert "```toml\npopulation = 5\n```" in md and "git commit" in tables[2][-1] + md
+
+
+def test_markdown_can_be_left_out(tmp_path):
+    write_html_report(tmp_path / "r.html", "T", [("text", "x")], markdown=False)
+    assert not (tmp_path / "r.md").exists()

@@ -163,10 +163,13 @@ def write_html_report(
     blocks: Iterable[tuple],
     *,
     meta: Mapping[str, Any] | None = None,
+    markdown: bool = True,
 ) -> Path:
-    """Write the report atomically; returns its path."""
+    """Write the report atomically; returns its path. ``markdown``: also write the same
+    blocks as Markdown beside it (``report.md`` for ``report.html``, figures linked)."""
     from ..runs.atomic import atomic_write_text
 
+    blocks = list(blocks)
     parts = [f"<h1>{html.escape(title)}</h1>"]
     for block in blocks:
         kind = block[0]
@@ -194,6 +197,11 @@ def write_html_report(
             raise ValueError(f"unknown report block {kind!r}")
     env = {**environment(), **{k: str(v) for k, v in (meta or {}).items()}}
     env["report written"] = time.strftime("%Y-%m-%d %H:%M:%S %Z")
+    if markdown:
+        from .markdown import markdown_report
+
+        md = Path(path).with_suffix(".md")
+        atomic_write_text(md, markdown_report(md, title, blocks, env))
     parts.append("<h2>Environment</h2>" + _table([{"item": k, "value": v} for k, v in env.items()]))
     doc = (
         f"<!DOCTYPE html><html lang=en><head><meta charset=utf-8>"

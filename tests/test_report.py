@@ -106,8 +106,14 @@ def test_markdown_beside_the_page_links_figures_and_keeps_tables_whole(tmp_path)
     write_html_report(
         tmp_path / "out" / "report.html",
         "T",
-        [("heading", "H"), ("text", "one\n\ntwo"), ("figure", png, "cap [1]"),
-         ("table", rows), ("claims", claims), ("config", {"population": 5})],  # fmt: skip
+        [
+            ("heading", "H"),
+            ("text", "one\n\ntwo"),
+            ("figure", png, "cap [1]"),
+            ("table", rows),
+            ("claims", claims),
+            ("config", {"population": 5}),
+        ],  # fmt: skip
     )
     md = (tmp_path / "out" / "report.md").read_text()
     assert md.startswith("# T\n\n## H\n\none\n\ntwo\n\n")

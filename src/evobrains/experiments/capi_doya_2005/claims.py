@@ -168,7 +168,12 @@ def check_claims(data: dict[str, Any]) -> list[Claim]:
     out: list[Claim] = []
     data["not_measured"] = []
 
-    if _have(R, tuple(f"changing-{b}" for b in BRAINS)):
+    from .archive_claims import archive_changing_claims, archive_search
+
+    changing = tuple(f"changing-{b}" for b in BRAINS)
+    if _have(R, changing) and archive_search(R, changing):
+        out += archive_changing_claims(R)
+    elif _have(R, changing):
         # 1. changing environment: final average fitness LRNN > GRNN > FFNN (Fig. 6)
         f, g, lr = (_final(R[f"changing-{b}"]) for b in BRAINS)
         lg, gf = mann_whitney_greater(lr, g), mann_whitney_greater(g, f)
@@ -198,10 +203,10 @@ def check_claims(data: dict[str, Any]) -> list[Claim]:
             )
         )
 
-    else:
-        data["not_measured"].append("changing-order")
+    if not _have(R, changing):
+        data["not_measured"] += ["changing-order", "convergence"]
 
-    if _have(R, tuple(f"changing-{b}" for b in BRAINS)):
+    if _have(R, changing) and not archive_search(R, changing):
         # 2. FFNN rises fastest (converges within ~20 generations); LRNN slowest but ends best;
         #    the GA converges after about 80 generations
         t90 = {
@@ -242,9 +247,6 @@ def check_claims(data: dict[str, Any]) -> list[Claim]:
                 "highest and less than 15 % of the rise comes in the last 20 % of generations",
             )
         )
-
-    else:
-        data["not_measured"].append("convergence")
 
     if _have(R, tuple(f"fixed-{b}" for b in BRAINS)):
         # 3. fixed environment: FFNN fairly well; GRNN and LRNN follow the sequence
@@ -398,7 +400,8 @@ DECIDING = {
     "changing-order": lambda m: {
         "p LRNN > GRNN": _p(m["lrnn_gt_grnn"]), "p GRNN > FFNN": _p(m["grnn_gt_ffnn"])},
     "convergence": lambda m: {
-        "median t90 (ffnn, grnn, lrnn)": [m["t90_median"][b] for b in BRAINS],
+        "median t90" + (", share of the run" if "t90_share_of_run" in m else "")
+        + " (ffnn, grnn, lrnn)": [m["t90_median"][b] for b in BRAINS],
         "LRNN ends best": m["lrnn_ends_best"]},
     "fixed-environment": lambda m: {
         "in-order fraction (ffnn, grnn, lrnn)": [m[b]["in_order_fraction"] for b in BRAINS],

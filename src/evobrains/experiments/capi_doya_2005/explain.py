@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from .archive_claims import archive_search
 from .claims import BRAINS
 
 __all__ = ["explain", "arm_diagnostics"]
@@ -72,7 +73,9 @@ def _behaviour(d: dict[str, dict[str, float]], env: str) -> str:
     )
 
 
-def _luck(d: dict[str, dict[str, float]], env: str) -> str:
+def _luck(d: dict[str, dict[str, float]], env: str, chosen: bool = False) -> str:
+    """``chosen``: the stored best is a genome chosen on selection episodes (the strong
+    searches), not a lazily evaluated one."""
     parts = ", ".join(
         f"{LABEL[b]} {_f(d[b]['stored_best'])} stored vs {_f(d[b]['remeasured'])} re-measured"
         for b in BRAINS
@@ -89,9 +92,15 @@ def _luck(d: dict[str, dict[str, float]], env: str) -> str:
         if sd > spread
         else f"against {_f(spread)} between the brains' re-measured means"
     )
+    how = (
+        "The search chose its reported genome on 20 selection episodes among its best elites, "
+        "so that choice keeps some luck: its selection score"
+        if chosen
+        else "Lazy evaluation scores each controller on one episode and keeps that score: the "
+        "best fitness evolution stored"
+    )
     return (
-        f"Lazy evaluation scores each controller on one episode and keeps that score: the "
-        f"best fitness evolution stored against the same controller's mean over fresh "
+        f"{how} against the same controller's mean over fresh "
         f"{env} episodes is {parts} (on average {_f(gap)} of the stored score is luck); one "
         f"controller's score varies by sd {_f(sd)} from episode to episode, {compare}. "
         f"For scale: the scripted policy (knows the layout and the sequence) scores "
@@ -110,6 +119,26 @@ def _verdict(d: dict[str, dict[str, float]]) -> str:
     return text + ": its memory gives it no edge in what evolution found. "
 
 
+def _archive_convergence(m: dict[str, Any]) -> str:
+    med = m["t90_median"]
+    why = [text for bad, text in (
+        (med["ffnn"] > 0.2, "FFNN's median t90 is later than 20 % of the run"),
+        (med["lrnn"] <= med["ffnn"], "LRNN's archive best does not rise later than FFNN's"),
+        (not m["lrnn_ends_best"], "LRNN does not end highest (see changing-order)"),
+        (m["share_of_rise_after_80pct_of_run"] >= 0.15,
+         "the archive's best still rises in the last 20 % of the run"),
+    ) if bad]  # fmt: skip
+    return (
+        "Measured under the archive search: median share of the run by which the archive's "
+        f"best covered 90 % of its rise: FFNN {_pct(med['ffnn'])}, GRNN {_pct(med['grnn'])}, "
+        f"LRNN {_pct(med['lrnn'])}; share of the rise in the last 20 % of the run "
+        f"{_pct(m['share_of_rise_after_80pct_of_run'])}. It fails because "
+        + ("; ".join(why) or "of the conditions above")
+        + ". A search that keeps finding better elites late is what its long budget is for; "
+        "the paper's GA converged in 100 generations."
+    )
+
+
 def explain(claims: list, data: dict[str, Any]) -> dict[str, str]:
     """Claim id -> one paragraph, for the claims that fail."""
     R = data["runs"]
@@ -117,22 +146,30 @@ def explain(claims: list, data: dict[str, Any]) -> dict[str, str]:
         env: {b: arm_diagnostics(R.get(f"{env}-{b}", [])) for b in BRAINS}
         for env in ("fixed", "changing", "2tactile")
     }
+    chosen = {env: archive_search(R, tuple(f"{env}-{b}" for b in BRAINS))
+              for env in ("fixed", "changing", "2tactile")}  # fmt: skip
     out: dict[str, str] = {}
     for c in claims:
         if c.passed:
             continue
         m = c.measured
         if c.id == "changing-order":
-            fin = {b: _mean(m["final_mean_fitness"][b]) for b in BRAINS}
+            archive = "remeasured_fitness" in m  # a quality-diversity search's reading
+            fin = {b: _mean(m["remeasured_fitness" if archive else "final_mean_fitness"][b])
+                   for b in BRAINS}  # fmt: skip
+            what = ("the reported genomes' fitness on the test episodes" if archive
+                    else "final population-mean fitness")  # fmt: skip
             text = (
-                f"Measured: final population-mean fitness FFNN {_f(fin['ffnn'])}, GRNN "
+                f"Measured: {what} FFNN {_f(fin['ffnn'])}, GRNN "
                 f"{_f(fin['grnn'])}, LRNN {_f(fin['lrnn'])} (mean over seeds; one-sided p "
                 f"LRNN > GRNN {_f(m['lrnn_gt_grnn']['p_greater'], 2)}, GRNN > FFNN "
                 f"{_f(m['grnn_gt_ffnn']['p_greater'], 2)}). "
                 + _behaviour(diag["changing"], "changing-environment")
                 + _verdict(diag["changing"])
-                + _luck(diag["changing"], "changing-environment")
+                + _luck(diag["changing"], "changing-environment", chosen["changing"])
             )
+        elif c.id == "convergence" and "t90_share_of_run" in m:  # an archive search
+            text = _archive_convergence(m)
         elif c.id == "convergence":
             med = m["t90_median"]
             why = []
@@ -173,7 +210,7 @@ def explain(claims: list, data: dict[str, Any]) -> dict[str, str]:
                 + _behaviour(diag["fixed"], "fixed-environment")
                 + " In a fixed layout a loop already earns a positive score, and under lazy "
                 "evaluation a lucky loop is hard to beat. "
-                + _luck(diag["fixed"], "fixed-environment")
+                + _luck(diag["fixed"], "fixed-environment", chosen["fixed"])
             )
         elif c.id == "memory-encodes-goal":
             lr = diag["changing"]["lrnn"]
@@ -202,7 +239,7 @@ def explain(claims: list, data: dict[str, Any]) -> dict[str, str]:
                     if m["lrnn_gt_ffnn"]["p_greater"] >= 0.05
                     else "the LRNN beats the FFNN but does not follow the sequence. "
                 )
-                + _luck(diag["2tactile"], "2-tactile")
+                + _luck(diag["2tactile"], "2-tactile", chosen["2tactile"])
             )
         elif c.id == "hardware-90ms":
             lr = m["lrnn"]

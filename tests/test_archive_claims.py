@@ -1,0 +1,111 @@
+"""The changing-environment claims under a quality-diversity search: read on the reported
+genomes and the archive's best, never on the archive's mean (hand-made runs)."""
+
+from types import SimpleNamespace
+
+import numpy as np
+
+from evobrains.experiments.capi_doya_2005.archive_claims import (
+    archive_changing_claims,
+    archive_search,
+)
+from evobrains.experiments.capi_doya_2005.explain import explain
+
+
+def run(algorithm, fitness, rise_at, archive_mean=1.0, generations=100):
+    """A run whose archive best steps from 0 to 10 at generation ``rise_at``."""
+    gen = np.arange(1, generations + 1)
+    best = np.where(gen >= rise_at, 10.0, 0.0)
+    return {
+        "config": SimpleNamespace(run=SimpleNamespace(algorithm=algorithm)),
+        "stats": {
+            "fitness": float(fitness),
+            "fitness_sd": 1.0,
+            "correct_visits": 10.0,
+            "wrong_visits": 2.0,
+            "in_order_fraction": 0.8,
+            "nest_alternation": 0.7,
+        },
+        "best": {"fitness": float(fitness) + 2},
+        "policies": {"scripted": 23.0, "idle": 0.0},
+        "metrics": {"generation": gen, "best": best, "mean": np.full(gen.size, archive_mean)},
+    }
+
+
+def arms(fit, rise, archive_mean=None, algorithm="map_elites", generations=100):
+    archive_mean = archive_mean or {"ffnn": 1.0, "grnn": 1.0, "lrnn": 1.0}
+    return {f"changing-{b}": [run(algorithm, f, rise[b], archive_mean[b], generations)
+                              for f in fit[b]] for b in fit}  # fmt: skip
+
+
+ORDERED = {"ffnn": [5, 6, 7, 8, 9], "grnn": [10, 11, 12, 13, 14], "lrnn": [15, 16, 17, 18, 19]}
+CHANGING = ("changing-ffnn", "changing-grnn", "changing-lrnn")
+
+
+def test_only_searches_with_an_archive_are_read_this_way():
+    rise = {"ffnn": 10, "grnn": 30, "lrnn": 50}
+    assert archive_search(arms(ORDERED, rise), CHANGING)
+    assert archive_search(arms(ORDERED, rise, algorithm="cma_me"), CHANGING)
+    assert not archive_search(arms(ORDERED, rise, algorithm="gaot"), CHANGING)
+    mixed = {**arms(ORDERED, rise), "changing-ffnn": arms(ORDERED, rise, algorithm="gaot")[
+        "changing-ffnn"]}  # fmt: skip
+    assert not archive_search(mixed, CHANGING)
+    assert not archive_search({}, CHANGING)
+
+
+def test_order_is_decided_by_the_reported_genomes_not_the_archive_mean():
+    # archive means in the opposite order: a reading of them would refuse the claim
+    upside_down = {"ffnn": 9.0, "grnn": 5.0, "lrnn": 1.0}
+    rise = {"ffnn": 10, "grnn": 30, "lrnn": 50}
+    order, convergence = archive_changing_claims(arms(ORDERED, rise, upside_down))
+    assert order.id == "changing-order" and order.passed
+    # five seeds each, every LRNN above every GRNN: exact one-sided p = 1 / C(10, 5)
+    assert np.isclose(order.measured["lrnn_gt_grnn"]["p_greater"], 1 / 252, rtol=0.2)
+    assert order.measured["final_archive_mean"]["ffnn"] == [9.0] * 5
+    assert order.measured["best_remeasured_mean"] == {"ffnn": 7.0, "grnn": 12.0, "lrnn": 17.0}
+    # t90: first generation at 90 % of the rise, as a share of the 100 generations
+    assert convergence.measured["t90_median"] == {"ffnn": 0.1, "grnn": 0.3, "lrnn": 0.5}
+    assert convergence.measured["share_of_rise_after_80pct_of_run"] == 0.0
+    assert convergence.passed
+    from evobrains.experiments.capi_doya_2005.claims import DECIDING
+
+    assert DECIDING["convergence"](convergence.measured)[
+        "median t90, share of the run (ffnn, grnn, lrnn)"] == [0.1, 0.3, 0.5]  # fmt: skip
+
+
+def test_each_condition_of_convergence_can_fail_it():
+    base = {"ffnn": 10, "grnn": 30, "lrnn": 50}
+    slow_ffnn = archive_changing_claims(arms(ORDERED, {**base, "ffnn": 25}))[1]
+    assert not slow_ffnn.passed and slow_ffnn.measured["t90_median"]["ffnn"] == 0.25
+    lrnn_first = archive_changing_claims(arms(ORDERED, {**base, "lrnn": 5}))[1]
+    assert not lrnn_first.passed
+    late = archive_changing_claims(arms(ORDERED, {"ffnn": 10, "grnn": 90, "lrnn": 95}))[1]
+    assert not late.passed and late.measured["share_of_rise_after_80pct_of_run"] == 1.0
+    grnn_best = {**ORDERED, "grnn": [20, 21, 22, 23, 24]}
+    order, conv = archive_changing_claims(arms(grnn_best, base))
+    assert not order.passed and not conv.passed and not conv.measured["lrnn_ends_best"]
+
+
+def test_the_shares_are_of_each_run_own_length():
+    # a 4000-generation run rising at 400 and a 100-generation one rising at 10: both 0.1
+    R = arms(ORDERED, {"ffnn": 10, "grnn": 30, "lrnn": 50})
+    R["changing-ffnn"][0] = run("map_elites", 5, 400, generations=4000)
+    assert archive_changing_claims(R)[1].measured["t90_share_of_run"]["ffnn"][0] == 0.1
+
+
+def test_explanations_say_what_was_read():
+    R = arms({**ORDERED, "grnn": [20, 21, 22, 23, 24]}, {"ffnn": 25, "grnn": 30, "lrnn": 50})
+    why = explain(archive_changing_claims(R), {"runs": R})
+    assert "reported genomes' fitness on the test episodes" in why["changing-order"]
+    assert "FFNN 7.0, GRNN 22.0, LRNN 17.0" in why["changing-order"]
+    assert "archive's best" in why["convergence"]
+    assert "FFNN's median t90 is later than 20 % of the run" in why["convergence"]
+    assert "LRNN does not end highest" in why["convergence"]
+
+
+def test_the_luck_paragraph_names_the_selection_not_lazy_evaluation():
+    R = arms({**ORDERED, "grnn": [20, 21, 22, 23, 24]}, {"ffnn": 25, "grnn": 30, "lrnn": 50})
+    text = explain(archive_changing_claims(R), {"runs": R})["changing-order"]
+    assert "The search chose its reported genome on 20 selection episodes" in text
+    assert "Lazy evaluation" not in text
+    assert "FFNN 9.0 stored vs 7.0 re-measured" in text  # best.json is fitness + 2 here

@@ -317,6 +317,10 @@ def test_quick_strong_portfolio_chooses_on_selection_episodes(tmp_path):
     assert again["episodes"] == sum(r["episodes"] for r in row["members"].values())
     assert again["search"] == want  # and the report's per-seed table names it
     assert f"<td>{want}</td>" in (out / "report.html").read_text()
+    # the report shows the choice: each member's selection score and gate, and the winner
+    md = (out / "report.md").read_text()
+    cells = [f"{readings[m][1]:.2f}, {'yes' if readings[m][0] else 'no'}" for m in members]
+    assert f"| changing-lrnn | 0 | {cells[0]} | {cells[1]} | {want} |" in md
     sparse = (1000 + 12 * 60) * 3 + 30 * 20  # strong-sparse's quick budget, as in the test above
     assert row["members"]["strong-sparse"]["episodes"] == sparse
     assert again["episodes"] > sparse

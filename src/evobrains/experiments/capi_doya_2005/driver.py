@@ -388,8 +388,9 @@ def build_report(
 
     out_dir = Path(out_dir)
     info = arm_seeds(out_dir)
-    if info.get("members"):  # each seed whose member searches have all finished
-        choose(out_dir, info["variant"], info["arms"], info["seeds"])
+    chosen = []  # each seed whose member searches have all finished
+    if info.get("members"):
+        chosen = choose(out_dir, info["variant"], info["arms"], info["seeds"])
     t0 = time.perf_counter()
     data = measure.collect(
         out_dir,
@@ -397,6 +398,7 @@ def build_report(
         info["seeds"],
         episodes=QUICK_EVAL_EPISODES if info["quick"] else EVAL_EPISODES,
     )
+    data["portfolio"] = chosen
     claims = measure.check_claims(data)
     write_claims(out_dir / "claims.json", claims)
     again = measure.remeasured(data)

@@ -309,6 +309,17 @@ def write_report(
                 ("text", seed_levels_summary(per_seed)),
                 ("table", per_seed),
             ]
+        if data.get("portfolio"):
+            from .portfolio import choice_table
+
+            blocks += [
+                ("text", "The choice between the member searches: each member's genome on "
+                         "the seed's 20 selection episodes (never the test episodes), and "
+                         "whether it passed its alternation gate; the member chosen is the "
+                         "one with the higher selection score among those through the gate "
+                         "(all, when none passed), a tie going to the first."),
+                ("table", choice_table(data["portfolio"])),
+            ]  # fmt: skip
         figs = [f for f in figs if f[0] != "levels"]
     blocks += [("heading", "Claims"), ("claims", claims)]
     if data.get("not_measured"):

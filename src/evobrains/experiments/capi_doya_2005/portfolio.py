@@ -26,7 +26,7 @@ from ...runs.lock import LOCK_NAME
 from ...runs.rundir import RunDir
 from ...runs.runner import load_run_config
 
-__all__ = ["PORTFOLIOS", "member_dir", "choose"]
+__all__ = ["PORTFOLIOS", "member_dir", "choose", "choice_table"]
 
 # variant -> member variants, in the order a tie goes to
 PORTFOLIOS: dict[str, tuple[str, ...]] = {
@@ -76,6 +76,19 @@ def choose(out_dir: Path, variant: str, arm_ids: list[str], seeds: list[int]) ->
                          "episodes": total})  # fmt: skip
     atomic_write_json(out_dir / "portfolio.json", rows)
     return rows
+
+
+def choice_table(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """The report's view of :func:`choose`'s rows: per arm and seed, each member's genome's
+    fitness on the selection episodes and whether it passed the gate, and the member chosen."""
+    out = []
+    for r in rows:
+        row: dict[str, Any] = {"arm": r["arm"], "seed": r["seed"]}
+        for m, reading in r["members"].items():
+            gate = "yes" if reading["gate_passed"] else "no"
+            row[f"{m}: selection, gate"] = f"{reading['fitness']:.2f}, {gate}"
+        out.append({**row, "chosen": r["chosen"]})
+    return out
 
 
 def _publish(src: Path, dst: Path, choice: dict[str, Any]) -> None:

@@ -86,6 +86,15 @@ def _parser() -> argparse.ArgumentParser:
         "resumes them)",
     )
 
+    stp = sub.add_parser(
+        "status",
+        help="what a run or reproduction has done and has left: each run's state and "
+        "progress, and the time left (read-only: never blocks a writer)",
+    )
+    stp.add_argument("dir")
+    stp.add_argument("--all", action="store_true", help="list the finished runs too")
+    stp.add_argument("--json", action="store_true", help="print one JSON object")
+
     rp = sub.add_parser("reproduce", help="reproduce a paper's experiments and claims")
     rp.add_argument("paper", help="capi-doya-2005, zhang-arm or zhang-transport")
     rp.add_argument("--seeds", type=int, default=None)
@@ -299,6 +308,14 @@ def cmd_archive(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_status(args: argparse.Namespace) -> int:
+    from .runs.status import format_status, status
+
+    st = status(args.dir)
+    print(json.dumps(st, indent=1) if args.json else format_status(st, all_runs=args.all))
+    return 0
+
+
 def cmd_reproduce(args: argparse.Namespace) -> int:
     from .experiments.reproduce import reproduce
 
@@ -401,6 +418,7 @@ COMMANDS = {
     "resume": cmd_resume,
     "report": cmd_report,
     "archive": cmd_archive,
+    "status": cmd_status,
     "reproduce": cmd_reproduce,
     "bench": cmd_bench,
 }

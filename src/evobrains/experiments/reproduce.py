@@ -15,7 +15,9 @@ resume DIR``) calls the driver again with the recorded arguments, and so does
 must therefore continue what it finds: ``run_jobs`` keeps finished runs and resumes the
 others; the zhang-arm driver keeps each method run whose ``run.json`` is written.
 
-A driver may also offer named variants: a ``VARIANTS`` mapping (name -> overrides) and a
+A driver may list the runs it makes from its recorded arguments, ``planned_runs(out_dir,
+arguments) -> [(config, run_dir)]``, so that ``evobrains status`` counts the runs not started
+yet. A driver may also offer named variants: a ``VARIANTS`` mapping (name -> overrides) and a
 ``variant`` keyword on its ``reproduce``, and ``ALIASES`` (alias -> variant name), recorded
 as the variant they name. ``variant`` is passed on only to such drivers; for any other it is
 an error, as is a name the driver does not know.

@@ -12,6 +12,7 @@ from .driver import (
     QUICK_SEEDS,
     VARIANTS,
     build_report,
+    planned_runs,
     reproduce,
 )
 
@@ -23,4 +24,5 @@ __all__ = [
     "VARIANTS",
     "reproduce",
     "build_report",
+    "planned_runs",
 ]

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ...config import load_config
+from ...config import Config, load_config
 from ...params import ConfigError
 from ...runs import run_jobs
 from ...runs.atomic import atomic_write_json
@@ -42,6 +42,7 @@ __all__ = [
     "VARIANTS",
     "reproduce",
     "build_report",
+    "planned_runs",
 ]
 
 DEFAULT_SEEDS = 10
@@ -326,6 +327,31 @@ def arm_seeds(out_dir: Path) -> dict[str, Any]:
     return json.loads((out_dir / "reproduce.json").read_text(encoding="utf-8"))
 
 
+def _jobs(out_dir: Path, variant: str, chosen: tuple[Arm, ...], seed_list: list[int],
+          quick: bool) -> list[tuple[Config, Path]]:  # fmt: skip
+    """Every run of the reproduction: (config, run directory), a portfolio's member runs
+    under ``searches/``."""
+    members = PORTFOLIOS.get(variant)
+    jobs = []
+    for arm in chosen:
+        for s in seed_list:
+            for m in members or (variant,):
+                config = load_config(arm.preset, arm_overrides(arm, m, quick), seed=s)
+                jobs.append((config, member_dir(out_dir, m, arm.id, s) if members
+                             else run_dir_of(out_dir, arm, s)))  # fmt: skip
+    return jobs
+
+
+def planned_runs(out_dir: Path, arguments: dict[str, Any]) -> list[tuple[Config, Path]]:
+    """The runs a reproduction with these recorded arguments makes (``evobrains status``)."""
+    arms = arguments.get("arms")
+    seeds = arguments.get("seeds") or (QUICK_SEEDS if arguments.get("quick") else DEFAULT_SEEDS)
+    base = int(arguments.get("seed_base") or 0)
+    return _jobs(Path(out_dir), resolve_variant(arguments.get("variant") or DEFAULT_VARIANT),
+                 select_arms(tuple(arms) if arms else None), [base + k for k in range(seeds)],
+                 bool(arguments.get("quick")))  # fmt: skip
+
+
 def reproduce(
     out_dir: Path,
     *,
@@ -350,13 +376,7 @@ def reproduce(
     overrides = (*VARIANTS[variant], *(QUICK_OVERRIDES if quick else ()))
     seed_list = [seed_base + k for k in range(seeds)]
     members = PORTFOLIOS.get(variant)
-    jobs = []
-    for arm in chosen:
-        for s in seed_list:
-            for m in members or (variant,):
-                config = load_config(arm.preset, arm_overrides(arm, m, quick), seed=s)
-                jobs.append((config, member_dir(out_dir, m, arm.id, s) if members
-                             else run_dir_of(out_dir, arm, s)))  # fmt: skip
+    jobs = _jobs(out_dir, variant, chosen, seed_list, quick)
     atomic_write_json(
         out_dir / "reproduce.json",
         {

@@ -1,0 +1,235 @@
+"""What a run or a reproduction has done and what it has left: ``evobrains status DIR``.
+
+A long reproduction (the strong Capi & Doya search: 20 runs an arm, about 20 core-minutes
+each) is followed from its files alone. Read-only: no lock is taken, so it never blocks a
+writer, and a writer never blocks it; ``metrics.csv`` may end in half a row, which is skipped.
+
+Per run directory (``config.toml`` under DIR): its state, how far it is (generations of a
+search, examples of an arm run) and the wall time its metrics record, from which a running
+run's time left follows at its own pace. A run's state:
+
+- ``finished``: run.json says so and its result is there (:meth:`RunDir.is_finished`);
+- ``running``: its lock names a live process of this host (or a process of another host,
+  which cannot be checked from here);
+- ``stopped``: neither: a kill or a stop left it, and ``evobrains resume`` continues it;
+- ``new``: a run the reproduction plans that has no directory yet (a driver that can list
+  its runs from its recorded arguments: ``planned_runs(out_dir, arguments)``).
+
+The time left is run time, summed over runs: a new run is counted at the mean wall time of
+the finished runs of the same plan (algorithm, generations, brain), a running or stopped one
+at its own pace; divided by the recorded workers it gives an estimate of the wall time.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import socket
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+from ..params import ConfigError
+from .lock import lock_holder
+from .rundir import RunDir
+
+__all__ = ["RunProgress", "run_progress", "status", "format_status"]
+
+
+@dataclass(frozen=True)
+class RunProgress:
+    path: str  # relative to the directory asked about
+    state: str  # finished, running, stopped or new
+    done: int
+    total: int | None
+    unit: str  # generations or examples
+    wall_s: float
+    kind: str  # runs of one kind take about as long: (algorithm, total, brain)
+
+    @property
+    def left_s(self) -> float | None:
+        """Run time left at this run's own pace (None before its first row)."""
+        if self.state == "finished":
+            return 0.0
+        if not self.total or self.done <= 0:
+            return None
+        return self.wall_s / self.done * max(self.total - self.done, 0)
+
+
+def _last_row(path: Path) -> dict[str, str]:
+    """The last whole row of a metrics.csv (a row another process is writing is skipped)."""
+    lines = path.read_text(encoding="utf-8").splitlines() if path.is_file() else []
+    if not lines:
+        return {}
+    header = lines[0].split(",")
+    for line in reversed(lines[1:]):
+        parts = line.split(",")
+        if len(parts) == len(header) and all(parts):
+            return dict(zip(header, parts))
+    return {}
+
+
+def _plan(config: Any) -> tuple[int | None, str, str]:
+    """(total, unit, kind) of a run's config: a search's generations, an arm run's examples."""
+    run = config.run
+    if hasattr(config, "active"):
+        return int(config.active.budget), "examples", f"arm {run.method} {config.active.budget}"
+    brain = getattr(config.sections.get("brain"), "name", "")
+    return int(run.generations), "generations", f"{run.algorithm} {run.generations} {brain}"
+
+
+def _running(path: Path) -> bool:
+    holder = lock_holder(path)
+    if not holder:
+        return False
+    if holder.get("host") != socket.gethostname():
+        return True  # another machine's: cannot be checked from here
+    try:
+        os.kill(int(holder["pid"]), 0)
+    except (OSError, KeyError, ValueError, TypeError):
+        return False
+    return True
+
+
+def run_progress(root: Path, path: Path, config: Any | None = None) -> RunProgress:
+    """The progress of the run directory ``path`` (``config``: for a planned run not made)."""
+    from .runner import load_run_config
+
+    rel = path.relative_to(root).as_posix() if path != root else "."
+    rd = RunDir(path)
+    if config is None:
+        config = load_run_config(rd)
+    total, unit, kind = _plan(config)
+    if not rd.is_run():
+        return RunProgress(rel, "new", 0, total, unit, 0.0, kind)
+    row = _last_row(rd.metrics_path)
+    done = int(row.get("generation", row.get("examples", 0)) or 0)
+    wall = float(row.get("wall_s", 0.0) or 0.0)
+    if rd.is_finished() or rd.is_finished("result.json"):
+        state = "finished"
+        try:
+            wall = float(rd.info().get("wall_s", wall))
+        except ValueError:
+            pass
+    else:
+        state = "running" if _running(path) else "stopped"
+    return RunProgress(rel, state, done, total, unit, wall, kind)
+
+
+def _planned(root: Path) -> list[tuple[Any, Path]]:
+    """The runs a reproduction's driver plans from its recorded arguments (none for a
+    driver that cannot list them, or for a single run)."""
+    from ..experiments import reproduce as registry
+
+    if not registry.is_reproduction(root):
+        return []
+    args = registry.read_arguments(root)
+    if args is None:  # a reproduction from before arguments.json: what is there
+        return []
+    planned = getattr(registry.driver(args["paper"]), "planned_runs", None)
+    return list(planned(root, args)) if planned else []
+
+
+def _copy(path: Path) -> bool:
+    """A portfolio's report copy of a member run (``runs/`` of a portfolio variant): that
+    run is counted where it ran."""
+    try:
+        return "portfolio" in json.loads((path / "best.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError, TypeError):
+        return False
+
+
+def status(path: str | Path) -> dict[str, Any]:
+    """Every run under ``path`` (``path`` itself, for a run) and the planned ones not made
+    yet, with counts and the time left (module docstring)."""
+    root = Path(path)
+    if not root.is_dir():
+        raise ConfigError(f"DIR: got {str(root)!r}; allowed: a run directory or a reproduction")
+    found = sorted(p.parent for p in root.rglob("config.toml")
+                   if not p.parent.name.endswith(".tmp") and not _copy(p.parent))  # fmt: skip
+    runs = {p: run_progress(root, p) for p in found}
+    for config, p in _planned(root):
+        if p not in runs:
+            runs[p] = run_progress(root, p, config)
+    if not runs:
+        raise ConfigError(
+            f"DIR: got {str(root)!r}, which holds no run; allowed: a run directory or a "
+            "reproduction (folders with config.toml)"
+        )
+    rows = sorted(runs.values(), key=lambda r: r.path)
+    counts = {s: sum(r.state == s for r in rows) for s in ("finished", "running", "stopped", "new")}
+    pace: dict[str, list[float]] = {}  # whole-run wall times, by kind
+    for r in rows:
+        if r.state == "finished" and r.wall_s > 0:
+            pace.setdefault(r.kind, []).append(r.wall_s)
+    projected: dict[str, list[float]] = {}  # a kind none of whose runs has finished yet
+    for r in rows:
+        if r.state in ("running", "stopped") and r.left_s is not None and r.kind not in pace:
+            projected.setdefault(r.kind, []).append(r.wall_s + r.left_s)
+    pace = {**projected, **pace}
+    left, unknown = 0.0, 0
+    for r in rows:
+        est = r.left_s
+        if r.state == "new" or est is None:
+            est = sum(pace[r.kind]) / len(pace[r.kind]) if pace.get(r.kind) else None
+        if est is None:
+            unknown += 1
+        else:
+            left += est
+    workers = 0
+    if (root / "arguments.json").is_file():
+        try:
+            workers = int(json.loads((root / "arguments.json").read_text()).get("workers") or 0)
+        except (ValueError, AttributeError):
+            workers = 0
+    return {
+        "dir": str(root),
+        "counts": counts,
+        "runs": [asdict(r) | {"left_s": r.left_s} for r in rows],
+        "left_s": left,
+        "left_unknown": unknown,
+        "workers": workers,
+    }
+
+
+def _hours(s: float) -> str:
+    if s < 60:
+        return f"{s:.0f} s"
+    return f"{s / 3600:.1f} h" if s >= 3600 else f"{s / 60:.0f} min"
+
+
+def format_status(st: dict[str, Any], *, all_runs: bool = False) -> str:
+    """The status as lines: counts, the unfinished runs (every run with ``all_runs``), and
+    the time left."""
+    c = st["counts"]
+    lines = [
+        f"{st['dir']}: {c['finished']} finished, {c['running']} running, "
+        f"{c['stopped']} stopped, {c['new']} not started ({sum(c.values())} runs)"
+    ]
+    for r in st["runs"]:
+        if r["state"] == "finished" and not all_runs:
+            continue
+        total = r["total"] if r["total"] is not None else "?"
+        if r["state"] == "new":
+            lines.append(f"  {'new':<8} {r['path']}: {total} {r['unit']}")
+            continue
+        share = f" ({100 * r['done'] / r['total']:.1f} %)" if r["total"] else ""
+        left = "" if r["left_s"] in (None, 0.0) else f", {_hours(r['left_s'])} left at its pace"
+        lines.append(
+            f"  {r['state']:<8} {r['path']}: {r['done']}/{total} {r['unit']}{share}, "
+            f"{_hours(r['wall_s'])} run{left}"
+        )
+    if c["running"] + c["stopped"] + c["new"]:
+        lines.append(_time_left(st))
+    return "\n".join(lines)
+
+
+def _time_left(st: dict[str, Any]) -> str:
+    if st["left_s"] == 0 and st["left_unknown"]:
+        return f"run time left: not known yet (no pace for {st['left_unknown']} runs)"
+    text = f"run time left: about {_hours(st['left_s'])}"
+    if st["left_unknown"]:
+        text += f" and {st['left_unknown']} runs of no known pace yet"
+    if st["workers"] > 1:
+        text += f"; about {_hours(st['left_s'] / st['workers'])} on {st['workers']} workers"
+    return text

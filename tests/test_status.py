@@ -1,0 +1,126 @@
+"""evobrains status: each run's state and progress, read from its files, and the time left."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from evobrains.config import load_config
+from evobrains.params import ConfigError
+from evobrains.runs import RunStopped, run_experiment
+from evobrains.runs import status as st
+from evobrains.runs.lock import DirectoryLock
+
+GENS = ["generations=6", "evaluation.episodes=1"]
+
+
+def config(seed):
+    return load_config("gaot-demo", GENS, seed=seed)
+
+
+def stopped(path, seed=2, after=2):
+    with pytest.raises(RunStopped):
+        run_experiment(config(seed), path, progress="quiet", stop_after=after)
+
+
+def rows(s):
+    return {r["path"]: r for r in s["runs"]}
+
+
+def test_finished_stopped_and_running_runs(tmp_path):
+    run_experiment(config(1), tmp_path / "a", progress="quiet")
+    stopped(tmp_path / "b")
+    s = st.status(tmp_path)
+    r = rows(s)
+    assert r["a"]["state"] == "finished" and r["a"]["done"] == r["a"]["total"] == 6
+    assert r["b"]["state"] == "stopped" and (r["b"]["done"], r["b"]["total"]) == (2, 6)
+    assert r["b"]["unit"] == "generations" and r["b"]["kind"] == r["a"]["kind"]
+    # its own pace: the wall time of its 2 generations, for the 4 left
+    assert r["b"]["left_s"] == pytest.approx(r["b"]["wall_s"] / 2 * 4)
+    assert s["counts"] == {"finished": 1, "running": 0, "stopped": 1, "new": 0}
+    assert s["left_s"] == pytest.approx(r["b"]["left_s"])
+    with DirectoryLock(tmp_path / "b", what="run directory"):  # a live writer of this host
+        assert rows(st.status(tmp_path))["b"]["state"] == "running"
+    assert rows(st.status(tmp_path))["b"]["state"] == "stopped"  # released: stopped again
+    # a single run directory is its own status
+    assert [x["path"] for x in st.status(tmp_path / "b")["runs"]] == ["."]
+
+
+def test_a_half_written_row_is_skipped(tmp_path):
+    stopped(tmp_path / "b", after=3)
+    with open(tmp_path / "b" / "metrics.csv", "a", encoding="utf-8") as f:
+        f.write("4,40,1.5")  # another process is writing this row
+    assert rows(st.status(tmp_path))["b"]["done"] == 3
+
+
+def test_new_runs_take_the_pace_of_finished_ones_of_their_kind(tmp_path, monkeypatch):
+    run_experiment(config(1), tmp_path / "a", progress="quiet")
+    other = load_config("gaot-demo", ["generations=9", "evaluation.episodes=1"], seed=5)
+    planned = [(config(3), tmp_path / "c"), (other, tmp_path / "d")]
+    monkeypatch.setattr(st, "_planned", lambda root: planned)
+    s = st.status(tmp_path)
+    r = rows(s)
+    assert r["c"]["state"] == "new" and r["c"]["done"] == 0 and r["c"]["total"] == 6
+    assert r["d"]["total"] == 9 and r["d"]["kind"] != r["a"]["kind"]
+    assert s["left_s"] == pytest.approx(r["a"]["wall_s"])  # c at a's wall time; d unknown
+    assert s["left_unknown"] == 1
+    text = st.format_status(s)
+    assert "1 finished, 0 running, 0 stopped, 2 not started (3 runs)" in text
+    assert "new      c: 6 generations" in text and "1 runs of no known pace yet" in text
+    assert "  finished" not in text
+    assert "  finished a: 6/6 generations (100.0 %)" in st.format_status(s, all_runs=True)
+
+
+def test_a_kind_without_finished_runs_takes_its_running_ones_projection(tmp_path, monkeypatch):
+    stopped(tmp_path / "b")
+    monkeypatch.setattr(st, "_planned", lambda root: [(config(3), tmp_path / "c")])
+    s = st.status(tmp_path)
+    b = rows(s)["b"]
+    assert s["left_unknown"] == 0
+    assert s["left_s"] == pytest.approx(b["left_s"] + b["wall_s"] + b["left_s"])
+
+
+def test_a_reproduction_lists_the_runs_it_has_not_started(tmp_path):
+    # a strong Capi & Doya reproduction of one arm, two seeds, nothing run yet
+    args = {"format": "evobrains-reproduction", "version": 1, "paper": "capi-doya-2005",
+            "seeds": 2, "seed_base": 3, "quick": False, "variant": "strong-portfolio-long",
+            "arms": ["changing-ffnn"], "compare": None, "backend": "local", "address": "",
+            "workers": 2}  # fmt: skip
+    (tmp_path / "arguments.json").write_text(json.dumps(args))
+    s = st.status(tmp_path)
+    members = ("strong-pool", "strong-sparse-long")
+    assert sorted(rows(s)) == [f"searches/{m}/changing-ffnn-seed{k}" for m in members
+                               for k in (3, 4)]  # fmt: skip
+    assert {r["total"] for r in s["runs"]} == {2500, 4000}
+    assert s["counts"]["new"] == 4 and "not known yet (no pace for 4 runs)" in st.format_status(s)
+
+
+def test_a_portfolio_copy_is_counted_where_it_ran(tmp_path):
+    run_experiment(config(1), tmp_path / "searches" / "m" / "r", progress="quiet")
+    import shutil
+
+    shutil.copytree(tmp_path / "searches" / "m" / "r", tmp_path / "runs" / "r")
+    best = json.loads((tmp_path / "runs" / "r" / "best.json").read_text())
+    (tmp_path / "runs" / "r" / "best.json").write_text(json.dumps({**best, "portfolio": {}}))
+    assert list(rows(st.status(tmp_path))) == ["searches/m/r"]
+
+
+def test_no_run_is_one_clear_error(tmp_path):
+    with pytest.raises(ConfigError, match="holds no run"):
+        st.status(tmp_path)
+    with pytest.raises(ConfigError, match="allowed: a run directory or a reproduction"):
+        st.status(tmp_path / "missing")
+    r = subprocess.run([sys.executable, "-m", "evobrains.cli", "status", str(tmp_path)],
+                       capture_output=True, text=True)  # fmt: skip
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert r.stderr.count("\n") == 1 and "holds no run" in r.stderr
+
+
+def test_cli_prints_the_status_and_its_json(tmp_path):
+    stopped(tmp_path / "b")
+    cmd = [sys.executable, "-m", "evobrains.cli", "status", str(tmp_path)]
+    r = subprocess.run(cmd, capture_output=True, text=True)
+    assert r.returncode == 0 and "stopped  b: 2/6 generations (33.3 %)" in r.stdout
+    j = json.loads(subprocess.run(cmd + ["--json"], capture_output=True, text=True).stdout)
+    assert j["counts"]["stopped"] == 1 and j["runs"][0]["done"] == 2

@@ -124,3 +124,15 @@ def test_cli_prints_the_status_and_its_json(tmp_path):
     assert r.returncode == 0 and "stopped  b: 2/6 generations (33.3 %)" in r.stdout
     j = json.loads(subprocess.run(cmd + ["--json"], capture_output=True, text=True).stdout)
     assert j["counts"]["stopped"] == 1 and j["runs"][0]["done"] == 2
+
+
+def test_a_run_in_its_first_tenth_takes_the_pace_of_finished_ones(tmp_path):
+    long = ["generations=30", "evaluation.episodes=1"]
+    run_experiment(load_config("gaot-demo", long, seed=1), tmp_path / "a", progress="quiet")
+    with pytest.raises(RunStopped):
+        run_experiment(load_config("gaot-demo", long, seed=2), tmp_path / "b",
+                       progress="quiet", stop_after=2)  # fmt: skip
+    s = st.status(tmp_path)
+    a, b = rows(s)["a"], rows(s)["b"]
+    assert b["done"] == 2 and b["left_s"] == pytest.approx(b["wall_s"] / 2 * 28)  # its own
+    assert s["left_s"] == pytest.approx(max(a["wall_s"] - b["wall_s"], 0.0))  # a's, less b's

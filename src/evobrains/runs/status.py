@@ -17,7 +17,9 @@ run's time left follows at its own pace. A run's state:
 
 The time left is run time, summed over runs: a new run is counted at the mean wall time of
 the finished runs of the same plan (algorithm, generations, brain), a running or stopped one
-at its own pace; divided by the recorded workers it gives an estimate of the wall time.
+at its own pace (before a tenth of its way, at that mean less what it has run: its first
+generations are mostly start-up); divided by the recorded workers it gives an estimate of the
+wall time.
 """
 
 from __future__ import annotations
@@ -170,8 +172,10 @@ def status(path: str | Path) -> dict[str, Any]:
     left, unknown = 0.0, 0
     for r in rows:
         est = r.left_s
-        if r.state == "new" or est is None:
-            est = sum(pace[r.kind]) / len(pace[r.kind]) if pace.get(r.kind) else None
+        whole = sum(pace[r.kind]) / len(pace[r.kind]) if pace.get(r.kind) else None
+        early = r.total is not None and r.done < 0.1 * r.total  # its pace: start-up, mostly
+        if r.state == "new" or est is None or (early and whole is not None):
+            est = None if whole is None else max(whole - r.wall_s, 0.0)
         if est is None:
             unknown += 1
         else:

@@ -7,9 +7,9 @@ import sys
 import pytest
 
 from evobrains.config import load_config
+from evobrains.experiments import status as st
 from evobrains.params import ConfigError
 from evobrains.runs import RunStopped, run_experiment
-from evobrains.runs import status as st
 from evobrains.runs.lock import DirectoryLock
 
 GENS = ["generations=6", "evaluation.episodes=1"]

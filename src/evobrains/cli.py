@@ -309,7 +309,7 @@ def cmd_archive(args: argparse.Namespace) -> int:
 
 
 def cmd_status(args: argparse.Namespace) -> int:
-    from .runs.status import format_status, status
+    from .experiments.status import format_status, status
 
     st = status(args.dir)
     print(json.dumps(st, indent=1) if args.json else format_status(st, all_runs=args.all))

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import base64
 import html
-import json
 import platform
 import subprocess
 import time
@@ -21,7 +20,10 @@ from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
-__all__ = ["write_html_report", "environment", "short"]
+from .cells import cell as _cell
+from .cells import compact, short
+
+__all__ = ["write_html_report", "environment", "short", "compact"]
 
 _MIME = {".png": "image/png", ".svg": "image/svg+xml", ".gif": "image/gif", ".jpg": "image/jpeg"}
 
@@ -93,40 +95,6 @@ def _table(rows: list[Mapping[str, Any]]) -> str:
         for r in rows
     )
     return f"<table><tr>{head}</tr>{body}</table>"
-
-
-def _cell(v: Any) -> str:
-    if isinstance(v, float):
-        return f"{v:.4g}"
-    if isinstance(v, (dict, list)):
-        return json.dumps(v, default=str)
-    return "" if v is None else str(v)
-
-
-def short(v: Any, digits: int = 4) -> str:
-    """One measured value in a line: floats to ``digits`` significant digits, flat lists
-    element by element."""
-    if isinstance(v, bool) or v is None:
-        return json.dumps(v)
-    if isinstance(v, float):
-        return f"{v:.{digits}g}"
-    if isinstance(v, (list, tuple)) and all(not isinstance(x, (dict, list)) for x in v):
-        return "[" + ", ".join(short(x, digits) for x in v) + "]"
-    return json.dumps(v, default=str) if not isinstance(v, (int, str)) else str(v)
-
-
-def compact(obj: Any, indent: int = 0) -> str:
-    """Nested measurements as short indented ``key: value`` lines, numbers to 4 digits."""
-    if not isinstance(obj, dict):
-        return " " * indent + short(obj)
-    lines = []
-    for k, v in obj.items():
-        if isinstance(v, dict):
-            lines.append(" " * indent + f"{k}:")
-            lines.append(compact(v, indent + 2))
-        else:
-            lines.append(" " * indent + f"{k}: {short(v)}")
-    return "\n".join(lines)
 
 
 def _claims(claims: Iterable[Any]) -> str:

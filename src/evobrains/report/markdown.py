@@ -13,14 +13,14 @@ from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
+from .cells import cell, compact
+
 __all__ = ["markdown_report", "markdown_table"]
 
 
 def _cell(v: Any) -> str:
-    from .html import _cell as html_cell
-
     # a pipe ends a cell and a newline ends the row: both are escaped, not dropped
-    return html_cell(v).replace("\\", "\\\\").replace("|", "\\|").replace("\n", "<br>")
+    return cell(v).replace("\\", "\\\\").replace("|", "\\|").replace("\n", "<br>")
 
 
 def markdown_table(rows: list[Mapping[str, Any]]) -> str:
@@ -38,8 +38,6 @@ def markdown_table(rows: list[Mapping[str, Any]]) -> str:
 
 
 def _claims(claims: Iterable[Any]) -> str:
-    from .html import compact
-
     rows = []
     for c in claims:
         deciding = getattr(c, "deciding", {}) or {}

@@ -27,7 +27,7 @@ import numpy as np
 
 from ...evolution import ALGORITHMS
 from ..claims import ALPHA, Claim, mann_whitney_greater
-from .claims import BRAINS, t_rise
+from .readings import BRAINS, t_rise
 
 __all__ = ["archive_search", "archive_changing_claims"]
 

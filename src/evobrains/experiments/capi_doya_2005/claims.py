@@ -20,11 +20,12 @@ from ...seeding import held_out_seeds
 from ...tasks import build_problem
 from ...worlds.foraging import episode_stats
 from ..claims import ALPHA, Claim, mann_whitney_greater, nanmean
+from .archive_claims import archive_changing_claims, archive_search
+from .readings import BRAINS, t_rise
 from .state_codes import memory_code_accuracy, seq_pos, state_goal_accuracy
 
 __all__ = ["BRAINS", "collect", "check_claims", "memory_code_accuracy", "t_rise"]
 
-BRAINS = ("ffnn", "grnn", "lrnn")  # the paper's three brains, in its order
 HARDWARE_PERIOD = 0.09  # s, the Cyber Rodent's sensing-to-motor period (sec. 5)
 
 
@@ -42,15 +43,6 @@ def _variant(config: Config, **world: Any) -> Config:
     data = config.to_dict()
     data["world"] = {**data["world"], **world}
     return config_from_dict(data, name=config.name)
-
-
-def t_rise(curve: np.ndarray, generations: np.ndarray, share: float = 0.9) -> int:
-    """First generation at which ``curve`` has covered ``share`` of its rise to its end."""
-    lo, hi = curve[0], curve[-1]
-    if hi <= lo:
-        return int(generations[0])
-    hit = np.flatnonzero(curve >= lo + share * (hi - lo))
-    return int(generations[hit[0]])
 
 
 def collect(out_dir: Path, arms: tuple, seeds: list[int], *, episodes: int) -> dict[str, Any]:
@@ -167,8 +159,6 @@ def check_claims(data: dict[str, Any]) -> list[Claim]:
     R = data["runs"]
     out: list[Claim] = []
     data["not_measured"] = []
-
-    from .archive_claims import archive_changing_claims, archive_search
 
     changing = tuple(f"changing-{b}" for b in BRAINS)
     if _have(R, changing) and archive_search(R, changing):

@@ -32,8 +32,8 @@ from pathlib import Path
 from typing import Any
 
 from ..params import ConfigError
-from .lock import lock_holder
-from .rundir import RunDir
+from ..runs.lock import lock_holder
+from ..runs.rundir import RunDir
 
 __all__ = ["RunProgress", "run_progress", "status", "format_status"]
 
@@ -95,7 +95,7 @@ def _running(path: Path) -> bool:
 
 def run_progress(root: Path, path: Path, config: Any | None = None) -> RunProgress:
     """The progress of the run directory ``path`` (``config``: for a planned run not made)."""
-    from .runner import load_run_config
+    from ..runs.runner import load_run_config
 
     rel = path.relative_to(root).as_posix() if path != root else "."
     rd = RunDir(path)
@@ -121,7 +121,7 @@ def run_progress(root: Path, path: Path, config: Any | None = None) -> RunProgre
 def _planned(root: Path) -> list[tuple[Any, Path]]:
     """The runs a reproduction's driver plans from its recorded arguments (none for a
     driver that cannot list them, or for a single run)."""
-    from ..experiments import reproduce as registry
+    from . import reproduce as registry
 
     if not registry.is_reproduction(root):
         return []

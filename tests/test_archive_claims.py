@@ -12,12 +12,16 @@ from evobrains.experiments.capi_doya_2005.archive_claims import (
 from evobrains.experiments.capi_doya_2005.explain import explain
 
 
-def run(algorithm, fitness, rise_at, archive_mean=1.0, generations=100):
-    """A run whose archive best steps from 0 to 10 at generation ``rise_at``."""
+def run(algorithm, fitness, rise_at, archive_mean=1.0, generations=100, stage=0):
+    """A run whose archive best steps from 0 to 10 at generation ``rise_at`` (a late training
+    stage from generation ``stage``, when > 0)."""
     gen = np.arange(1, generations + 1)
     best = np.where(gen >= rise_at, 10.0, 0.0)
+    training = SimpleNamespace(from_generation=stage)
     return {
-        "config": SimpleNamespace(run=SimpleNamespace(algorithm=algorithm)),
+        "config": SimpleNamespace(
+            run=SimpleNamespace(algorithm=algorithm), sections={"training": training}
+        ),  # fmt: skip
         "stats": {
             "fitness": float(fitness),
             "fitness_sd": 1.0,
@@ -106,6 +110,36 @@ def test_explanations_say_what_was_read():
 def test_the_luck_paragraph_names_the_selection_not_lazy_evaluation():
     R = arms({**ORDERED, "grnn": [20, 21, 22, 23, 24]}, {"ffnn": 25, "grnn": 30, "lrnn": 50})
     text = explain(archive_changing_claims(R), {"runs": R})["changing-order"]
-    assert "The search chose its reported genome on 20 selection episodes" in text
+    assert "The search chose its reported genome on its selection episodes" in text
     assert "Lazy evaluation" not in text
     assert "FFNN 9.0 stored vs 7.0 re-measured" in text  # best.json is fitness + 2 here
+
+
+def test_a_best_that_does_not_rise_has_no_rise_time():
+    # re-scoring can pull a lucky start down: the best ends lower than it began
+    R = arms(ORDERED, {"ffnn": 10, "grnn": 30, "lrnn": 50})
+    for r in R["changing-ffnn"]:
+        r["metrics"]["best"] = np.where(r["metrics"]["generation"] >= 80, 3.0, 5.0)
+    conv = archive_changing_claims(R)[1]
+    assert np.isnan(conv.measured["t90_median"]["ffnn"]) and not conv.passed
+    assert conv.measured["runs_without_rise"] == {"ffnn": 5, "grnn": 0, "lrnn": 0}
+    assert "no FFNN run's archive best rose" in explain([conv], {"runs": R})["convergence"]
+    # one run without a rise is left out of its brain's median, the others still count
+    R = arms(ORDERED, {"ffnn": 10, "grnn": 30, "lrnn": 50})
+    R["changing-ffnn"][0]["metrics"]["best"][:] = 4.0
+    conv = archive_changing_claims(R)[1]
+    assert conv.measured["t90_median"]["ffnn"] == 0.1 and conv.passed
+
+
+def test_only_the_paper_world_counts_when_a_late_stage_rebuilds_the_archive():
+    # strong-pool: 2000 generations in the paper's world, then 500 in a three-swap world,
+    # where the rebuilt archive's best starts low again
+    R = arms(ORDERED, {"ffnn": 10, "grnn": 30, "lrnn": 50})
+    for b, at in (("ffnn", 100), ("grnn", 600), ("lrnn", 1000)):
+        R[f"changing-{b}"] = [run("map_elites", f, at, generations=2500, stage=2001)
+                              for f in ORDERED[b]]  # fmt: skip
+        for r in R[f"changing-{b}"]:
+            r["metrics"]["best"][2000:] = 2.0
+    conv = archive_changing_claims(R)[1]
+    assert conv.measured["t90_median"] == {"ffnn": 0.05, "grnn": 0.3, "lrnn": 0.5}
+    assert conv.measured["share_of_rise_after_80pct_of_run"] == 0.0 and conv.passed

@@ -100,7 +100,8 @@ def test_markdown_beside_the_page_links_figures_and_keeps_tables_whole(tmp_path)
     fig, ax = plt.subplots()
     ax.plot([0, 1], [1, 0])
     png = save_figure(fig, tmp_path / "figs", "line")["png"]
-    claims = [Claim("c1", "a claim", {"x": 1.0}, True, note="rule 1", deciding={"x": 1.0}),
+    claims = [Claim("c1", "a claim", {"x": 1.0}, True, note="rule 1",
+                    deciding={"x": 1.0, "p": {"q": 0.5}}),
               Claim("c2", "b | c", {"y": [1, 2]}, False)]  # fmt: skip
     rows = [{"arm": "a|b", "fitness": 15.123456, "note": "two\nlines"}, {"arm": "c"}]
     write_html_report(
@@ -126,8 +127,10 @@ def test_markdown_beside_the_page_links_figures_and_keeps_tables_whole(tmp_path)
     assert _cells(tables[0][2]) == [" a\\|b ", " 15.12 ", " two<br>lines "]
     assert _cells(tables[0][3]) == [" c ", "  ", "  "]
     assert "**c1**: a claim" in tables[1][2] and "**holds**" in tables[1][2]
+    assert "x: 1<br>p:<br>&nbsp;&nbsp;q: 0.5" in tables[1][2]  # nested, still indented
     assert "b \\| c" in tables[1][3] and "**does not hold**" in tables[1][3]
-    assert "```toml\npopulation = 5\n```" in md and "git commit" in tables[2][-1] + md
+    assert "```toml\npopulation = 5\n```" in md
+    assert any(_cells(ln)[0].strip() == "git commit" for ln in tables[2])
 
 
 def test_markdown_can_be_left_out(tmp_path):

@@ -136,3 +136,49 @@ def test_a_run_in_its_first_tenth_takes_the_pace_of_finished_ones(tmp_path):
     a, b = rows(s)["a"], rows(s)["b"]
     assert b["done"] == 2 and b["left_s"] == pytest.approx(b["wall_s"] / 2 * 28)  # its own
     assert s["left_s"] == pytest.approx(max(a["wall_s"] - b["wall_s"], 0.0))  # a's, less b's
+
+
+def test_a_row_cut_inside_its_last_field_is_skipped(tmp_path):
+    stopped(tmp_path / "b", after=3)
+    text = (tmp_path / "b" / "metrics.csv").read_text()
+    last = text.splitlines()[-1]
+    # a fourth row as wide as the others but cut in its wall time, with no newline yet
+    with open(tmp_path / "b" / "metrics.csv", "a", encoding="utf-8") as f:
+        f.write("4" + last[1:-3])
+    b = rows(st.status(tmp_path))["b"]
+    assert b["done"] == 3 and b["wall_s"] == float(last.rsplit(",", 1)[1])
+
+
+def test_an_arm_run_counts_its_examples(tmp_path):
+    from evobrains.runs import run_active
+
+    small = ["active.budget=36", "active.max_epochs=40", "active.candidates=12"]
+    config = load_config("zhang-arm-passive", small, seed=2)
+    run_active(config, tmp_path / "a", progress="quiet")
+    with pytest.raises(RunStopped):
+        run_active(load_config("zhang-arm-passive", small, seed=3), tmp_path / "b",
+                   progress="quiet", stop_after=3)  # fmt: skip
+    s = st.status(tmp_path)
+    a, b = rows(s)["a"], rows(s)["b"]
+    assert a["state"] == "finished" and a["unit"] == "examples" and a["done"] == a["total"] == 36
+    assert b["state"] == "stopped" and 0 < b["done"] < 36 and b["kind"] == a["kind"]
+    # its later rounds cost more: never less than the finished run's time less its own
+    assert s["left_s"] >= a["wall_s"] - b["wall_s"] - 1e-9
+
+
+def test_a_reproduction_without_a_plan_shows_what_it_holds(tmp_path):
+    run_experiment(config(1), tmp_path / "runs" / "a", progress="quiet")
+    args = {"format": "evobrains-reproduction", "version": 1, "paper": "zhang-arm",
+            "seeds": 3, "seed_base": 0, "quick": True, "variant": "fair", "arms": None,
+            "compare": None, "backend": "local", "address": "", "workers": 0}  # fmt: skip
+    (tmp_path / "arguments.json").write_text(json.dumps(args))
+    assert list(rows(st.status(tmp_path))) == ["runs/a"]  # zhang-arm lists no plan
+    (tmp_path / "arguments.json").write_text(json.dumps({**args, "paper": "unknown-2099"}))
+    assert list(rows(st.status(tmp_path))) == ["runs/a"]  # nor does a paper not here
+
+
+def test_the_wall_time_is_no_less_than_the_longest_run_left():
+    s = {"dir": "d", "counts": {"finished": 0, "running": 1, "stopped": 0, "new": 0},
+         "runs": [], "left_s": 1200.0, "longest_left_s": 1200.0, "left_unknown": 0,
+         "workers": 16}  # fmt: skip
+    assert st.format_status(s).endswith("about 20 min on 16 workers")

@@ -9,8 +9,8 @@ search, examples of an arm run) and the wall time its metrics record, from which
 run's time left follows at its own pace. A run's state:
 
 - ``finished``: run.json says so and its result is there (:meth:`RunDir.is_finished`);
-- ``running``: its lock names a live process of this host (or a process of another host,
-  which cannot be checked from here);
+- ``running``: its lock names a live process of this host (or any process of another host,
+  which cannot be checked from here: a lock a kill left there reads as running too);
 - ``stopped``: neither: a kill or a stop left it, and ``evobrains resume`` continues it;
 - ``new``: a run the reproduction plans that has no directory yet (a driver that can list
   its runs from its recorded arguments: ``planned_runs(out_dir, arguments)``).
@@ -18,8 +18,9 @@ run's time left follows at its own pace. A run's state:
 The time left is run time, summed over runs: a new run is counted at the mean wall time of
 the finished runs of the same plan (algorithm, generations, brain), a running or stopped one
 at its own pace (before a tenth of its way, at that mean less what it has run: its first
-generations are mostly start-up); divided by the recorded workers it gives an estimate of the
-wall time.
+generations are mostly start-up; an arm run at no less than that, its rounds growing dearer
+as it learns); divided by the recorded workers, and no less than the longest run left, it
+gives an estimate of the wall time.
 """
 
 from __future__ import annotations
@@ -60,7 +61,10 @@ class RunProgress:
 
 def _last_row(path: Path) -> dict[str, str]:
     """The last whole row of a metrics.csv (a row another process is writing is skipped)."""
-    lines = path.read_text(encoding="utf-8").splitlines() if path.is_file() else []
+    text = path.read_text(encoding="utf-8") if path.is_file() else ""
+    lines = text.splitlines()
+    if not text.endswith("\n"):
+        lines = lines[:-1]  # a row being written, cut anywhere (a field too)
     if not lines:
         return {}
     header = lines[0].split(",")
@@ -88,6 +92,8 @@ def _running(path: Path) -> bool:
         return True  # another machine's: cannot be checked from here
     try:
         os.kill(int(holder["pid"]), 0)
+    except PermissionError:
+        return True  # alive, another user's
     except (OSError, KeyError, ValueError, TypeError):
         return False
     return True
@@ -128,8 +134,16 @@ def _planned(root: Path) -> list[tuple[Any, Path]]:
     args = registry.read_arguments(root)
     if args is None:  # a reproduction from before arguments.json: what is there
         return []
-    planned = getattr(registry.driver(args["paper"]), "planned_runs", None)
+    try:
+        planned = getattr(registry.driver(args["paper"]), "planned_runs", None)
+    except ConfigError:  # a paper this version does not have: what is there
+        return []
     return list(planned(root, args)) if planned else []
+
+
+def _in_the_making(rel: Path) -> bool:
+    """A copy being written beside its place (``X.tmp``, ``.tmp-*``): not a run yet."""
+    return any(part.endswith(".tmp") or part.startswith(".tmp") for part in rel.parts)
 
 
 def _copy(path: Path) -> bool:
@@ -147,8 +161,11 @@ def status(path: str | Path) -> dict[str, Any]:
     root = Path(path)
     if not root.is_dir():
         raise ConfigError(f"DIR: got {str(root)!r}; allowed: a run directory or a reproduction")
-    found = sorted(p.parent for p in root.rglob("config.toml")
-                   if not p.parent.name.endswith(".tmp") and not _copy(p.parent))  # fmt: skip
+    found = sorted(
+        p.parent
+        for p in root.rglob("config.toml")
+        if not _in_the_making(p.parent.relative_to(root)) and not _copy(p.parent)
+    )
     runs = {p: run_progress(root, p) for p in found}
     for config, p in _planned(root):
         if p not in runs:
@@ -169,17 +186,22 @@ def status(path: str | Path) -> dict[str, Any]:
         if r.state in ("running", "stopped") and r.left_s is not None and r.kind not in pace:
             projected.setdefault(r.kind, []).append(r.wall_s + r.left_s)
     pace = {**projected, **pace}
-    left, unknown = 0.0, 0
+    left, longest, unknown = 0.0, 0.0, 0
     for r in rows:
+        if r.state == "finished":
+            continue
         est = r.left_s
         whole = sum(pace[r.kind]) / len(pace[r.kind]) if pace.get(r.kind) else None
         early = r.total is not None and r.done < 0.1 * r.total  # its pace: start-up, mostly
         if r.state == "new" or est is None or (early and whole is not None):
             est = None if whole is None else max(whole - r.wall_s, 0.0)
+        elif r.unit == "examples" and whole is not None:
+            est = max(est, whole - r.wall_s)  # an arm run's rounds grow dearer as it learns
         if est is None:
             unknown += 1
         else:
             left += est
+            longest = max(longest, est)
     workers = 0
     if (root / "arguments.json").is_file():
         try:
@@ -191,6 +213,7 @@ def status(path: str | Path) -> dict[str, Any]:
         "counts": counts,
         "runs": [asdict(r) | {"left_s": r.left_s} for r in rows],
         "left_s": left,
+        "longest_left_s": longest,
         "left_unknown": unknown,
         "workers": workers,
     }
@@ -234,6 +257,7 @@ def _time_left(st: dict[str, Any]) -> str:
     text = f"run time left: about {_hours(st['left_s'])}"
     if st["left_unknown"]:
         text += f" and {st['left_unknown']} runs of no known pace yet"
-    if st["workers"] > 1:
-        text += f"; about {_hours(st['left_s'] / st['workers'])} on {st['workers']} workers"
+    if st["workers"] > 1:  # no sooner than the longest run left can end
+        wall = max(st["left_s"] / st["workers"], st["longest_left_s"])
+        text += f"; about {_hours(wall)} on {st['workers']} workers"
     return text

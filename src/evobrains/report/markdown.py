@@ -19,8 +19,10 @@ __all__ = ["markdown_report", "markdown_table"]
 
 
 def _cell(v: Any) -> str:
-    # a pipe ends a cell and a newline ends the row: both are escaped, not dropped
-    return cell(v).replace("\\", "\\\\").replace("|", "\\|").replace("\n", "<br>")
+    # a pipe ends a cell and a newline ends the row: both are escaped, not dropped; the
+    # indentation of nested measurements (cells.compact) is kept as non-breaking spaces
+    lines = cell(v).replace("\\", "\\\\").replace("|", "\\|").split("\n")
+    return "<br>".join("&nbsp;" * (len(ln) - len(ln.lstrip(" "))) + ln.lstrip(" ") for ln in lines)
 
 
 def markdown_table(rows: list[Mapping[str, Any]]) -> str:

@@ -93,7 +93,7 @@ def _luck(d: dict[str, dict[str, float]], env: str, chosen: bool = False) -> str
         else f"against {_f(spread)} between the brains' re-measured means"
     )
     how = (
-        "The search chose its reported genome on 20 selection episodes among its best elites, "
+        "The search chose its reported genome on its selection episodes among its best elites, "
         "so that choice keeps some luck: its selection score"
         if chosen
         else "Lazy evaluation scores each controller on one episode and keeps that score: the "
@@ -121,7 +121,9 @@ def _verdict(d: dict[str, dict[str, float]]) -> str:
 
 def _archive_convergence(m: dict[str, Any]) -> str:
     med = m["t90_median"]
+    flat = [b.upper() for b in BRAINS if not np.isfinite(med[b])]
     why = [text for bad, text in (
+        (bool(flat), f"no {' or '.join(flat)} run's archive best rose above its start"),
         (med["ffnn"] > 0.2, "FFNN's median t90 is later than 20 % of the run"),
         (med["lrnn"] <= med["ffnn"], "LRNN's archive best does not rise later than FFNN's"),
         (not m["lrnn_ends_best"], "LRNN does not end highest (see changing-order)"),

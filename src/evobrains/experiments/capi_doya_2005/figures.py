@@ -314,7 +314,7 @@ def write_report(
 
             blocks += [
                 ("text", "The choice between the member searches: each member's genome on "
-                         "the seed's 20 selection episodes (never the test episodes), and "
+                         "the seed's selection episodes (never the test episodes), and "
                          "whether it passed its alternation gate; the member chosen is the "
                          "one with the higher selection score among those through the gate "
                          "(all, when none passed), a tie going to the first."),

@@ -1,12 +1,33 @@
-"""One measured value as a table cell or a line: what the HTML page and the Markdown file
-both show, so the two read the same."""
+"""What the HTML page and the Markdown file share, so the two read the same: one measured
+value as a table cell or a line, a config as TOML, and the walk over a report's blocks."""
 
 from __future__ import annotations
 
 import json
+from collections.abc import Callable, Iterable, Mapping
 from typing import Any
 
-__all__ = ["cell", "short", "compact"]
+__all__ = ["cell", "short", "compact", "config_text", "render_blocks"]
+
+
+def render_blocks(blocks: Iterable[tuple], render: Mapping[str, Callable[..., str]]) -> list[str]:
+    """Each block through the renderer of its kind (``render[kind](*block[1:])``); an unknown
+    kind is an error, never skipped."""
+    parts = []
+    for block in blocks:
+        if block[0] not in render:
+            raise ValueError(f"unknown report block {block[0]!r}")
+        parts.append(render[block[0]](*block[1:]))
+    return parts
+
+
+def config_text(cfg: Any) -> str:
+    """A ``("config", ...)`` block's TOML: text as it is, a mapping written out."""
+    if isinstance(cfg, str):
+        return cfg
+    import tomli_w
+
+    return tomli_w.dumps(dict(cfg))
 
 
 def cell(v: Any) -> str:

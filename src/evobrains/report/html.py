@@ -21,7 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from .cells import cell as _cell
-from .cells import compact, short
+from .cells import compact, config_text, render_blocks, short
 
 __all__ = ["write_html_report", "environment", "short", "compact"]
 
@@ -121,6 +121,12 @@ def _claims(claims: Iterable[Any]) -> str:
     )
 
 
+def _figure(path: Any, caption: str = "") -> str:
+    p = Path(path)
+    img = _img(p) if p.is_file() else f"<p class=fail>missing figure {p.name}</p>"
+    return f"<figure>{img}<figcaption>{html.escape(caption)}</figcaption></figure>"
+
+
 def _text(t: str) -> str:
     return "".join(f"<p>{html.escape(p.strip())}</p>" for p in t.split("\n\n") if p.strip())
 
@@ -139,30 +145,14 @@ def write_html_report(
 
     blocks = list(blocks)
     parts = [f"<h1>{html.escape(title)}</h1>"]
-    for block in blocks:
-        kind = block[0]
-        if kind == "heading":
-            parts.append(f"<h2>{html.escape(block[1])}</h2>")
-        elif kind == "text":
-            parts.append(_text(block[1]))
-        elif kind == "figure":
-            p = Path(block[1])
-            cap = html.escape(block[2]) if len(block) > 2 else ""
-            img = _img(p) if p.is_file() else f"<p class=fail>missing figure {p.name}</p>"
-            parts.append(f"<figure>{img}<figcaption>{cap}</figcaption></figure>")
-        elif kind == "table":
-            parts.append(_table(list(block[1])))
-        elif kind == "claims":
-            parts.append(_claims(block[1]))
-        elif kind == "config":
-            cfg = block[1]
-            if not isinstance(cfg, str):
-                import tomli_w
-
-                cfg = tomli_w.dumps(dict(cfg))
-            parts.append(f"<pre>{html.escape(cfg)}</pre>")
-        else:
-            raise ValueError(f"unknown report block {kind!r}")
+    parts += render_blocks(blocks, {
+        "heading": lambda text: f"<h2>{html.escape(text)}</h2>",
+        "text": _text,
+        "figure": _figure,
+        "table": lambda rows: _table(list(rows)),
+        "claims": _claims,
+        "config": lambda cfg: f"<pre>{html.escape(config_text(cfg))}</pre>",
+    })  # fmt: skip
     env = {**environment(), **{k: str(v) for k, v in (meta or {}).items()}}
     env["report written"] = time.strftime("%Y-%m-%d %H:%M:%S %Z")
     if markdown:

@@ -13,7 +13,7 @@ from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
-from .cells import cell, compact
+from .cells import cell, compact, config_text, render_blocks
 
 __all__ = ["markdown_report", "markdown_table"]
 
@@ -67,27 +67,16 @@ def markdown_report(
 ) -> str:
     """The Markdown text of a report written to ``path`` (figure links are relative to its
     folder); ``env``: the environment table's items."""
-    import tomli_w
-
     here = Path(path).parent
     parts = [f"# {title}"]
-    for block in blocks:
-        kind = block[0]
-        if kind == "heading":
-            parts.append(f"## {block[1]}")
-        elif kind == "text":
-            parts += [p.strip() for p in block[1].split("\n\n") if p.strip()]
-        elif kind == "figure":
-            parts.append(_figure(Path(block[1]), block[2] if len(block) > 2 else "", here))
-        elif kind == "table":
-            parts.append(markdown_table(list(block[1])))
-        elif kind == "claims":
-            parts.append(_claims(block[1]))
-        elif kind == "config":
-            cfg = block[1] if isinstance(block[1], str) else tomli_w.dumps(dict(block[1]))
-            parts.append("```toml\n" + cfg.rstrip("\n") + "\n```")
-        else:
-            raise ValueError(f"unknown report block {kind!r}")
+    parts += render_blocks(blocks, {
+        "heading": lambda text: f"## {text}",
+        "text": lambda text: "\n\n".join(p.strip() for p in text.split("\n\n") if p.strip()),
+        "figure": lambda fig, caption="": _figure(Path(fig), caption, here),
+        "table": lambda rows: markdown_table(list(rows)),
+        "claims": _claims,
+        "config": lambda cfg: "```toml\n" + config_text(cfg).rstrip("\n") + "\n```",
+    })  # fmt: skip
     parts.append("## Environment")
     parts.append(markdown_table([{"item": k, "value": v} for k, v in env.items()]))
-    return "\n\n".join(parts) + "\n"
+    return "\n\n".join(p for p in parts if p) + "\n"

@@ -332,10 +332,9 @@ def test_quick_strong_portfolio_chooses_on_selection_episodes(tmp_path):
 
     from evobrains.experiments.archive import archive
 
-    done = archive(out, tmp_path / "arc")
-    assert sorted(done.copied) == sorted(
-        [f"searches/{m}/changing-lrnn-seed0" for m in members] + ["runs/changing-lrnn-seed0"]
-    )
+    done = archive(out, tmp_path / "arc")  # runs/ holds the choice's copy: rebuilt, not kept
+    assert sorted(done.copied) == sorted(f"searches/{m}/changing-lrnn-seed0" for m in members)
+    assert not (tmp_path / "arc" / "runs").exists()
     registry.build_report(tmp_path / "arc")
     for f in ("remeasured.json", "claims.json"):
         assert (tmp_path / "arc" / f).read_bytes() == (out / f).read_bytes(), f

@@ -21,7 +21,8 @@ replaces it. A finished run that DEST already holds is kept when it is the same 
 config mean two versions of the code, and which to keep is the user's choice. Two
 reproductions merge when they are the same one but for their arms (the same paper, seeds,
 seed base, quick and variant); DEST's arguments then name the arms of both. Derived files
-(claims, figures, the report) are not copied: they are rebuilt from the merged runs.
+(claims, figures, the report, and a portfolio's ``runs/`` copies of its chosen member runs)
+are not copied: they are rebuilt from the merged runs.
 
 Each run's files are written into a temporary folder beside their place and renamed into
 it, so a crash leaves a run archived whole or not at all; DEST's lock is held meanwhile (one
@@ -88,6 +89,16 @@ def _is_finished(rd: RunDir) -> bool:
     return rd.is_finished() or rd.is_finished("result.json")
 
 
+def report_copy(path: Path) -> bool:
+    """A portfolio's copy of its chosen member run (``runs/`` of a portfolio variant, its
+    best.json naming the choice): the report makes it again from ``searches/``."""
+    try:
+        best = json.loads((Path(path) / "best.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return False
+    return isinstance(best, dict) and "portfolio" in best
+
+
 def finished_runs(root: Path) -> tuple[list[Path], list[Path]]:
     """The run directories under ``root`` (``root`` itself, for a run): finished, unfinished."""
     dirs = sorted(
@@ -117,6 +128,7 @@ def archive(src: str | Path, dest: str | Path, *, unfinished: bool = False) -> A
         raise ConfigError(f"DEST: got {str(dest)!r}, which is SRC; allowed: another folder")
     plan = _plan_top(src, dest, args) if args is not None else {}
     done, partial = finished_runs(src)
+    done = [p for p in done if not report_copy(p)]
     carry = [p for p in partial if (p / CHECKPOINT).is_file()] if unfinished else []
     out = Archived(left_out=[_name(p, src) for p in partial if p not in carry])
     moves = []  # every conflict is found before anything is written

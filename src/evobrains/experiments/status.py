@@ -35,6 +35,7 @@ from typing import Any
 from ..params import ConfigError
 from ..runs.lock import lock_holder
 from ..runs.rundir import RunDir
+from .archive import finished_runs, report_copy
 
 __all__ = ["RunProgress", "run_progress", "status", "format_status"]
 
@@ -141,31 +142,14 @@ def _planned(root: Path) -> list[tuple[Any, Path]]:
     return list(planned(root, args)) if planned else []
 
 
-def _in_the_making(rel: Path) -> bool:
-    """A copy being written beside its place (``X.tmp``, ``.tmp-*``): not a run yet."""
-    return any(part.endswith(".tmp") or part.startswith(".tmp") for part in rel.parts)
-
-
-def _copy(path: Path) -> bool:
-    """A portfolio's report copy of a member run (``runs/`` of a portfolio variant): that
-    run is counted where it ran."""
-    try:
-        return "portfolio" in json.loads((path / "best.json").read_text(encoding="utf-8"))
-    except (OSError, ValueError, TypeError):
-        return False
-
-
 def status(path: str | Path) -> dict[str, Any]:
     """Every run under ``path`` (``path`` itself, for a run) and the planned ones not made
     yet, with counts and the time left (module docstring)."""
     root = Path(path)
     if not root.is_dir():
         raise ConfigError(f"DIR: got {str(root)!r}; allowed: a run directory or a reproduction")
-    found = sorted(
-        p.parent
-        for p in root.rglob("config.toml")
-        if not _in_the_making(p.parent.relative_to(root)) and not _copy(p.parent)
-    )
+    done, unfinished = finished_runs(root)  # copies being written beside their place: none
+    found = sorted(p for p in [*done, *unfinished] if not report_copy(p))
     runs = {p: run_progress(root, p) for p in found}
     for config, p in _planned(root):
         if p not in runs:

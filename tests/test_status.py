@@ -58,7 +58,7 @@ def test_new_runs_take_the_pace_of_finished_ones_of_their_kind(tmp_path, monkeyp
     run_experiment(config(1), tmp_path / "a", progress="quiet")
     other = load_config("gaot-demo", ["generations=9", "evaluation.episodes=1"], seed=5)
     planned = [(config(3), tmp_path / "c"), (other, tmp_path / "d")]
-    monkeypatch.setattr(st, "_planned", lambda root: planned)
+    monkeypatch.setattr(st, "_planned", lambda root, args: planned)
     s = st.status(tmp_path)
     r = rows(s)
     assert r["c"]["state"] == "new" and r["c"]["done"] == 0 and r["c"]["total"] == 6
@@ -74,7 +74,7 @@ def test_new_runs_take_the_pace_of_finished_ones_of_their_kind(tmp_path, monkeyp
 
 def test_a_kind_without_finished_runs_takes_its_running_ones_projection(tmp_path, monkeypatch):
     stopped(tmp_path / "b")
-    monkeypatch.setattr(st, "_planned", lambda root: [(config(3), tmp_path / "c")])
+    monkeypatch.setattr(st, "_planned", lambda root, args: [(config(3), tmp_path / "c")])
     s = st.status(tmp_path)
     b = rows(s)["b"]
     assert s["left_unknown"] == 0

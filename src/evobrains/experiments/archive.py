@@ -83,7 +83,7 @@ class Archived:
         return text
 
 
-def _is_finished(rd: RunDir) -> bool:
+def is_finished_run(rd: RunDir) -> bool:
     """run.json says finished, and the result it announces is there (a search's best.json,
     an arm run's result.json): both are written before run.json."""
     return rd.is_finished() or rd.is_finished("result.json")
@@ -109,7 +109,7 @@ def finished_runs(root: Path) -> tuple[list[Path], list[Path]]:
             for part in p.relative_to(root).parts
         )
     )
-    done = [d for d in dirs if _is_finished(RunDir(d))]
+    done = [d for d in dirs if is_finished_run(RunDir(d))]
     return done, [d for d in dirs if d not in done]
 
 
@@ -171,7 +171,7 @@ def _decide(run: Path, there: Path, is_partial: bool, name: str) -> bool:
             f"DEST: {str(there)!r} holds a run of another config than {name!r}; allowed: a "
             "run of the same config, or remove it from DEST to archive this one"
         )
-    there_done = _is_finished(RunDir(there))
+    there_done = is_finished_run(RunDir(there))
     if is_partial:  # DEST's finished run is ahead of it; of two unfinished, the further
         return not there_done and _generation(run) > _generation(there)
     if not there_done:

@@ -25,7 +25,6 @@ gives an estimate of the wall time.
 
 from __future__ import annotations
 
-import json
 import os
 import socket
 from dataclasses import asdict, dataclass
@@ -35,7 +34,7 @@ from typing import Any
 from ..params import ConfigError
 from ..runs.lock import lock_holder
 from ..runs.rundir import RunDir
-from .archive import finished_runs, report_copy
+from .archive import finished_runs, is_finished_run, report_copy
 
 __all__ = ["RunProgress", "run_progress", "status", "format_status"]
 
@@ -114,7 +113,7 @@ def run_progress(root: Path, path: Path, config: Any | None = None) -> RunProgre
     row = _last_row(rd.metrics_path)
     done = int(row.get("generation", row.get("examples", 0)) or 0)
     wall = float(row.get("wall_s", 0.0) or 0.0)
-    if rd.is_finished() or rd.is_finished("result.json"):
+    if is_finished_run(rd):
         state = "finished"
         try:
             wall = float(rd.info().get("wall_s", wall))
@@ -125,15 +124,13 @@ def run_progress(root: Path, path: Path, config: Any | None = None) -> RunProgre
     return RunProgress(rel, state, done, total, unit, wall, kind)
 
 
-def _planned(root: Path) -> list[tuple[Any, Path]]:
+def _planned(root: Path, args: dict[str, Any] | None) -> list[tuple[Any, Path]]:
     """The runs a reproduction's driver plans from its recorded arguments (none for a
-    driver that cannot list them, or for a single run)."""
+    driver that cannot list them, or for a single run or a reproduction from before
+    arguments.json: what is there)."""
     from . import reproduce as registry
 
-    if not registry.is_reproduction(root):
-        return []
-    args = registry.read_arguments(root)
-    if args is None:  # a reproduction from before arguments.json: what is there
+    if args is None:
         return []
     try:
         planned = getattr(registry.driver(args["paper"]), "planned_runs", None)
@@ -151,7 +148,10 @@ def status(path: str | Path) -> dict[str, Any]:
     done, unfinished = finished_runs(root)  # copies being written beside their place: none
     found = sorted(p for p in [*done, *unfinished] if not report_copy(p))
     runs = {p: run_progress(root, p) for p in found}
-    for config, p in _planned(root):
+    from .reproduce import read_arguments
+
+    args = read_arguments(root)  # None: a single run, or a reproduction without them
+    for config, p in _planned(root, args):
         if p not in runs:
             runs[p] = run_progress(root, p, config)
     if not runs:
@@ -186,12 +186,7 @@ def status(path: str | Path) -> dict[str, Any]:
         else:
             left += est
             longest = max(longest, est)
-    workers = 0
-    if (root / "arguments.json").is_file():
-        try:
-            workers = int(json.loads((root / "arguments.json").read_text()).get("workers") or 0)
-        except (ValueError, AttributeError):
-            workers = 0
+    workers = int((args or {}).get("workers") or 0)
     return {
         "dir": str(root),
         "counts": counts,

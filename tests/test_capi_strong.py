@@ -208,6 +208,32 @@ def test_seed_levels_by_hand():
     assert "median 200 episodes" in text and "fixed-ffnn: 0 of 1" in text
 
 
+def test_order_summary_by_hand():
+    from evobrains.experiments.capi_doya_2005.levels import order_summary
+
+    def row(cert=None, search=None, compare=None):
+        out = {"scripted": {"fitness": 24.0}}
+        for k, v in (("certificate", cert), ("search", search), ("compare", compare)):
+            if v is not None:
+                out[k] = {"fitness": v, "nest_alternation": 0.5}
+        return out
+
+    levels = {
+        "fixed-ffnn": row(17.7, 5.0), "fixed-grnn": row(14.9, 4.0), "fixed-lrnn": row(17.6, 3.0),
+        "changing-ffnn": row(7.7, 1.0, 9.0),
+        "changing-grnn": row(14.3, 1.5, 12.0), "changing-lrnn": row(17.5, 1.4, 17.3),
+    }  # fmt: skip
+    names = {"certificate": "cert", "search": "paper", "compare": "strong", "scripted": "s"}
+    fixed, changing = order_summary(levels, names).split("\n\n")
+    assert fixed == ("Fixed environment. cert: LRNN > GRNN > FFNN does not hold (ffnn 17.7, "
+                     "grnn 14.9, lrnn 17.6); paper: LRNN > GRNN > FFNN does not hold (ffnn 5.0, "
+                     "grnn 4.0, lrnn 3.0); strong: not all three brains measured.")  # fmt: skip
+    assert "cert: LRNN > GRNN > FFNN holds (ffnn 7.7, grnn 14.3, lrnn 17.5)" in changing
+    assert "strong: LRNN > GRNN > FFNN holds (ffnn 9.0, grnn 12.0, lrnn 17.3)" in changing
+    del levels["changing-ffnn"]["certificate"]  # missing is not 0
+    assert "cert: not all three brains measured" in order_summary(levels, names)
+
+
 def test_confirmation_episodes_are_none_of_the_others_and_read_the_level_by_hand():
     from evobrains import seeding
     from evobrains.experiments.capi_doya_2005.levels import seed_levels, seed_levels_summary

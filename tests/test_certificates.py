@@ -4,26 +4,30 @@ and the same episodes by the reference twin."""
 import numpy as np
 import pytest
 
-from evobrains.experiments.capi_doya_2005.certificates import CERTIFICATES
+from evobrains.experiments.capi_doya_2005.certificates import CERTIFICATES, certificate_for
 from evobrains.interop import problem_for
 from evobrains.seeding import held_out_seeds
 
 # (brain, environment) -> least mean fitness and nest alternation over layouts 1-3 x 20
-# held-out episodes; measured: lrnn 17.0 / 1.00 (both), grnn 14.9 fixed, 13.6 changing, 0.99
+# held-out episodes; measured: lrnn 17.0 / 1.00 (both), grnn 14.9 fixed, 13.6 changing, 0.99,
+# ffnn 17.3 / 0.96 fixed (layouts 1-3, all of handedness +1: its mirrored genome), 7.75 / 0.60
+# changing (the swap reverses the handedness its pose memory relies on)
 FLOORS = {
     ("lrnn", "changing"): (15.0, 0.95),
     ("lrnn", "fixed"): (15.0, 0.95),
     ("grnn", "changing"): (11.5, 0.9),
     ("grnn", "fixed"): (12.5, 0.9),
+    ("ffnn", "fixed"): (15.0, 0.9),
+    ("ffnn", "changing"): (5.0, 0.45),
 }
 
 
 @pytest.mark.parametrize("brain,env", sorted(FLOORS))
 def test_certificate_scores(brain, env):
-    g = CERTIFICATES[brain]()
     fits, alts = [], []
     for seed in (1, 2, 3):
         pr = problem_for(f"foraging-{brain}-{env}", seed=seed)
+        g = certificate_for(brain, pr.landmarks)
         assert np.all(g >= pr.layout.low) and np.all(g <= pr.layout.high)
         ts = held_out_seeds(seed, 20)
         f, counts = pr.evaluate_visits(np.repeat(g[None], 20, axis=0), ts[:, None])
@@ -34,10 +38,10 @@ def test_certificate_scores(brain, env):
     assert np.mean(fits) >= lo_fit and np.mean(alts) >= lo_alt, (fits, alts)
 
 
-@pytest.mark.parametrize("brain", sorted(CERTIFICATES))
+@pytest.mark.parametrize("brain", [*sorted(CERTIFICATES), "ffnn"])
 def test_certificate_matches_reference_twin(brain):
-    g = CERTIFICATES[brain]()
     pr = problem_for(f"foraging-{brain}-changing", seed=1)
+    g = certificate_for(brain, pr.landmarks)
     seed = int(held_out_seeds(1, 1)[0])
     fast = pr.trace(g, seed)
     ref = pr.reference_trace(g, seed)
@@ -80,3 +84,14 @@ def test_tune_gains_finds_a_known_optimum_inside_the_bounds():
         iterations=3,
     )
     assert kept == default
+
+
+def test_ffnn_certificate_in_layouts_of_both_handednesses():
+    from evobrains.experiments.capi_doya_2005.pose_memory import handedness
+
+    for seed, hand, floor in ((0, -1, 17.0), (5, -1, 16.0), (1, 1, 15.0)):  # 19.05, 17.9, 16.65
+        pr = problem_for("foraging-ffnn-fixed", seed=seed)
+        assert handedness(pr.landmarks[0]) == hand
+        ts = held_out_seeds(seed, 20)
+        g = np.repeat(certificate_for("ffnn", pr.landmarks)[None], 20, axis=0)
+        assert pr.evaluate(g, ts[:, None]).mean() >= floor

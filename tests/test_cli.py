@@ -58,6 +58,16 @@ def test_presets_lists_descriptions():
     assert "gaot-demo" in r.stdout and "rastrigin-10" in r.stdout
 
 
+def test_a_closed_pipe_ends_quietly():
+    # `evobrains presets | head -1`: the reader leaves before the output is flushed
+    p = subprocess.Popen([sys.executable, "-m", "evobrains.cli", "presets"],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE)  # fmt: skip
+    p.stdout.close()
+    err = p.stderr.read().decode()
+    assert p.wait() == 141, err
+    assert "Traceback" not in err and "BrokenPipe" not in err
+
+
 def test_user_toml_extends_a_preset(tmp_path):
     f = tmp_path / "mine.toml"
     f.write_text('extends = "gaot-demo"\ngenerations = 5\n[gaot]\nselection_q = 0.1\n')

@@ -13,6 +13,7 @@ import argparse
 import importlib
 import json
 import os
+import signal
 import sys
 from pathlib import Path
 from typing import Any
@@ -432,7 +433,9 @@ def main(argv: list[str] | None = None) -> int:
 
     args = _parser().parse_args(argv)
     try:
-        return COMMANDS[args.command](args)
+        code = COMMANDS[args.command](args)
+        sys.stdout.flush()  # a closed pipe fails here, inside the handlers, not at exit
+        return code
     except (ConfigError, CheckpointError) as e:
         print(f"evobrains: error: {e}", file=sys.stderr)
         return 2
@@ -442,6 +445,10 @@ def main(argv: list[str] | None = None) -> int:
     except WriteFailed as e:  # a full disk, a quota, a read-only or forbidden folder
         print(f"evobrains: error: {e}", file=sys.stderr)
         return EXIT_WRITE_FAILED
+    except BrokenPipeError:  # `evobrains status DIR | head`: the reader has what it wanted
+        # stdout's buffer would fail again at exit; point it at /dev/null (Python's advice)
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 128 + signal.SIGPIPE
     except OSError as e:  # the same refusal from a write outside evobrains' own writers
         if e.errno not in WRITE_ERRNOS:
             raise

@@ -36,9 +36,16 @@ robot pivots one way while searching, a direction set by the state (sec. 4.1's "
 particular way", made a function of the state), and steers only through the saturating
 match units. :func:`grnn_certificate` gives the unit-by-unit reasoning.
 
-**FFNN**: no memory, so no certificate: which way to leave the nest depends on where the
-robot came from, which only its heading can carry (sec. 4.1); the scripted policy is the
-ceiling the report shows instead.
+**FFNN** (46 genes): no unit holds anything from one step to the next, yet the robot's pose
+does: :mod:`.pose_memory` writes seven memoryless rules under which the side the robot keeps
+the nest on, set by a pivot on the food or the water, carries "came from food" to the nest
+and out of it toward the water (sec. 4.1's FFNN that "uses the layout and its heading"). The
+genome is those rules distilled into the network (``pose_memory.distil``, behavioural
+cloning with DAgger on layout 0's tuning episodes), weights below; a layout of the other
+handedness gets its exact mirror image (``pose_memory.mirror_weights``), so the builder
+reads the layout (:func:`certificate_for`). It follows the sequence in the fixed world and
+cannot in the changing one, where the swap reverses the layout's handedness for a third of
+the episode.
 
 The scores the report shows are measured (``certificate_scores``); the thresholds the tests
 hold them to are in ``tests/test_certificates.py``.
@@ -51,9 +58,18 @@ from dataclasses import astuple, dataclass
 
 import numpy as np
 
-from ...brains import grnn, lrnn
+from ...brains import ffnn, grnn, lrnn
+from .pose_memory import handedness, mirror_weights
 
-__all__ = ["MotorGains", "lrnn_certificate", "grnn_certificate", "tune_gains", "CERTIFICATES"]
+__all__ = [
+    "MotorGains",
+    "lrnn_certificate",
+    "grnn_certificate",
+    "ffnn_certificate",
+    "certificate_for",
+    "tune_gains",
+    "CERTIFICATES",
+]
 
 LEFT, RIGHT = 0, 1  # outputs (wheels)
 G_CONST, G_LAST_FOOD, G_TO_NEST, NEST_OR_WATER, FOOD_WATER = 0, 1, 2, 3, 4  # GRNN hidden
@@ -260,4 +276,46 @@ def tune_gains(
     return MotorGains(*(float(v) for v in best_x)), best_f
 
 
+# pose_memory.distil(0) rounded to two decimals: the FFNN for layouts whose water lies
+# clockwise of the food seen from the nest (handedness -1)
+FFNN_W_IH = np.array([  # inputs (rows) -> hidden units 0-4
+    [-10.00,  10.00, -10.00, -10.00,   7.71],  # angle
+    [  4.35,  -9.05,   7.51,   7.47,  -5.78],  # R
+    [  7.89,  -1.65,   2.19,   4.91, -10.00],  # G
+    [  4.37,  -9.65,   7.61,   7.61,  -5.74],  # B
+    [  1.19,  10.00, -10.00,  -1.31,   3.52],  # T_food
+    [ 10.00,   0.02,  -0.19,  -0.69, -10.00],  # T_water
+    [  5.83, -10.00,  -1.72,   1.53,   2.49],  # T_nest
+])  # fmt: skip
+FFNN_W_HO = np.array([  # hidden units (rows) -> left, right wheel
+    [ 10.00, -10.00],
+    [ -3.45,   7.90],
+    [ 10.00,  -2.57],
+    [ -9.75,   8.00],
+    [ -6.47,  10.00],
+])  # fmt: skip
+
+
+def ffnn_certificate(hand: int = -1, n_inputs: int = 7) -> np.ndarray:
+    """The FFNN genome (46 genes) of :mod:`.pose_memory`'s rules for a layout of handedness
+    ``hand`` (:func:`.pose_memory.handedness`)."""
+    if n_inputs != 7:
+        raise ValueError(f"n_inputs: got {n_inputs}; allowed: 7 (the rules read T_nest)")
+    w_ih, w_ho = (FFNN_W_IH, FFNN_W_HO) if hand < 0 else mirror_weights(FFNN_W_IH, FFNN_W_HO)
+    lay = ffnn.layout(n_inputs, 2)
+    g = np.zeros(lay.size)
+    g[lay.slice("w_ih")] = w_ih.ravel()
+    g[lay.slice("w_ho")] = w_ho.ravel()
+    g[lay.slice("n_hidden")] = 5.0  # ceil -> 5
+    return np.clip(g, lay.low, lay.high)
+
+
 CERTIFICATES = {"lrnn": lrnn_certificate, "grnn": grnn_certificate}
+
+
+def certificate_for(brain: str, landmarks: np.ndarray) -> np.ndarray:
+    """The certificate of ``brain`` in a layout (``landmarks``: a problem's (phases, 3, 2),
+    its first phase read): the FFNN's depends on the layout's handedness."""
+    if brain == "ffnn":
+        return ffnn_certificate(handedness(np.asarray(landmarks)[0]))
+    return CERTIFICATES[brain]()

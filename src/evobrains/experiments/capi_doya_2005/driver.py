@@ -427,7 +427,7 @@ def build_report(
     other = levels.read_remeasured(info.get("compare"))
     data["levels"] = levels.measure_levels(info["seeds"], data["episodes"], again, other)
     data["level_names"] = {
-        "certificate": "certificate (hand-built)",
+        "certificate": "certificate (built)",
         "search": f"{info.get('variant', 'paper')} search (this run)",
         **({"compare": f"{info.get('compare_variant', 'other')} search (compared)"}
            if other else {}),

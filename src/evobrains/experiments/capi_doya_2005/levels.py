@@ -1,7 +1,8 @@
 """Four levels per brain and environment: what each brain can represent against what each
 search finds.
 
-* ``certificate``: the hand-built controller of :mod:`.certificates` (none for the FFNN),
+* ``certificate``: the built controller of :mod:`.certificates` (the FFNN's distilled from
+  :mod:`.pose_memory`'s memoryless rules),
 * ``search``: this reproduction's evolved bests (its variant: the paper's GA, or strong),
 * ``compare``: another reproduction's, when one is named (``reproduce --compare DIR``),
 * ``scripted``: the policy that knows the sequence and the landmarks (the ceiling).
@@ -32,7 +33,7 @@ from ...report.html import short
 from ...seeding import TUNING, confirmation_seeds, generator, held_out_seeds, tuning_seeds
 from ...tasks import build_problem
 from ..claims import nanmean
-from .certificates import CERTIFICATES, lrnn_certificate, tune_gains
+from .certificates import certificate_for, lrnn_certificate, tune_gains
 
 __all__ = [
     "measure_levels",
@@ -72,11 +73,10 @@ def measure_levels(seeds: list[int], episodes: int, remeasured: list[dict[str, A
                 pr = problem_for(f"foraging-{brain}-{env}", seed=s)
                 ts = held_out_seeds(s, episodes)
                 scripted.append(float(pr.evaluate_policy("scripted", ts).mean()))
-                if brain in CERTIFICATES:
-                    g = np.repeat(CERTIFICATES[brain]()[None], episodes, axis=0)
-                    f, c = pr.evaluate_visits(g, ts[:, None])
-                    cert.append(float(f.mean()))
-                    alt.append(_alternation(c))
+                g = np.repeat(certificate_for(brain, pr.landmarks)[None], episodes, axis=0)
+                f, c = pr.evaluate_visits(g, ts[:, None])
+                cert.append(float(f.mean()))
+                alt.append(_alternation(c))
             if cert:
                 row["certificate"] = {"fitness": float(np.mean(cert)),
                                       "nest_alternation": nanmean(alt)}  # fmt: skip
@@ -135,8 +135,9 @@ def levels_figure(levels: dict[str, Any], names: dict[str, str]) -> tuple[Any, s
               frameon=False)  # fmt: skip
     fig.tight_layout()
     caption = (
-        "What each brain can represent (certificate: a hand-built controller in the paper's "
-        "genome layout, so a lower bound, which a search may pass) against what each search "
+        "What each brain can represent (certificate: a built controller in the paper's "
+        "genome layout, the FFNN's distilled from memoryless rules that let its pose hold the "
+        "bit, so a lower bound, which a search may pass) against what each search "
         "finds, and the scripted ceiling; mean fitness over the seeds' layouts on the same "
         "held-out test episodes."
     )
@@ -145,7 +146,7 @@ def levels_figure(levels: dict[str, Any], names: dict[str, str]) -> tuple[Any, s
 
 def order_summary(levels: dict[str, Any], names: dict[str, str]) -> str:
     """Whether LRNN > GRNN > FFNN holds at each level, per environment, in one line each
-    (a level missing a brain says so; FFNN has no certificate, so its ceiling there is 0)."""
+    (a level missing a brain says so: a missing certificate is not a 0)."""
     lines = []
     for env in ENVS:
         parts = []
@@ -153,8 +154,6 @@ def order_summary(levels: dict[str, Any], names: dict[str, str]) -> str:
             if level == "scripted":  # the same policy for every brain: no order to test
                 continue
             f = {b: levels[f"{env}-{b}"].get(level, {}).get("fitness") for b in BRAINS}
-            if level == "certificate":
-                f["ffnn"] = f["ffnn"] if f["ffnn"] is not None else 0.0
             if any(v is None for v in f.values()):
                 parts.append(f"{label}: not all three brains measured")
                 continue

@@ -232,6 +232,13 @@ def test_order_summary_by_hand():
     assert "strong: LRNN > GRNN > FFNN holds (ffnn 9.0, grnn 12.0, lrnn 17.3)" in changing
     del levels["changing-ffnn"]["certificate"]  # missing is not 0
     assert "cert: not all three brains measured" in order_summary(levels, names)
+    from evobrains.experiments.capi_doya_2005.levels import levels_table
+
+    levels["fixed-lrnn"]["certificate"]["constructions"] = {"own": 5, "pose memory": 5}
+    rows = {r["arm"]: r for r in levels_table(levels, names)}
+    assert rows["fixed-lrnn"]["cert"] == "17.6 (0.50)" and rows["changing-ffnn"]["cert"] == "-"
+    assert rows["fixed-lrnn"]["certificate built as"] == "own (5), pose memory (5)"
+    assert rows["fixed-grnn"]["certificate built as"] == "-"  # every row has every column
 
 
 def test_confirmation_episodes_are_none_of_the_others_and_read_the_level_by_hand():

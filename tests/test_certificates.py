@@ -95,3 +95,32 @@ def test_ffnn_certificate_in_layouts_of_both_handednesses():
         ts = held_out_seeds(seed, 20)
         g = np.repeat(certificate_for("ffnn", pr.landmarks)[None], 20, axis=0)
         assert pr.evaluate(g, ts[:, None]).mean() >= floor
+
+
+@pytest.mark.parametrize("env", ["fixed", "changing"])
+def test_the_ffnn_embedded_in_grnn_and_lrnn_is_the_same_controller(env):
+    from evobrains.experiments.capi_doya_2005.certificates import certificates_for
+
+    ts = held_out_seeds(5, 6)
+    fits = []
+    for brain in ("ffnn", "grnn", "lrnn"):
+        pr = problem_for(f"foraging-{brain}-{env}", seed=5)
+        g = certificates_for(brain, pr.landmarks)["pose memory"]
+        assert np.all(g >= pr.layout.low) and np.all(g <= pr.layout.high)
+        fits.append(pr.evaluate(np.repeat(g[None], 6, axis=0), ts[:, None])[:, 0])
+    assert np.array_equal(fits[0], fits[1]) and np.array_equal(fits[0], fits[2])  # bit for bit
+    assert fits[0].mean() > 5
+
+
+def test_the_best_construction_is_chosen_on_the_episodes_given():
+    from evobrains.experiments.capi_doya_2005.certificates import certificates_for
+    from evobrains.experiments.capi_doya_2005.levels import _best_construction
+    from evobrains.seeding import tuning_seeds
+
+    pr = problem_for("foraging-grnn-fixed", seed=0)
+    c = certificates_for("grnn", pr.landmarks)
+    idle = np.zeros_like(c["own"])  # all weights 0: both wheels at 0.5, straight on
+    name, g = _best_construction(pr, {"idle": idle, **c}, tuning_seeds(0, 4))
+    assert name == "pose memory" and g is c["pose memory"]  # 19 against 14.9 on layout 0
+    name, _ = _best_construction(pr, {"a": c["own"], "b": c["own"].copy()}, tuning_seeds(0, 2))
+    assert name == "a"  # a tie keeps the first

@@ -67,6 +67,8 @@ __all__ = [
     "grnn_certificate",
     "ffnn_certificate",
     "certificate_for",
+    "certificates_for",
+    "embed_ffnn",
     "tune_gains",
     "CERTIFICATES",
 ]
@@ -311,11 +313,36 @@ def ffnn_certificate(hand: int = -1, n_inputs: int = 7) -> np.ndarray:
 
 
 CERTIFICATES = {"lrnn": lrnn_certificate, "grnn": grnn_certificate}
+LAYOUTS = {"ffnn": ffnn.layout, "grnn": grnn.layout, "lrnn": lrnn.layout}
 
 
 def certificate_for(brain: str, landmarks: np.ndarray) -> np.ndarray:
-    """The certificate of ``brain`` in a layout (``landmarks``: a problem's (phases, 3, 2),
+    """The brain's own construction in a layout (``landmarks``: a problem's (phases, 3, 2),
     its first phase read): the FFNN's depends on the layout's handedness."""
     if brain == "ffnn":
         return ffnn_certificate(handedness(np.asarray(landmarks)[0]))
     return CERTIFICATES[brain]()
+
+
+def embed_ffnn(genome: np.ndarray, brain: str, n_inputs: int = 7) -> np.ndarray:
+    """An FFNN genome as the same network in ``brain``'s layout: a GRNN with its context
+    weights at 0, an LRNN whose one memory unit feeds nothing (``w_mh`` 0). Both compute the
+    FFNN's outputs exactly (the added terms are 0 * value), so whatever an FFNN can do,
+    they can, and their certificates may use it."""
+    src, lay = ffnn.layout(n_inputs, 2), LAYOUTS[brain](n_inputs, 2)
+    g = np.zeros(lay.size)
+    for name in ("w_ih", "w_ho", "n_hidden"):
+        g[lay.slice(name)] = np.asarray(genome)[src.slice(name)]
+    if brain == "lrnn":
+        g[lay.slice("n_memory")] = 0.5  # ceil -> 1, the least the layout has
+    return np.clip(g, lay.low, lay.high)
+
+
+def certificates_for(brain: str, landmarks: np.ndarray) -> dict[str, np.ndarray]:
+    """Every construction of ``brain`` in a layout, by name: its own and, for the GRNN and
+    the LRNN, the FFNN's embedded (:func:`embed_ffnn`). Which serves a layout best is for
+    episodes other than the test ones to say (:func:`.levels.measure_levels`)."""
+    pose = ffnn_certificate(handedness(np.asarray(landmarks)[0]))
+    if brain == "ffnn":
+        return {"pose memory": pose}
+    return {"own": CERTIFICATES[brain](), "pose memory": embed_ffnn(pose, brain)}

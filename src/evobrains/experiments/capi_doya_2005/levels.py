@@ -33,7 +33,7 @@ from ...report.html import short
 from ...seeding import TUNING, confirmation_seeds, generator, held_out_seeds, tuning_seeds
 from ...tasks import build_problem
 from ..claims import nanmean
-from .certificates import certificate_for, lrnn_certificate, tune_gains
+from .certificates import certificates_for, lrnn_certificate, tune_gains
 
 __all__ = [
     "measure_levels",
@@ -60,26 +60,46 @@ def _alternation(counts: np.ndarray) -> float:
     return float(c[3] / c[2]) if c[2] else float("nan")
 
 
+def _best_construction(pr: Any, constructions: dict[str, np.ndarray],
+                       seeds: np.ndarray) -> tuple[str, np.ndarray]:  # fmt: skip
+    """The construction with the highest mean fitness on ``seeds`` (the first on a tie)."""
+    if len(constructions) == 1:
+        return next(iter(constructions.items()))
+    names = list(constructions)
+    g = np.stack([constructions[n] for n in names])
+    f = pr.evaluate(np.repeat(g, len(seeds), axis=0), np.tile(seeds, len(names))[:, None])
+    best = int(np.argmax(f.reshape(len(names), len(seeds)).mean(axis=1)))
+    return names[best], constructions[names[best]]
+
+
 def measure_levels(seeds: list[int], episodes: int, remeasured: list[dict[str, Any]],
                    compare: list[dict[str, Any]] | None = None) -> dict[str, Any]:  # fmt: skip
-    """{"<env>-<brain>": {level: {"fitness", "nest_alternation"}}} over ``seeds``."""
+    """{"<env>-<brain>": {level: {"fitness", "nest_alternation"}}} over ``seeds``.
+
+    A brain's certificate on a layout is the best of its constructions
+    (:func:`.certificates.certificates_for`) on that layout's *tuning* episodes, then
+    measured on the test episodes; ``certificate["constructions"]`` counts the layouts
+    each construction served."""
     out: dict[str, Any] = {}
     for env in ENVS:
         for brain in BRAINS:
             arm = f"{env}-{brain}"
             row: dict[str, Any] = {}
-            cert, scripted, alt = [], [], []
+            cert, scripted, alt, chosen = [], [], [], {}
             for s in seeds:
                 pr = problem_for(f"foraging-{brain}-{env}", seed=s)
                 ts = held_out_seeds(s, episodes)
                 scripted.append(float(pr.evaluate_policy("scripted", ts).mean()))
-                g = np.repeat(certificate_for(brain, pr.landmarks)[None], episodes, axis=0)
-                f, c = pr.evaluate_visits(g, ts[:, None])
+                name, g = _best_construction(pr, certificates_for(brain, pr.landmarks),
+                                             tuning_seeds(s, episodes))  # fmt: skip
+                chosen[name] = chosen.get(name, 0) + 1
+                f, c = pr.evaluate_visits(np.repeat(g[None], episodes, axis=0), ts[:, None])
                 cert.append(float(f.mean()))
                 alt.append(_alternation(c))
             if cert:
                 row["certificate"] = {"fitness": float(np.mean(cert)),
-                                      "nest_alternation": nanmean(alt)}  # fmt: skip
+                                      "nest_alternation": nanmean(alt),
+                                      "constructions": chosen}  # fmt: skip
             for level, rows in (("search", remeasured), ("compare", compare or [])):
                 mine = [r for r in rows if r["arm"] == arm]
                 if mine:
@@ -113,6 +133,9 @@ def levels_table(levels: dict[str, Any], names: dict[str, str]) -> list[dict[str
                 out[label] = f"{v['fitness']:.1f} ({v['nest_alternation']:.2f})"
             else:
                 out[label] = f"{v['fitness']:.1f}"
+        # which construction served how many layouts (chosen on tuning episodes)
+        built = row.get("certificate", {}).get("constructions") or {}
+        out["certificate built as"] = ", ".join(f"{k} ({n})" for k, n in built.items()) or "-"
         rows.append(out)
     return rows
 

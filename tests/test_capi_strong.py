@@ -230,13 +230,18 @@ def test_order_summary_by_hand():
                      "grnn 4.0, lrnn 3.0); strong: not all three brains measured.")  # fmt: skip
     assert "cert: LRNN > GRNN > FFNN holds (ffnn 7.7, grnn 14.3, lrnn 17.5)" in changing
     assert "strong: LRNN > GRNN > FFNN holds (ffnn 9.0, grnn 12.0, lrnn 17.3)" in changing
+    levels["fixed-grnn"]["certificate"]["fitness"] = 17.7  # the FFNN's, embedded: a tie
+    levels["fixed-lrnn"]["certificate"]["fitness"] = 18.0
+    assert "cert: LRNN > GRNN > FFNN does not hold (ffnn 17.7, grnn 17.7, lrnn 18.0)" in (
+        order_summary(levels, names)
+    )
     del levels["changing-ffnn"]["certificate"]  # missing is not 0
     assert "cert: not all three brains measured" in order_summary(levels, names)
     from evobrains.experiments.capi_doya_2005.levels import levels_table
 
     levels["fixed-lrnn"]["certificate"]["constructions"] = {"own": 5, "pose memory": 5}
     rows = {r["arm"]: r for r in levels_table(levels, names)}
-    assert rows["fixed-lrnn"]["cert"] == "17.6 (0.50)" and rows["changing-ffnn"]["cert"] == "-"
+    assert rows["fixed-lrnn"]["cert"] == "18.0 (0.50)" and rows["changing-ffnn"]["cert"] == "-"
     assert rows["fixed-lrnn"]["certificate built as"] == "own (5), pose memory (5)"
     assert rows["fixed-grnn"]["certificate built as"] == "-"  # every row has every column
 

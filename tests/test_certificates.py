@@ -98,18 +98,39 @@ def test_ffnn_certificate_in_layouts_of_both_handednesses():
 
 
 @pytest.mark.parametrize("env", ["fixed", "changing"])
-def test_the_ffnn_embedded_in_grnn_and_lrnn_is_the_same_controller(env):
+@pytest.mark.parametrize("seed", [5, 1])  # handedness -1 and +1
+def test_the_ffnn_embedded_in_grnn_and_lrnn_is_the_same_controller(env, seed):
     from evobrains.experiments.capi_doya_2005.certificates import certificates_for
 
-    ts = held_out_seeds(5, 6)
-    fits = []
+    ts = held_out_seeds(seed, 2)
+    traces = []
     for brain in ("ffnn", "grnn", "lrnn"):
-        pr = problem_for(f"foraging-{brain}-{env}", seed=5)
+        pr = problem_for(f"foraging-{brain}-{env}", seed=seed)
         g = certificates_for(brain, pr.landmarks)["pose memory"]
         assert np.all(g >= pr.layout.low) and np.all(g <= pr.layout.high)
-        fits.append(pr.evaluate(np.repeat(g[None], 6, axis=0), ts[:, None])[:, 0])
-    assert np.array_equal(fits[0], fits[1]) and np.array_equal(fits[0], fits[2])  # bit for bit
-    assert fits[0].mean() > 5
+        traces.append([pr.trace(g, int(t)) for t in ts])
+    for other in traces[1:]:
+        for a, b in zip(traces[0], other):
+            for key in ("pose", "hidden", "outputs", "reward", "visit"):  # bit for bit
+                assert np.array_equal(a[key], b[key]), key
+    assert np.mean([t["fitness"] for t in traces[0]]) > 5
+
+
+def test_the_other_handedness_is_the_exact_mirror_of_the_stored_weights():
+    from evobrains.brains import ffnn
+    from evobrains.experiments.capi_doya_2005.certificates import (
+        FFNN_W_HO,
+        FFNN_W_IH,
+        ffnn_certificate,
+    )
+    from evobrains.experiments.capi_doya_2005.pose_memory import mirror_weights
+
+    lay = ffnn.layout(7, 2)
+    m_ih, m_ho = mirror_weights(FFNN_W_IH, FFNN_W_HO)
+    g = ffnn_certificate(1)
+    assert np.array_equal(g[lay.slice("w_ih")], m_ih.ravel())  # nothing clipped
+    assert np.array_equal(g[lay.slice("w_ho")], m_ho.ravel())
+    assert np.array_equal(ffnn_certificate(-1)[lay.slice("w_ih")], FFNN_W_IH.ravel())
 
 
 def test_the_best_construction_is_chosen_on_the_episodes_given():
@@ -124,3 +145,14 @@ def test_the_best_construction_is_chosen_on_the_episodes_given():
     assert name == "pose memory" and g is c["pose memory"]  # 19 against 14.9 on layout 0
     name, _ = _best_construction(pr, {"a": c["own"], "b": c["own"].copy()}, tuning_seeds(0, 2))
     assert name == "a"  # a tie keeps the first
+
+
+def test_a_construction_outside_the_bounds_is_refused_not_clipped():
+    from evobrains.experiments.capi_doya_2005.certificates import embed_ffnn, ffnn_certificate
+
+    g = ffnn_certificate(-1).copy()
+    g[0] = 11.0  # past the weights' bound: clipped, it would be another controller
+    with pytest.raises(
+        ValueError, match=r"embed_ffnn into grnn: gene 0 is 11; allowed: \[-10, 10\]"
+    ):
+        embed_ffnn(g, "grnn")

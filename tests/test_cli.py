@@ -68,6 +68,17 @@ def test_a_closed_pipe_ends_quietly():
     assert "Traceback" not in err and "BrokenPipe" not in err
 
 
+def test_a_broken_pipe_elsewhere_is_an_error(monkeypatch):
+    from evobrains import cli as cli_module
+
+    def worker_pipe_breaks(args):
+        raise BrokenPipeError(32, "a worker's pipe")
+
+    monkeypatch.setitem(cli_module.COMMANDS, "presets", worker_pipe_breaks)
+    with pytest.raises(BrokenPipeError):  # stdout is still open: not the reader leaving
+        cli_module.main(["presets"])
+
+
 def test_user_toml_extends_a_preset(tmp_path):
     f = tmp_path / "mine.toml"
     f.write_text('extends = "gaot-demo"\ngenerations = 5\n[gaot]\nselection_q = 0.1\n')

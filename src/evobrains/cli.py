@@ -13,7 +13,6 @@ import argparse
 import importlib
 import json
 import os
-import signal
 import sys
 from pathlib import Path
 from typing import Any
@@ -425,6 +424,21 @@ COMMANDS = {
 }
 
 
+EXIT_CLOSED_PIPE = 141  # 128 + SIGPIPE, what a shell reports for a reader that left
+
+
+def _stdout_closed() -> bool:
+    """Whether stdout is a pipe whose reader has gone (poll's POLLERR on its write end)."""
+    import select
+
+    try:
+        poll = select.poll()
+        poll.register(sys.stdout.fileno(), select.POLLOUT)
+        return any(ev & (select.POLLERR | select.POLLHUP) for _, ev in poll.poll(0))
+    except (AttributeError, OSError, ValueError):  # no poll (Windows), no file descriptor
+        return False
+
+
 def main(argv: list[str] | None = None) -> int:
     from .evaluate.ray_backend import EXIT_CLUSTER_LOST, ClusterLost
     from .runs.atomic import EXIT_WRITE_FAILED, WRITE_ERRNOS, WriteFailed
@@ -446,9 +460,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f"evobrains: error: {e}", file=sys.stderr)
         return EXIT_WRITE_FAILED
     except BrokenPipeError:  # `evobrains status DIR | head`: the reader has what it wanted
+        if not _stdout_closed():  # a worker's or a socket's pipe is an error
+            raise
         # stdout's buffer would fail again at exit; point it at /dev/null (Python's advice)
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-        return 128 + signal.SIGPIPE
+        return EXIT_CLOSED_PIPE
     except OSError as e:  # the same refusal from a write outside evobrains' own writers
         if e.errno not in WRITE_ERRNOS:
             raise

@@ -1,9 +1,10 @@
-"""Capacity certificates: hand-built genomes that show what each Capi & Doya brain can do.
+"""Capacity certificates: built genomes that show what each Capi & Doya brain can do.
 
 A negative verdict ("the GA's LRNN does not follow F-N-W-N") means something only next to
-what the brain can represent (DESIGN.md, invariant 8). These builders write, gene by gene in
-the paper's layouts (Fig. 2), controllers whose logic can be read off their weights. Every
-gene stays inside its bounds, so any search over the same layout could find them.
+what the brain can represent (DESIGN.md, invariant 8). The LRNN's and GRNN's builders write,
+gene by gene in the paper's layouts (Fig. 2), controllers whose logic can be read off their
+weights; the FFNN's is readable rules fitted into its weights (below). Every gene stays
+inside its bounds, so any search over the same layout could find them.
 
 The inputs are ``angle, R, G, B, T_food, T_water, T_nest`` (``ForagingProblem``); the
 network has no biases (eq. 1-3), and sigmoid(0) = 0.5 is the only free constant.
@@ -43,12 +44,13 @@ and out of it toward the water (sec. 4.1's FFNN that "uses the layout and its he
 genome is those rules distilled into the network (``pose_memory.distil``, behavioural
 cloning with DAgger on layout 0's tuning episodes), weights below; a layout of the other
 handedness gets its exact mirror image (``pose_memory.mirror_weights``), so the builder
-reads the layout (:func:`certificate_for`). It follows the sequence in the fixed world and
-cannot in the changing one, where the swap reverses the layout's handedness for a third of
-the episode.
+reads the layout (:func:`certificate_for`). It follows the sequence in the fixed world; in
+the changing one, where the swap reverses the layout's handedness for a third of the episode,
+it does not (fitness 7.7, nest alternation 0.6: a lower bound of the FFNN there, which
+searches pass).
 
-The scores the report shows are measured (``certificate_scores``); the thresholds the tests
-hold them to are in ``tests/test_certificates.py``.
+The scores the report shows are measured (:func:`.levels.measure_levels`); the thresholds
+the tests hold them to are in ``tests/test_certificates.py``.
 """
 
 from __future__ import annotations
@@ -309,7 +311,19 @@ def ffnn_certificate(hand: int = -1, n_inputs: int = 7) -> np.ndarray:
     g[lay.slice("w_ih")] = w_ih.ravel()
     g[lay.slice("w_ho")] = w_ho.ravel()
     g[lay.slice("n_hidden")] = 5.0  # ceil -> 5
-    return np.clip(g, lay.low, lay.high)
+    return _inside(g, lay, "ffnn_certificate")
+
+
+def _inside(g: np.ndarray, lay: object, what: str) -> np.ndarray:
+    # not clipped: a clipped mirror or embedding would no longer be the same controller
+    bad = np.flatnonzero((g < lay.low) | (g > lay.high))
+    if bad.size:
+        i = int(bad[0])
+        raise ValueError(
+            f"{what}: gene {i} is {g[i]:g}; allowed: [{lay.low[i]:g}, {lay.high[i]:g}] "
+            "(the construction does not fit the layout)"
+        )
+    return g
 
 
 CERTIFICATES = {"lrnn": lrnn_certificate, "grnn": grnn_certificate}
@@ -327,15 +341,16 @@ def certificate_for(brain: str, landmarks: np.ndarray) -> np.ndarray:
 def embed_ffnn(genome: np.ndarray, brain: str, n_inputs: int = 7) -> np.ndarray:
     """An FFNN genome as the same network in ``brain``'s layout: a GRNN with its context
     weights at 0, an LRNN whose one memory unit feeds nothing (``w_mh`` 0). Both compute the
-    FFNN's outputs exactly (the added terms are 0 * value), so whatever an FFNN can do,
-    they can, and their certificates may use it."""
+    FFNN's hidden units and outputs exactly (the added terms are +0.0), so whatever an FFNN
+    can do, they can, and their certificates may use it; only readings of the LRNN's memory
+    differ (its unused unit, threshold 0, reads 1)."""
     src, lay = ffnn.layout(n_inputs, 2), LAYOUTS[brain](n_inputs, 2)
     g = np.zeros(lay.size)
     for name in ("w_ih", "w_ho", "n_hidden"):
         g[lay.slice(name)] = np.asarray(genome)[src.slice(name)]
     if brain == "lrnn":
         g[lay.slice("n_memory")] = 0.5  # ceil -> 1, the least the layout has
-    return np.clip(g, lay.low, lay.high)
+    return _inside(g, lay, f"embed_ffnn into {brain}")
 
 
 def certificates_for(brain: str, landmarks: np.ndarray) -> dict[str, np.ndarray]:

@@ -211,7 +211,9 @@ def explain(claims: list, data: dict[str, Any]) -> dict[str, str]:
                 + "GRNN and LRNN would need >= 80 % of >= 4 in-order visits. "
                 + _behaviour(diag["fixed"], "fixed-environment")
                 + " In a fixed layout a loop already earns a positive score, and under lazy "
-                "evaluation a lucky loop is hard to beat. "
+                "evaluation a lucky loop is hard to beat. The sequence itself needs no memory "
+                "unit here: a memoryless FFNN follows it by the side it holds the nest on (its "
+                "certificate), so what this claim measures is the search. "
                 + _luck(diag["fixed"], "fixed-environment", chosen["fixed"])
             )
         elif c.id == "memory-encodes-goal":

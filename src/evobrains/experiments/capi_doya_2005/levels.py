@@ -34,6 +34,7 @@ from ...seeding import TUNING, confirmation_seeds, generator, held_out_seeds, tu
 from ...tasks import build_problem
 from ..claims import nanmean
 from .certificates import certificates_for, lrnn_certificate, tune_gains
+from .pose_memory import DISTIL_EPISODES
 
 __all__ = [
     "measure_levels",
@@ -60,6 +61,12 @@ def _alternation(counts: np.ndarray) -> float:
     return float(c[3] / c[2]) if c[2] else float("nan")
 
 
+def _choice_seeds(seed: int) -> np.ndarray:
+    """Tuning episodes after those the FFNN's distillation fitted on (layout 0's): a
+    construction is not chosen on the episodes it was fitted to."""
+    return tuning_seeds(seed, DISTIL_EPISODES + TUNING_EPISODES)[DISTIL_EPISODES:]
+
+
 def _best_construction(pr: Any, constructions: dict[str, np.ndarray],
                        seeds: np.ndarray) -> tuple[str, np.ndarray]:  # fmt: skip
     """The construction with the highest mean fitness on ``seeds`` (the first on a tie)."""
@@ -77,9 +84,9 @@ def measure_levels(seeds: list[int], episodes: int, remeasured: list[dict[str, A
     """{"<env>-<brain>": {level: {"fitness", "nest_alternation"}}} over ``seeds``.
 
     A brain's certificate on a layout is the best of its constructions
-    (:func:`.certificates.certificates_for`) on that layout's *tuning* episodes, then
-    measured on the test episodes; ``certificate["constructions"]`` counts the layouts
-    each construction served."""
+    (:func:`.certificates.certificates_for`) on :data:`TUNING_EPISODES` of that layout's
+    *tuning* episodes (:func:`_choice_seeds`), then measured on the test episodes;
+    ``certificate["constructions"]`` counts the layouts each construction served."""
     out: dict[str, Any] = {}
     for env in ENVS:
         for brain in BRAINS:
@@ -91,7 +98,7 @@ def measure_levels(seeds: list[int], episodes: int, remeasured: list[dict[str, A
                 ts = held_out_seeds(s, episodes)
                 scripted.append(float(pr.evaluate_policy("scripted", ts).mean()))
                 name, g = _best_construction(pr, certificates_for(brain, pr.landmarks),
-                                             tuning_seeds(s, episodes))  # fmt: skip
+                                             _choice_seeds(s))  # fmt: skip
                 chosen[name] = chosen.get(name, 0) + 1
                 f, c = pr.evaluate_visits(np.repeat(g[None], episodes, axis=0), ts[:, None])
                 cert.append(float(f.mean()))

@@ -29,18 +29,30 @@ the robot along the nest's edge and out of it, away from the side it came in, to
 landmark over there. The side the nest is held on is the memory; the environment keeps it.
 
 So a controller with no internal state can follow the sequence in the fixed world: on ten
-layouts its FFNN genome (below) scores 17.8 on the test episodes, nest alternation 0.93-0.98.
-It cannot in the changing world: when food and water swap places, the layout's handedness
-swaps with them, and for that third of the episode the same rules lead to the wrong side.
+layouts its FFNN genome (``certificates.ffnn_certificate``) scores 17.7 on the test episodes
+(nest alternation 0.93-0.98 a layout) and 17.9 on 200 confirmation episodes a layout. In the
+changing world it does not (7.7, alternation 0.6): when food and water swap places, the
+layout's handedness swaps with them, and for that third of the episode the same rules lead
+to the wrong side. That is one construction, a lower bound; searched FFNNs score more there.
+
+How the rules were found: a grid over their discrete choices (which way to pivot on each
+landmark, what to do on the nest with and without it in view, how far off centre to hold
+the nest), 216 combinations on 5 test episodes of layout 0, checked on 5 more test episodes
+of every layout. Test episodes chose them, so the confirmation episodes, which nothing has
+seen, are the reading to trust (docs/capi-doya-2005.md, session 19). The constants are for
+the paper's world (a 90 deg view, the default ``ForagingParams``).
 
 :func:`distil` puts the rules into the FFNN's 46 genes (7 inputs, 5 sigmoid hidden units, no
 biases, weights in [-10, 10]): behavioural cloning with DAgger (Ross et al. 2011): the rules'
 wheels as targets on the states of rule-driven episodes, then on the states the network
-itself visits, fitted by Adam with the weights clipped to their bounds. Only the run's
-*tuning* episodes are used (``seeding.tuning_seeds``), never test or selection ones.
+itself visits, fitted by Adam with the weights clipped to their bounds, from weights drawn
+by ``np.random.default_rng(init_seed)``. It fits on the run's *tuning* episodes
+(``seeding.tuning_seeds``, the first :data:`DISTIL_EPISODES`), never test or selection ones.
 """
 
 from __future__ import annotations
+
+from collections.abc import Callable
 
 import numpy as np
 
@@ -50,6 +62,7 @@ from ...worlds.foraging import ForagingParams, make_world
 
 __all__ = ["handedness", "mirror_inputs", "pose_policy", "distil", "mirror_weights", "act"]
 
+DISTIL_EPISODES = 24  # the tuning episodes distil() fits on by default: 6 x (1 + 3 rounds)
 HOLD_DEG = 20.0  # the nest is held this far off centre
 GAIN = 0.05  # turn per degree of bearing
 PIVOT_LEFT, PIVOT_RIGHT, ARC_LEFT = (0.0, 1.0), (1.0, 0.0), (0.6, 1.0)
@@ -138,7 +151,8 @@ def _fit(x: np.ndarray, y: np.ndarray, w: list[np.ndarray], iterations: int,
     return w
 
 
-def _visited(run_seed: int, seeds: np.ndarray, driver: object) -> np.ndarray:
+def _visited(run_seed: int, seeds: np.ndarray,
+             driver: Callable[[np.ndarray], np.ndarray]) -> np.ndarray:  # fmt: skip
     """The inputs (steps x episodes, 7) of the fixed-world episodes ``seeds`` on the layout
     of ``run_seed``, the wheels set by ``driver`` (the compiled world, stepped from outside
     as ``interop.ForagingVectorEnv`` steps it)."""

@@ -292,7 +292,14 @@ def write_report(
         )
     blocks: list[tuple] = [("text", intro)]
     if "levels" in data:
-        from .levels import levels_table, order_summary, seed_levels, seed_levels_summary
+        from .levels import (
+            STATE_GOAL,
+            STATE_GOAL_NOTE,
+            levels_table,
+            order_summary,
+            seed_levels,
+            seed_levels_summary,
+        )
 
         per_seed = seed_levels(
             data.get("remeasured", []), data.get("ceilings"), data.get("confirmed")
@@ -309,6 +316,8 @@ def write_report(
                 ("text", seed_levels_summary(per_seed)),
                 ("table", per_seed),
             ]
+            if any(STATE_GOAL in r for r in per_seed):
+                blocks.append(("text", STATE_GOAL_NOTE))
         if data.get("portfolio"):
             from .portfolio import choice_table
 

@@ -73,9 +73,8 @@ def _best_construction(pr: Any, constructions: dict[str, np.ndarray],
     if len(constructions) == 1:
         return next(iter(constructions.items()))
     names = list(constructions)
-    g = np.stack([constructions[n] for n in names])
-    f = pr.evaluate(np.repeat(g, len(seeds), axis=0), np.tile(seeds, len(names))[:, None])
-    best = int(np.argmax(f.reshape(len(names), len(seeds)).mean(axis=1)))
+    f = _mean_fitness(pr, seeds)(np.stack([constructions[n] for n in names]))
+    best = int(np.argmax(f))
     return names[best], constructions[names[best]]
 
 
@@ -212,6 +211,14 @@ CONFIRM_EPISODES = 200
 CEILING = "ceiling (tuned certificate)"
 SWAP = "first visit after a swap right"  # swap_first_visit of remeasured.json
 STATE_GOAL = "next target from hidden / memory / baseline"  # remeasured.json's *_goal_*
+STATE_GOAL_NOTE = (
+    f"{STATE_GOAL.capitalize()}: how often the sequence's next target is read right from the "
+    "on/off pattern of the hidden units (and of the LRNN's memory units), fitted on half the "
+    "episodes and scored on the other half, against always naming the commonest target. "
+    "An FFNN's hidden units see only the present inputs, so what they tell is what the robot "
+    "senses now (the landmark it touches, the one it steers to): above the baseline is not "
+    "memory there, and in a brain with memory units the memory column is the one to read."
+)
 CONFIRMED = "on {n} more episodes: fitness / alternation / level"
 
 

@@ -26,6 +26,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # CMA's small eigendecomposi
 import numpy as np  # noqa: E402
 
 from evobrains.experiments.capi_doya_2005.certificates import certificates_for  # noqa: E402
+from evobrains.experiments.capi_doya_2005.levels import _mean_fitness  # noqa: E402
 from evobrains.experiments.capi_doya_2005.pose_memory import DISTIL_EPISODES  # noqa: E402
 from evobrains.interop import problem_for  # noqa: E402
 from evobrains.seeding import confirmation_seeds, held_out_seeds, tuning_seeds  # noqa: E402
@@ -40,9 +41,7 @@ TUNING = 40
 
 
 def mean_fitness(pr: Any, genomes: np.ndarray, seeds: np.ndarray) -> np.ndarray:
-    g = np.atleast_2d(genomes)
-    f = pr.evaluate(np.repeat(g, len(seeds), axis=0), np.tile(seeds, len(g))[:, None])
-    return f.reshape(len(g), len(seeds)).mean(axis=1)
+    return _mean_fitness(pr, seeds)(np.atleast_2d(genomes))
 
 
 def tune(brain: str, env: str, start: str, layout: int, iterations: int, sigma: float) -> dict:

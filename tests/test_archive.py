@@ -181,3 +181,24 @@ def test_unfinished_runs_travel_with_their_checkpoints_and_resume(made, tmp_path
     assert test_files == sorted(
         f for f in ARCHIVED_FILES if (made / "runs" / "fixed-ffnn-seed1" / f).is_file()
     )
+
+
+def test_the_tuned_certificates_travel_and_merge_by_arm_and_seed(made, tmp_path):
+    # a derived file, but minutes of tuning: carried, SRC's rows in place of DEST's
+    src = tmp_path / "src"
+    shutil.copytree(made, src)
+    dest = tmp_path / "arc"
+    archive(src, dest)
+    assert not (dest / "tuned.json").exists()  # nothing to carry
+    (dest / "tuned.json").write_text(json.dumps([
+        {"arm": "fixed-ffnn", "seed": 0, "fitness": 1.0},
+        {"arm": "fixed-ffnn", "seed": 5, "fitness": 5.0}]))  # fmt: skip
+    (src / "tuned.json").write_text(json.dumps([{"arm": "fixed-ffnn", "seed": 0, "fitness": 2.0}]))
+    archive(src, dest)
+    rows = json.loads((dest / "tuned.json").read_text())
+    assert sorted((r["seed"], r["fitness"]) for r in rows) == [(0, 2.0), (5, 5.0)]
+    (src / "tuned.json").write_text('[{"arm": "fixed-ffnn"}]')
+    before = _files(dest)
+    with pytest.raises(ConfigError, match="SRC: .*tuned.json.* an arm and a seed"):
+        archive(src, dest)
+    assert _files(dest) == before

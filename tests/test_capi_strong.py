@@ -319,6 +319,18 @@ def test_quick_strong_subset(tmp_path):
     assert [(c["arm"], c["seed"]) for c in ceilings] == [("changing-lrnn", 0), ("changing-lrnn", 1)]
     assert all(c["fitness"] > 10 and len(c["gains"]) == 6 for c in ceilings)
     assert "ceiling (tuned certificate)" in page and "Layout ceilings" in page
+    # the tuned level: every brain of the environments run, from its best start on the layout
+    tuned = json.loads((out / "tuned.json").read_text())
+    assert [(t["arm"], t["seed"]) for t in tuned] == [
+        (f"changing-{b}", s) for b in ("ffnn", "grnn", "lrnn") for s in (0, 1)]  # fmt: skip
+    assert all(t["tuning"] >= t["tuning_start"] for t in tuned)
+    for arm in ("changing-ffnn", "changing-grnn", "changing-lrnn"):
+        mine = [t["fitness"] for t in tuned if t["arm"] == arm]
+        assert levels[arm]["tuned"]["fitness"] == pytest.approx(sum(mine) / 2)
+    assert "tuned" not in levels["fixed-lrnn"] and "certificate (tuned)" in page
+    top = {t["seed"]: t["fitness"] for t in tuned if t["arm"] == "changing-lrnn"}
+    md = (out / "report.md").read_text()
+    assert all(f"| {top[s]:g} |" in md or f"| {round(top[s], 2):g} |" in md for s in top)
     confirmed = json.loads((out / "confirmed.json").read_text())
     assert [(c["arm"], c["seed"], c["episodes"]) for c in confirmed] == [
         ("changing-lrnn", 0, 8), ("changing-lrnn", 1, 8)]  # fmt: skip
@@ -354,7 +366,7 @@ def test_quick_strong_portfolio_chooses_on_selection_episodes(tmp_path):
     (again,) = json.loads((out / "remeasured.json").read_text())
     assert again["episodes"] == sum(r["episodes"] for r in row["members"].values())
     assert again["search"] == want  # and the report's per-seed table names it
-    assert f"<td>{want}</td>" in (out / "report.html").read_text()
+    assert f"<td class=short>{want}</td>" in (out / "report.html").read_text()
     # the report shows the choice: each member's selection score and gate, and the winner
     md = (out / "report.md").read_text()
     cells = [f"{readings[m][1]:.2f}, {'yes' if readings[m][0] else 'no'}" for m in members]

@@ -136,3 +136,19 @@ def test_markdown_beside_the_page_links_figures_and_keeps_tables_whole(tmp_path)
 def test_markdown_can_be_left_out(tmp_path):
     write_html_report(tmp_path / "r.html", "T", [("text", "x")], markdown=False)
     assert not (tmp_path / "r.md").exists()
+
+
+def test_short_cells_stay_on_one_line_and_wide_tables_scroll(tmp_path):
+    # a browser breaks "changing-ffnn" at its hyphen in a narrow column (seen in headless
+    # Chromium at 1400 px); names and numbers are kept whole, long text still wraps
+    long = "a sentence of text that is longer than a name or a number"
+    html = write_html_report(
+        tmp_path / "r.html",
+        "T",
+        [("table", [{"arm": "changing-ffnn", "note": long}])],
+        markdown=False,
+    ).read_text()
+    assert "<td class=short>changing-ffnn</td>" in html
+    assert f"<td>{long}</td>" in html
+    assert "<div class=wide><table><tr><th>arm</th><th>note</th></tr>" in html
+    assert "td.short" in html and ".wide{overflow-x:auto}" in html

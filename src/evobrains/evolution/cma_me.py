@@ -27,6 +27,7 @@ from threadpoolctl import threadpool_limits
 
 from ..params import Interval, param
 from .archive import NOT_ADDED, ArchiveParams, ArchiveSearch
+from .cma_es import CmaState, cma_sample, cma_update
 
 __all__ = ["CmaMeParams", "CmaMe"]
 
@@ -97,10 +98,9 @@ class CmaMe(ArchiveSearch):
         for e in range(E):
             if self.age[e] < 0:
                 self._restart(e)
-            vals, vecs = np.linalg.eigh(self.cov[e])
-            root = vecs * np.sqrt(np.maximum(vals, 0.0))
-            z = self.rng.standard_normal((int(self.lam[e]), self.layout.size))
-            out.append(self._from_unit(self.mean[e] + self.sigma[e] * z @ root.T))
+            s = CmaState(self.mean[e], self.sigma[e], self.cov[e], self.p_sigma[e],
+                         self.p_c[e], int(self.age[e]))  # fmt: skip
+            out.append(self._from_unit(cma_sample(s, int(self.lam[e]), self.rng)))
         return np.vstack(out)
 
     def _learn(self, children: np.ndarray, status: np.ndarray, gain: np.ndarray) -> None:
@@ -124,30 +124,8 @@ class CmaMe(ArchiveSearch):
 
     def _update(self, e: int, ranked: np.ndarray) -> None:
         """One CMA-ES update of emitter ``e`` from its children, best first (Hansen 2016)."""
-        n, lam = self.layout.size, ranked.shape[0]
-        mu = max(1, lam // 2)
-        w = np.log(mu + 0.5) - np.log(np.arange(1, mu + 1))
-        w /= w.sum()
-        mueff = 1.0 / np.sum(w**2)
-        cc = (4 + mueff / n) / (n + 4 + 2 * mueff / n)
-        cs = (mueff + 2) / (n + mueff + 5)
-        c1 = 2 / ((n + 1.3) ** 2 + mueff)
-        cmu = min(1 - c1, 2 * (mueff - 2 + 1 / mueff) / ((n + 2) ** 2 + mueff))
-        damps = 1 + 2 * max(0.0, np.sqrt((mueff - 1) / (n + 1)) - 1) + cs
-        chi_n = np.sqrt(n) * (1 - 1 / (4 * n) + 1 / (21 * n**2))
-        m, sig, C = self.mean[e], self.sigma[e], self.cov[e]
-        y = (ranked[:mu] - m) / sig
-        yw = w @ y
-        vals, vecs = np.linalg.eigh(C)
-        inv_root = (vecs / np.sqrt(np.maximum(vals, 1e-300))) @ vecs.T
-        ps = (1 - cs) * self.p_sigma[e] + np.sqrt(cs * (2 - cs) * mueff) * (inv_root @ yw)
-        g = self.age[e] + 1
-        hsig = np.linalg.norm(ps) / np.sqrt(1 - (1 - cs) ** (2 * g)) / chi_n < 1.4 + 2 / (n + 1)
-        pc = (1 - cc) * self.p_c[e] + hsig * np.sqrt(cc * (2 - cc) * mueff) * yw
-        rank_mu = (y * w[:, None]).T @ y
-        C = (1 - c1 - cmu) * C + c1 * (np.outer(pc, pc) + (1 - hsig) * cc * (2 - cc) * C)
-        C = C + cmu * rank_mu
-        self.cov[e] = (C + C.T) / 2
-        self.mean[e] = m + sig * yw
-        self.sigma[e] = min(sig * np.exp((cs / damps) * (np.linalg.norm(ps) / chi_n - 1)), 1.0)
-        self.p_sigma[e], self.p_c[e] = ps, pc
+        s = CmaState(self.mean[e], self.sigma[e], self.cov[e], self.p_sigma[e], self.p_c[e],
+                     int(self.age[e]))  # fmt: skip
+        s = cma_update(s, ranked)
+        self.mean[e], self.sigma[e], self.cov[e] = s.mean, s.sigma, s.cov
+        self.p_sigma[e], self.p_c[e] = s.p_sigma, s.p_c

@@ -22,7 +22,9 @@ config mean two versions of the code, and which to keep is the user's choice. Tw
 reproductions merge when they are the same one but for their arms (the same paper, seeds,
 seed base, quick and variant); DEST's arguments then name the arms of both. Derived files
 (claims, figures, the report, and a portfolio's ``runs/`` copies of its chosen member runs)
-are not copied: they are rebuilt from the merged runs.
+are not copied: they are rebuilt from the merged runs, but for :data:`CACHES`, which cost
+minutes to rebuild and which the report reuses only where their settings still match: their
+rows are merged, SRC's in place of DEST's for the same arm and seed.
 
 Each run's files are written into a temporary folder beside their place and renamed into
 it, so a crash leaves a run archived whole or not at all; DEST's lock is held meanwhile (one
@@ -135,6 +137,7 @@ def archive(src: str | Path, dest: str | Path, *, unfinished: bool = False) -> A
     for run in [*done, *carry]:
         there = dest / run.relative_to(src)
         moves.append((run, there, _decide(run, there, run in carry, _name(run, src))))
+    caches = {} if is_run else _merged_caches(src, dest)
     with DirectoryLock(dest, what="archive"), write_errors(dest):
         for name, data in plan.items():
             atomic_write_json(dest / name, data)
@@ -143,6 +146,43 @@ def archive(src: str | Path, dest: str | Path, *, unfinished: bool = False) -> A
                 _copy_run(run, there, with_checkpoint=run in carry)
             lands = out.kept if not copy else out.carried if run in carry else out.copied
             lands.append(_name(run, src))
+        for name, rows in caches.items():
+            atomic_write_json(dest / name, rows)
+    return out
+
+
+#: derived files of a reproduction that take minutes to rebuild (capi_doya_2005's tuned
+#: certificates), lists of rows with an arm and a seed
+CACHES = ("tuned.json",)
+
+
+def _rows(path: Path, what: str) -> list[dict[str, Any]]:
+    if not path.is_file():
+        return []
+    try:
+        rows = json.loads(path.read_text(encoding="utf-8"))
+        if not isinstance(rows, list) or not all(
+            isinstance(r, dict) and "arm" in r and "seed" in r for r in rows
+        ):
+            raise ValueError("a row without an arm and a seed")
+    except (OSError, ValueError) as e:
+        raise ConfigError(
+            f"{what}: {str(path)!r} is not a list of rows with an arm and a seed ({e}); "
+            "allowed: the file as a report wrote it, or none (delete it to rebuild)"
+        ) from None
+    return rows
+
+
+def _merged_caches(src: Path, dest: Path) -> dict[str, list[dict[str, Any]]]:
+    """{name: DEST's rows with SRC's in place of those of the same arm and seed}, for each
+    cache SRC has (read before anything is written: a bad file stops the archive whole)."""
+    out = {}
+    for name in CACHES:
+        new = _rows(src / name, "SRC")
+        if new:
+            fresh = {(r["arm"], r["seed"]) for r in new}
+            kept = [r for r in _rows(dest / name, "DEST") if (r["arm"], r["seed"]) not in fresh]
+            out[name] = kept + new
     return out
 
 

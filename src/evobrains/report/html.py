@@ -28,7 +28,7 @@ __all__ = ["write_html_report", "environment", "short", "compact"]
 _MIME = {".png": "image/png", ".svg": "image/svg+xml", ".gif": "image/gif", ".jpg": "image/jpeg"}
 
 _CSS = """
-body{font-family:system-ui,-apple-system,Segoe UI,Roboto,sans-serif;max-width:1100px;
+body{font-family:system-ui,-apple-system,Segoe UI,Roboto,sans-serif;max-width:1320px;
 margin:2em auto;padding:0 1em;color:#222;line-height:1.45}
 h1{border-bottom:2px solid #444}h2{margin-top:1.8em;border-bottom:1px solid #ccc}
 figure{margin:1.2em 0}figure img{max-width:100%;border:1px solid #ddd}
@@ -38,6 +38,8 @@ th{background:#f3f3f3}.pass{color:#17701c;font-weight:bold}.fail{color:#b00;font
 pre{background:#f7f7f7;padding:.8em;overflow-x:auto;font-size:.85em}
 .meta{font-size:.85em;color:#555}
 td pre{white-space:pre-wrap;word-break:break-word;max-width:480px;margin:0}
+.wide{overflow-x:auto}td.short,.pass,.fail{white-space:nowrap}
+.claims td:nth-child(2){min-width:22em}
 """
 
 
@@ -90,11 +92,18 @@ def _table(rows: list[Mapping[str, Any]]) -> str:
         return "<p><em>(empty)</em></p>"
     keys = list(rows[0].keys())
     head = "".join(f"<th>{html.escape(str(k))}</th>" for k in keys)
-    body = "".join(
-        "<tr>" + "".join(f"<td>{html.escape(_cell(r.get(k)))}</td>" for k in keys) + "</tr>"
-        for r in rows
-    )
-    return f"<table><tr>{head}</tr>{body}</table>"
+    body = "".join("<tr>" + "".join(_td(_cell(r.get(k))) for k in keys) + "</tr>" for r in rows)
+    return f"<div class=wide><table><tr>{head}</tr>{body}</table></div>"
+
+
+#: a cell this short is a name or a number: kept on one line, so that a browser does not break
+#: "changing-ffnn" or "0.40 / - / 0.40" at a hyphen or a space (a wide table scrolls instead)
+SHORT_CELL = 24
+
+
+def _td(text: str) -> str:
+    cls = " class=short" if len(text) <= SHORT_CELL else ""
+    return f"<td{cls}>{html.escape(text)}</td>"
 
 
 def _claims(claims: Iterable[Any]) -> str:

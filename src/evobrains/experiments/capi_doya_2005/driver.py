@@ -433,12 +433,14 @@ def build_report(
            if other else {}),
         "scripted": "scripted policy",
     }  # fmt: skip
-    atomic_write_json(out_dir / "levels.json", data["levels"])
     if info.get("variant") in STRONG_VARIANTS:  # the bar is per seed: read each by its layout
         data["ceilings"] = levels.layout_ceilings(
             again, data["episodes"], iterations=4 if info["quick"] else 25
         )
         atomic_write_json(out_dir / "ceilings.json", data["ceilings"])
+        _tune_certificates(out_dir, info, data)
+    atomic_write_json(out_dir / "levels.json", data["levels"])
+    if info.get("variant") in STRONG_VARIANTS:
         data["confirmed"] = levels.confirmations(data, 8 if info["quick"] else 200)
         atomic_write_json(out_dir / "confirmed.json", data["confirmed"])
     why = explain.explain(claims, data)
@@ -453,3 +455,23 @@ def build_report(
         atomic_write_json(out_dir / "reproduce.json", info)
     figures.write_report(out_dir, data, claims, figs, info, timing, why)
     return claims
+
+
+def _tune_certificates(out_dir: Path, info: dict[str, Any], data: dict[str, Any]) -> None:
+    """The certificates tuned with every weight free (:mod:`.tuned`) for the environments
+    of the arms run, a level of their own (``tuned.json``; a rebuilt report reuses them)."""
+    from . import levels, tuned
+
+    envs = tuple(e for e in levels.ENVS if any(a.startswith(f"{e}-") for a in info["arms"]))
+    quick = {"iterations": 3, "population": 6} if info["quick"] else {}
+    data["tuned"] = tuned.tuned_certificates(
+        info["seeds"], envs, data["episodes"], ceilings=data["ceilings"],
+        cached=tuned.read_tuned(out_dir), **quick,
+    )  # fmt: skip
+    atomic_write_json(out_dir / "tuned.json", data["tuned"])
+    for arm, level in tuned.tuned_levels(data["tuned"]).items():
+        data["levels"][arm]["tuned"] = level
+    names = data["level_names"]
+    data["level_names"] = {"certificate": names["certificate"],
+                           "tuned": "certificate (tuned)",
+                           **{k: v for k, v in names.items() if k != "certificate"}}  # fmt: skip

@@ -302,7 +302,10 @@ def write_report(
         )
 
         per_seed = seed_levels(
-            data.get("remeasured", []), data.get("ceilings"), data.get("confirmed")
+            data.get("remeasured", []),
+            data.get("ceilings"),
+            data.get("confirmed"),
+            data.get("tuned"),
         )
         blocks += [
             ("heading", "What each brain can represent, and what search finds"),
@@ -313,7 +316,7 @@ def write_report(
         if per_seed:
             blocks += [
                 ("heading", "Per seed: the level each search reached"),
-                ("text", seed_levels_summary(per_seed)),
+                ("text", seed_levels_summary(per_seed, tuned=data.get("tuned") is not None)),
                 ("table", per_seed),
             ]
             if any(STATE_GOAL in r for r in per_seed):

@@ -3,6 +3,8 @@ search finds.
 
 * ``certificate``: the built controller of :mod:`.certificates` (the FFNN's distilled from
   :mod:`.pose_memory`'s memoryless rules),
+* ``tuned`` (strong reproductions): the same with every weight tuned per layout
+  (:mod:`.tuned`),
 * ``search``: this reproduction's evolved bests (its variant: the paper's GA, or strong),
 * ``compare``: another reproduction's, when one is named (``reproduce --compare DIR``),
 * ``scripted``: the policy that knows the sequence and the landmarks (the ceiling).
@@ -170,6 +172,12 @@ def levels_figure(levels: dict[str, Any], names: dict[str, str]) -> tuple[Any, s
         "finds, and the scripted ceiling; mean fitness over the seeds' layouts on the same "
         "held-out test episodes."
     )
+    if "tuned" in names:
+        caption += (
+            f" {names['tuned'].capitalize()}: the best construction of each layout with every "
+            "weight moved by CMA-ES on tuning episodes (never the test episodes); a lower "
+            "bound still."
+        )
     return fig, caption
 
 
@@ -284,11 +292,16 @@ def confirmations(data: dict[str, Any], episodes: int = CONFIRM_EPISODES) -> lis
 
 def seed_levels(remeasured: list[dict[str, Any]],
                 ceilings: list[dict[str, Any]] | None = None,
-                confirmed: list[dict[str, Any]] | None = None) -> list[dict[str, Any]]:  # fmt: skip
+                confirmed: list[dict[str, Any]] | None = None,
+                tuned: list[dict[str, Any]] | None = None) -> list[dict[str, Any]]:  # fmt: skip
     """One row per run of ``remeasured.json``: its best's test fitness and nest alternation,
-    the level they reach (:data:`LEVELS`) and the episodes its search spent; with
-    ``ceilings`` (:func:`layout_ceilings`), the tuned certificate's test fitness beside it;
-    with ``confirmed`` (:func:`confirmations`), the same genome on more episodes."""
+    the level they reach (:data:`LEVELS`) and the episodes its search spent; with ``tuned``
+    (:func:`.tuned.tuned_certificates`, every brain) or else ``ceilings``
+    (:func:`layout_ceilings`, the LRNN), the tuned certificate's test fitness on the run's
+    layout beside it; with ``confirmed`` (:func:`confirmations`), the same genome on more
+    episodes."""
+    if tuned is not None:
+        ceilings = tuned
     top = {(c["arm"], c["seed"]): c for c in ceilings or []}
     again = {(c["arm"], c["seed"]): c for c in confirmed or []}
     rows = []
@@ -322,8 +335,11 @@ def seed_levels(remeasured: list[dict[str, Any]],
     return rows
 
 
-def seed_levels_summary(rows: list[dict[str, Any]]) -> str:
-    """Per arm: how many seeds reach each level, in one line each."""
+def seed_levels_summary(rows: list[dict[str, Any]], *, tuned: bool = False) -> str:
+    """Per arm: how many seeds reach each level, in one line each; ``tuned``: the ceiling
+    column holds :mod:`.tuned`'s certificates (else the LRNN's gain-tuned ones)."""
+    how = ("the best construction with every weight tuned for the layout" if tuned
+           else "the certificate's motor gains tuned per layout")  # fmt: skip
     lines = []
     for arm in dict.fromkeys(r["arm"] for r in rows):
         mine = [r for r in rows if r["arm"] == arm]
@@ -347,7 +363,7 @@ def seed_levels_summary(rows: list[dict[str, Any]]) -> str:
         tops = [r[CEILING] for r in mine if isinstance(r.get(CEILING), float)]
         if tops:
             lines[-1] += (
-                f" Layout ceilings (the certificate's motor gains tuned per layout): "
+                f" Layout ceilings ({how}): "
                 f"{min(tops):.2f}-{max(tops):.2f}, {sum(t >= LEVELS[0][1] for t in tops)} of "
                 f"{len(tops)} at or above the bar's fitness."
             )

@@ -1,0 +1,84 @@
+"""The certificates tuned with every weight free: never below their start, only the weights
+move, the rows rebuild from their genomes, deterministic, and a rebuilt report reuses them."""
+
+import json
+
+import numpy as np
+import pytest
+
+from evobrains.experiments.capi_doya_2005 import tuned
+from evobrains.experiments.capi_doya_2005.certificates import certificates_for
+from evobrains.experiments.capi_doya_2005.levels import _mean_fitness, problem_for
+from evobrains.seeding import generator, held_out_seeds, tuning_seeds
+
+SMALL = {"iterations": 2, "population": 4}
+
+
+@pytest.mark.parametrize("brain", ["ffnn", "grnn", "lrnn"])
+def test_tuning_moves_only_the_weights_and_never_loses_to_its_start(brain):
+    pr = problem_for(f"foraging-{brain}-changing", seed=0)
+    start = next(iter(certificates_for(brain, pr.landmarks).values()))
+    seeds = tuning_seeds(0, 6)
+    g, s0, s1 = tuned.tune_certificate(pr, brain, start, seeds, generator(0), iterations=3,
+                                       population=6, sigma0=0.05)  # fmt: skip
+    lay = pr.layout
+    free = np.zeros(lay.size, bool)
+    for name in tuned.FREE[brain]:
+        free[lay.slice(name)] = True
+    assert np.array_equal(g[~free], start[~free])  # structure and initial states stay
+    assert np.all(g >= lay.low) and np.all(g <= lay.high)
+    score = _mean_fitness(pr, seeds)
+    assert s0 == pytest.approx(score(start[None])[0])
+    assert s1 >= s0 and s1 == pytest.approx(score(g[None])[0])
+    if s1 == s0:
+        assert np.array_equal(g, start)  # the start kept, not a child that only tied
+
+
+def test_a_row_is_its_genome_on_the_test_episodes_and_the_build_is_deterministic():
+    rows = tuned.tuned_certificates([1], ("changing",), 4, **SMALL)
+    assert [r["arm"] for r in rows] == ["changing-ffnn", "changing-grnn", "changing-lrnn"]
+    again = tuned.tuned_certificates([1], ("changing",), 4, **SMALL)
+    assert json.dumps(rows) == json.dumps(again)
+    for r in rows:
+        pr = problem_for(f"foraging-{r['arm'].split('-')[1]}-changing", seed=1)
+        g = np.array(r["genome"])
+        f = pr.evaluate(np.repeat(g[None], 4, axis=0), held_out_seeds(1, 4)[:, None])
+        assert r["fitness"] == pytest.approx(float(f.mean()))
+        assert r["tuning"] >= r["tuning_start"] and r["sigma0"] in tuned.SIGMAS
+
+
+def test_the_lrnn_starts_from_its_gain_tuned_certificate_when_that_scores_higher():
+    gains = [8.0, 2.0, 9.0, 1.0, 3.0, 6.0]
+    ceilings = [{"arm": "changing-lrnn", "seed": 2, "gains": gains}]
+    rows = tuned.tuned_certificates([2], ("changing",), 4, ceilings=ceilings, **SMALL)
+    (row,) = [r for r in rows if r["arm"] == "changing-lrnn"]
+    pr = problem_for("foraging-lrnn-changing", seed=2)
+    starts = tuned._starts("lrnn", pr, gains)
+    f = _mean_fitness(pr, tuned._tune_seeds(2))(np.stack(list(starts.values())))
+    assert set(starts) == {"own", "pose memory", "own, gains tuned"}
+    assert row["start"] == list(starts)[int(np.argmax(f))]
+
+
+def test_a_rebuilt_report_reuses_rows_whose_settings_match(monkeypatch):
+    rows = tuned.tuned_certificates([0], ("fixed",), 4, **SMALL)
+
+    def refuse(*a, **k):
+        raise AssertionError("tuned again")
+
+    monkeypatch.setattr(tuned, "tune_certificate", refuse)
+    assert tuned.tuned_certificates([0], ("fixed",), 4, cached=rows, **SMALL) == rows
+    with pytest.raises(AssertionError, match="tuned again"):  # other settings: not reused
+        tuned.tuned_certificates([0], ("fixed",), 4, cached=rows, iterations=3, population=4)
+
+
+def test_tuned_levels_by_hand_and_a_corrupt_file_is_named(tmp_path):
+    rows = [{"arm": "changing-ffnn", "fitness": 10.0, "nest_alternation": 0.5},
+            {"arm": "changing-ffnn", "fitness": 14.0, "nest_alternation": float("nan")},
+            {"arm": "changing-grnn", "fitness": 3.0, "nest_alternation": 1.0}]  # fmt: skip
+    lv = tuned.tuned_levels(rows)
+    assert lv["changing-ffnn"] == {"fitness": 12.0, "nest_alternation": 0.5, "seeds": 2}
+    assert lv["changing-grnn"]["fitness"] == 3.0
+    assert tuned.read_tuned(tmp_path) == []
+    (tmp_path / "tuned.json").write_text("{not json")
+    with pytest.raises(ValueError, match="tuned.json: not a tuned-certificates file"):
+        tuned.read_tuned(tmp_path)

@@ -3,6 +3,8 @@ it learns a covariance, it is deterministic and stays in the box."""
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from evobrains.evolution.cma_es import CmaEs, CmaState, cma_update
 
@@ -76,3 +78,22 @@ def test_bad_arguments_are_named():
     with pytest.raises(ValueError, match="population is 1"):
         CmaEs(np.zeros(2), -np.ones(2), np.ones(2), sigma0=0.1, population=1,
               rng=np.random.default_rng(0))  # fmt: skip
+
+
+@settings(max_examples=60, deadline=None)
+@given(n=st.integers(1, 6), lam=st.integers(2, 12), seed=st.integers(0, 10**6),
+       sigma=st.floats(0.01, 1.0), updates=st.integers(0, 50))  # fmt: skip
+def test_an_update_keeps_a_covariance_and_moves_the_mean_to_the_weighted_top_half(
+    n, lam, seed, sigma, updates
+):
+    rng = np.random.default_rng(seed)
+    a = rng.standard_normal((n, n))
+    s = CmaState(rng.uniform(0, 1, n), sigma, a @ a.T + 0.1 * np.eye(n),
+                 rng.standard_normal(n) * 0.1, rng.standard_normal(n) * 0.1, updates)  # fmt: skip
+    ranked = rng.uniform(0, 1, (lam, n))
+    out = cma_update(s, ranked)
+    mu = lam // 2
+    w = np.log(mu + 0.5) - np.log(np.arange(1, mu + 1))  # Hansen's log weights, by hand
+    assert np.allclose(out.mean, (w / w.sum()) @ ranked[:mu])
+    assert np.array_equal(out.cov, out.cov.T) and np.linalg.eigvalsh(out.cov).min() > 0
+    assert 0 < out.sigma <= 1.0 and out.updates == updates + 1

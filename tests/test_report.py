@@ -152,3 +152,14 @@ def test_short_cells_stay_on_one_line_and_wide_tables_scroll(tmp_path):
     assert f"<td>{long}</td>" in html
     assert "<div class=wide><table><tr><th>arm</th><th>note</th></tr>" in html
     assert "td.short" in html and ".wide{overflow-x:auto}" in html
+
+
+def test_markdown_text_reads_as_the_text(tmp_path):
+    # text that opens a block quote, a heading or a list, or holds a tag, is escaped
+    text = "> 3 of 10 seeds\nat the bar\n- 0.5 lower\n\n# 2 is a count, 1. in a row"
+    text += "\n\na <details> b"
+    write_html_report(tmp_path / "r.html", "T", [("text", text)])
+    md = (tmp_path / "r.md").read_text()
+    assert "\\> 3 of 10 seeds\nat the bar\n\\- 0.5 lower" in md
+    assert "\\# 2 is a count, 1. in a row" in md and "a &lt;details> b" in md
+    assert "\n>" not in md.split("## Environment")[0]

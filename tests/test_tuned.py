@@ -82,3 +82,20 @@ def test_tuned_levels_by_hand_and_a_corrupt_file_is_named(tmp_path):
     (tmp_path / "tuned.json").write_text("{not json")
     with pytest.raises(ValueError, match="tuned.json: not a tuned-certificates file"):
         tuned.read_tuned(tmp_path)
+
+
+def test_the_level_does_not_depend_on_which_arms_were_run(tmp_path):
+    from evobrains.experiments.capi_doya_2005 import driver, levels
+
+    def build(arms, ceilings):
+        names = {"certificate": "certificate (built)", "scripted": "scripted policy"}
+        data = {"ceilings": ceilings, "episodes": 4, "level_names": names,
+                "levels": {f"changing-{b}": {} for b in levels.BRAINS}}  # fmt: skip
+        out = tmp_path / "-".join(arms)
+        out.mkdir()
+        driver._tune_certificates(out, {"arms": arms, "seeds": [3], "quick": True}, data)
+        assert list(data["level_names"])[:2] == ["certificate", "tuned"]
+        return data["tuned"]
+
+    ran = levels.layout_ceilings([{"arm": "changing-lrnn", "seed": 3}], 4, iterations=4)
+    assert build(["changing-lrnn"], ran) == build(["changing-ffnn"], [])

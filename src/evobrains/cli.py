@@ -70,6 +70,9 @@ def _parser() -> argparse.ArgumentParser:
 
     rep = sub.add_parser("report", help="(re)build figures and DIR/report.html")
     rep.add_argument("dir")
+    rep.add_argument(
+        "--quiet", action="store_true", help="no progress on the steps that take minutes"
+    )
 
     arc = sub.add_parser(
         "archive",
@@ -290,7 +293,7 @@ def cmd_report(args: argparse.Namespace) -> int:
 
     path = Path(args.dir)
     if is_reproduction(path):
-        build_report(path)
+        build_report(path, progress=not args.quiet)
         out = path / "report.html"
     else:
         from .report import build_run_report

@@ -139,8 +139,9 @@ def resume(
     return _run(mod, out, what, where, progress=progress)
 
 
-def build_report(out_dir: str | Path) -> Any:
-    """Rebuild a reproduction's claims, figures and report.html, holding its lock."""
+def build_report(out_dir: str | Path, *, progress: bool = False) -> Any:
+    """Rebuild a reproduction's claims, figures and report.html, holding its lock;
+    ``progress``: show the steps that take minutes, for a driver that has them."""
     out = Path(out_dir)
     args = read_arguments(out)
     if not (out / "reproduce.json").is_file():
@@ -152,7 +153,8 @@ def build_report(out_dir: str | Path) -> Any:
     mod = driver(paper)
     with DirectoryLock(out, what="reproduction directory"):
         try:
-            return mod.build_report(out)
+            takes = inspect.signature(mod.build_report).parameters
+            return mod.build_report(out, **({"progress": progress} if "progress" in takes else {}))
         except WriteFailed as e:
             e.then = e.then or f"free space (or make it writable), then `evobrains report {out}`"
             raise

@@ -9,6 +9,7 @@ HTML page inlines them instead), so the file stays small and reads next to its `
 from __future__ import annotations
 
 import os
+import re
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
@@ -23,6 +24,21 @@ def _cell(v: Any) -> str:
     # indentation of nested measurements (cells.compact) is kept as non-breaking spaces
     lines = cell(v).replace("\\", "\\\\").replace("|", "\\|").split("\n")
     return "<br>".join("&nbsp;" * (len(ln) - len(ln.lstrip(" "))) + ln.lstrip(" ") for ln in lines)
+
+
+_BLOCK_START = re.compile(r"^[ \t]*(?=[>#+*-]|\d+[.)]\s)", re.M)  # opens a quote, heading, list
+_TAG = re.compile(r"<(?=[A-Za-z/!?])")  # would open raw HTML
+
+
+def _paragraphs(text: str) -> str:
+    """A text block's paragraphs as Markdown that reads as the text: "> 3 of 10" at the start
+    of a paragraph is not a block quote, nor "<details>" in it an HTML tag."""
+    out = []
+    for p in text.split("\n\n"):
+        p = p.strip()
+        if p:
+            out.append(_BLOCK_START.sub("\\\\", _TAG.sub("&lt;", p)))
+    return "\n\n".join(out)
 
 
 def markdown_table(rows: list[Mapping[str, Any]]) -> str:
@@ -71,7 +87,7 @@ def markdown_report(
     parts = [f"# {title}"]
     parts += render_blocks(blocks, {
         "heading": lambda text: f"## {text}",
-        "text": lambda text: "\n\n".join(p.strip() for p in text.split("\n\n") if p.strip()),
+        "text": _paragraphs,
         "figure": lambda fig, caption="": _figure(Path(fig), caption, here),
         "table": lambda rows: markdown_table(list(rows)),
         "claims": _claims,

@@ -10,10 +10,18 @@ __all__ = ["Progress"]
 
 
 class Progress:
-    """``mode``: 'auto' (bar on a terminal, lines otherwise), 'bar', 'lines' or 'quiet'."""
+    """``mode``: 'auto' (bar on a terminal, lines otherwise), 'bar', 'lines' or 'quiet';
+    ``unit``: what one step is (the bar's rate)."""
 
     def __init__(
-        self, total: int, desc: str, *, mode: str = "auto", initial: int = 0, every_s: float = 5.0
+        self,
+        total: int,
+        desc: str,
+        *,
+        mode: str = "auto",
+        initial: int = 0,
+        every_s: float = 5.0,
+        unit: str = "gen",
     ) -> None:
         if mode == "auto":
             mode = "bar" if sys.stderr.isatty() else "lines"
@@ -25,7 +33,7 @@ class Progress:
             from tqdm.auto import tqdm
 
             self._bar = tqdm(
-                total=total, initial=initial, desc=desc, unit="gen", dynamic_ncols=True, leave=True
+                total=total, initial=initial, desc=desc, unit=unit, dynamic_ncols=True, leave=True
             )
 
     def update(self, n: int = 1, **info: object) -> None:

@@ -31,6 +31,7 @@ from ...config import Config, load_config
 from ...params import ConfigError
 from ...runs import run_jobs
 from ...runs.atomic import atomic_write_json
+from ...runs.progress import Progress
 from ..claims import Claim, write_claims
 from .portfolio import PORTFOLIOS, choose, member_dir
 
@@ -438,7 +439,7 @@ def build_report(
             again, data["episodes"], iterations=4 if info["quick"] else 25
         )
         atomic_write_json(out_dir / "ceilings.json", data["ceilings"])
-        _tune_certificates(out_dir, info, data)
+        _tune_certificates(out_dir, info, data, progress)
     atomic_write_json(out_dir / "levels.json", data["levels"])
     if info.get("variant") in STRONG_VARIANTS:
         data["confirmed"] = levels.confirmations(data, 8 if info["quick"] else 200)
@@ -457,17 +458,31 @@ def build_report(
     return claims
 
 
-def _tune_certificates(out_dir: Path, info: dict[str, Any], data: dict[str, Any]) -> None:
+def _tune_certificates(out_dir: Path, info: dict[str, Any], data: dict[str, Any],
+                       progress: bool = False) -> None:  # fmt: skip
     """The certificates tuned with every weight free (:mod:`.tuned`) for the environments
     of the arms run, a level of their own (``tuned.json``; a rebuilt report reuses them)."""
     from . import levels, tuned
 
     envs = tuple(e for e in levels.ENVS if any(a.startswith(f"{e}-") for a in info["arms"]))
     quick = {"iterations": 3, "population": 6} if info["quick"] else {}
-    data["tuned"] = tuned.tuned_certificates(
-        info["seeds"], envs, data["episodes"], ceilings=data["ceilings"],
-        cached=tuned.read_tuned(out_dir), **quick,
-    )  # fmt: skip
+    # the LRNN's gain-tuned certificate is one of its starts on every layout, run or not (a
+    # property of the layout: deterministic, seconds a layout), so the level does not
+    # depend on which arms were run
+    have = {(c["arm"], c["seed"]) for c in data["ceilings"]}
+    more = [{"arm": f"{e}-lrnn", "seed": s} for e in envs for s in info["seeds"]
+            if (f"{e}-lrnn", s) not in have]  # fmt: skip
+    ceilings = data["ceilings"] + levels.layout_ceilings(
+        more, data["episodes"], iterations=4 if info["quick"] else 25
+    )
+    total = len(envs) * len(levels.BRAINS) * len(info["seeds"])  # minutes each, unless reused
+    with Progress(total, "tuning certificates", mode="auto" if progress else "quiet",
+                  every_s=0.0, unit="layout") as bar:  # fmt: skip
+        data["tuned"] = tuned.tuned_certificates(
+            info["seeds"], envs, data["episodes"], ceilings=ceilings,
+            cached=tuned.read_tuned(out_dir), progress=lambda row: bar.update(arm=row["arm"]),
+            **quick,
+        )  # fmt: skip
     atomic_write_json(out_dir / "tuned.json", data["tuned"])
     for arm, level in tuned.tuned_levels(data["tuned"]).items():
         data["levels"][arm]["tuned"] = level

@@ -4,14 +4,15 @@ layout from its best construction when CMA-ES may move all its connection weight
 The built certificates (:mod:`.certificates`) are lower bounds of what a brain can represent,
 and loose ones where a construction is cramped (the FFNN's memoryless rules, the GRNN's five
 units). Tuning closes part of that gap for every brain on the same footing: from the best of
-the brain's constructions on the layout (for the LRNN also its motor-gain-tuned certificate,
-:func:`.levels.layout_ceilings`, where the reproduction has it), :class:`~evobrains.evolution.
+the brain's constructions on the layout's tuning episodes (for the LRNN also its
+motor-gain-tuned certificate, :func:`.levels.layout_ceilings`), :class:`~evobrains.evolution.
 cma_es.CmaEs` moves the weight segments of :data:`FREE` (the structure, initial states and
 unit counts stay) inside their bounds to maximise the mean fitness on :data:`TUNE_EPISODES`
 *tuning* episodes of the layout, after the :data:`~.pose_memory.DISTIL_EPISODES` the FFNN's
-distillation fitted on. The result is measured on the run's test episodes. It never scores
-below its start on the tuning episodes (CMA-ES does not score its start; the start is kept
-when no child beat it). Still a lower bound: what 150 iterations of 24 find.
+distillation fitted on, once from each first step of :data:`SIGMAS`, the better kept. The
+result is measured on the run's test episodes. It never scores below its start on the tuning
+episodes (CMA-ES does not score its start; the start is kept when no child beat it). Still a
+lower bound: what 150 iterations of 24 find.
 
 Each row lands in ``tuned.json`` with its genome; a report built again reuses a row whose
 start and settings are unchanged (the tuning is deterministic), so the minutes it costs are
@@ -118,7 +119,8 @@ def tuned_certificates(seeds: list[int], envs: tuple[str, ...], episodes: int, *
     """One row per environment of ``envs``, brain and seed: the tuned certificate's test
     fitness (``episodes`` test episodes of the seed) and nest alternation, its start, and the
     tuning scores. ``ceilings``: the LRNN's gain-tuned certificates, one more start;
-    ``cached``: rows of an earlier build, reused when their settings and start match."""
+    ``cached``: rows of an earlier build, reused when their settings and start match;
+    ``progress``: called with each row as it comes (a reused one too)."""
     gains = {(c["arm"], int(c["seed"])): c["gains"] for c in ceilings or []}
     old = {(r["arm"], int(r["seed"])): r for r in cached or []}
     out = []
@@ -140,6 +142,8 @@ def tuned_certificates(seeds: list[int], envs: tuple[str, ...], episodes: int, *
                 prev = old.get((arm, s))
                 if prev is not None and all(prev.get(k) == v for k, v in key.items()):
                     out.append(prev)
+                    if progress is not None:
+                        progress(prev)
                     continue
                 tries = [
                     tune_certificate(pr, brain, starts[name], tune,

@@ -99,3 +99,18 @@ def test_the_level_does_not_depend_on_which_arms_were_run(tmp_path):
 
     ran = levels.layout_ceilings([{"arm": "changing-lrnn", "seed": 3}], 4, iterations=4)
     assert build(["changing-lrnn"], ran) == build(["changing-ffnn"], [])
+
+
+def test_rows_tuned_ahead_of_their_arms_stay_in_the_file(tmp_path):
+    from evobrains.experiments.capi_doya_2005 import driver, levels
+
+    ahead = {"arm": "fixed-lrnn", "seed": 3, "fitness": 1.0}
+    (tmp_path / "tuned.json").write_text(json.dumps([ahead]))
+    names = {"certificate": "certificate (built)", "scripted": "scripted policy"}
+    data = {"ceilings": [], "episodes": 4, "level_names": names,
+            "levels": {f"changing-{b}": {} for b in levels.BRAINS}}  # fmt: skip
+    driver._tune_certificates(tmp_path, {"arms": ["changing-ffnn"], "seeds": [3], "quick": True},
+                              data)  # fmt: skip
+    rows = json.loads((tmp_path / "tuned.json").read_text())
+    assert rows[-1] == ahead and len(rows) == 4  # three brains of the changing world, then it
+    assert ahead not in data["tuned"]

@@ -476,14 +476,17 @@ def _tune_certificates(out_dir: Path, info: dict[str, Any], data: dict[str, Any]
         more, data["episodes"], iterations=4 if info["quick"] else 25
     )
     total = len(envs) * len(levels.BRAINS) * len(info["seeds"])  # minutes each, unless reused
+    cached = tuned.read_tuned(out_dir)
     with Progress(total, "tuning certificates", mode="auto" if progress else "quiet",
                   every_s=0.0, unit="layout") as bar:  # fmt: skip
         data["tuned"] = tuned.tuned_certificates(
-            info["seeds"], envs, data["episodes"], ceilings=ceilings,
-            cached=tuned.read_tuned(out_dir), progress=lambda row: bar.update(arm=row["arm"]),
-            **quick,
+            info["seeds"], envs, data["episodes"], ceilings=ceilings, cached=cached,
+            progress=lambda row: bar.update(arm=row["arm"]), **quick,
         )  # fmt: skip
-    atomic_write_json(out_dir / "tuned.json", data["tuned"])
+    # rows of other environments or seeds (tuned ahead of their arms' runs) stay for later
+    mine = {(r["arm"], r["seed"]) for r in data["tuned"]}
+    later = [r for r in cached if (r["arm"], r["seed"]) not in mine]
+    atomic_write_json(out_dir / "tuned.json", data["tuned"] + later)
     for arm, level in tuned.tuned_levels(data["tuned"]).items():
         data["levels"][arm]["tuned"] = level
     names = data["level_names"]

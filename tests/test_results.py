@@ -68,3 +68,31 @@ def test_an_archive_holds_finished_runs_of_its_reproduction(arc, tmp_path, monke
         genome = np.array(best["genome"])
         info = json.loads((run / "run.json").read_text())
         assert info["status"] == "finished" and genome.ndim == 1 and np.all(np.isfinite(genome))
+
+
+@pytest.mark.parametrize("arc", [a for a in ARCHIVES if (a / "tuned.json").is_file()],
+                         ids=lambda p: p.name)  # fmt: skip
+def test_an_archives_tuned_certificates_are_what_the_report_would_reuse(arc):
+    # the report reuses a row whose start and settings match today's: check that they do,
+    # that only the free weights moved, and that each genome scores its row's test fitness
+    from evobrains.experiments.capi_doya_2005 import levels, tuned
+    from evobrains.seeding import held_out_seeds
+
+    rows = tuned.read_tuned(arc)
+    assert rows and len({(r["arm"], r["seed"]) for r in rows}) == len(rows)
+    lrnn = [{"arm": r["arm"], "seed": r["seed"]} for r in rows if r["arm"].endswith("-lrnn")]
+    gains = {(c["arm"], c["seed"]): c["gains"] for c in levels.layout_ceilings(lrnn, 20)}
+    for r in rows:
+        env, brain = r["arm"].split("-")
+        assert (r["iterations"], r["population"], r["sigmas"], r["episodes"]) == (
+            tuned.ITERATIONS, tuned.POPULATION, list(tuned.SIGMAS), 20)  # fmt: skip
+        pr = levels.problem_for(f"foraging-{brain}-{env}", seed=r["seed"])
+        start = tuned._starts(brain, pr, gains.get((r["arm"], r["seed"])))[r["start"]]
+        assert tuned._digest(start) == r["start_digest"], (r["arm"], r["seed"])
+        g, lay = np.array(r["genome"]), pr.layout
+        fixed = np.ones(lay.size, bool)
+        for name in tuned.FREE[brain]:
+            fixed[lay.slice(name)] = False
+        assert np.array_equal(g[fixed], start[fixed]) and np.all((g >= lay.low) & (g <= lay.high))
+        f = pr.evaluate(np.repeat(g[None], 20, axis=0), held_out_seeds(r["seed"], 20)[:, None])
+        assert float(f.mean()) == pytest.approx(r["fitness"]), (r["arm"], r["seed"])

@@ -165,6 +165,16 @@ def test_quick_reproduction_writes_everything(tmp_path):
     assert main(["report", str(out)]) == 0
     assert (out / "report.html").is_file()
     assert json.loads((out / "claims.json").read_text()) == data
+    # a seed still to finish (a reproduction in progress): the claims reading its arm wait
+    import shutil
+
+    shutil.rmtree(out / "runs" / "changing-lrnn-seed1")
+    assert main(["report", "--quiet", str(out)]) == 0
+    left = {d["id"] for d in json.loads((out / "claims.json").read_text())}
+    assert left == {"fixed-environment", "two-tactile"}
+    md = (out / "report.md").read_text()
+    assert "or not all of their seeds have finished): changing-order, convergence" in md
+    assert "memory-encodes-goal, hardware-90ms" in md and "So far 17 of its 18 runs" in md
 
 
 def test_nest_alternation():

@@ -83,7 +83,8 @@ def collect(out_dir: Path, arms: tuple, seeds: list[int], *, episodes: int) -> d
                     "policies": bounds,
                 }
             )
-    return {"arms": {a.id: a for a in arms}, "runs": runs, "episodes": episodes}
+    return {"arms": {a.id: a for a in arms}, "runs": runs, "episodes": episodes,
+            "seeds": list(seeds)}  # fmt: skip
 
 
 def _policy_bounds(problem: Any, seeds: np.ndarray, cache: dict) -> dict[str, float]:
@@ -154,16 +155,19 @@ def _stat(runs: list[dict[str, Any]], key: str, which: str = "stats") -> np.ndar
 
 
 def check_claims(data: dict[str, Any]) -> list[Claim]:
-    """The six claims; a claim whose arms were not run (``--arms``) is left out and named in
+    """The six claims; a claim whose arms were not run (``--arms``), or have seeds not yet
+    finished (a reproduction in progress, or an archive of one: a verdict on some of the
+    seeds would read as the reproduction's), is left out and named in
     ``data["not_measured"]``."""
     R = data["runs"]
+    want = len(data.get("seeds") or [0])
     out: list[Claim] = []
     data["not_measured"] = []
 
     changing = tuple(f"changing-{b}" for b in BRAINS)
-    if _have(R, changing) and archive_search(R, changing):
+    if _have(R, changing, want) and archive_search(R, changing):
         out += archive_changing_claims(R)
-    elif _have(R, changing):
+    elif _have(R, changing, want):
         # 1. changing environment: final average fitness LRNN > GRNN > FFNN (Fig. 6)
         f, g, lr = (_final(R[f"changing-{b}"]) for b in BRAINS)
         lg, gf = mann_whitney_greater(lr, g), mann_whitney_greater(g, f)
@@ -193,10 +197,10 @@ def check_claims(data: dict[str, Any]) -> list[Claim]:
             )
         )
 
-    if not _have(R, changing):
+    if not _have(R, changing, want):
         data["not_measured"] += ["changing-order", "convergence"]
 
-    if _have(R, changing) and not archive_search(R, changing):
+    if _have(R, changing, want) and not archive_search(R, changing):
         # 2. FFNN rises fastest (converges within ~20 generations); LRNN slowest but ends best;
         #    the GA converges after about 80 generations
         t90 = {
@@ -238,7 +242,7 @@ def check_claims(data: dict[str, Any]) -> list[Claim]:
             )
         )
 
-    if _have(R, tuple(f"fixed-{b}" for b in BRAINS)):
+    if _have(R, tuple(f"fixed-{b}" for b in BRAINS), want):
         # 3. fixed environment: FFNN fairly well; GRNN and LRNN follow the sequence
         fx = {b: R[f"fixed-{b}"] for b in BRAINS}
         meas = {
@@ -276,7 +280,7 @@ def check_claims(data: dict[str, Any]) -> list[Claim]:
     else:
         data["not_measured"].append("fixed-environment")
 
-    if _have(R, ("changing-lrnn",)):
+    if _have(R, ("changing-lrnn",), want):
         # 4. LRNN memory encodes the next goal (Fig. 8)
         per_seed = [memory_code_accuracy(r["traces"]) for r in R["changing-lrnn"]]
         phase = [memory_code_accuracy(r["traces"], key="phase") for r in R["changing-lrnn"]]
@@ -304,7 +308,7 @@ def check_claims(data: dict[str, Any]) -> list[Claim]:
     else:
         data["not_measured"].append("memory-encodes-goal")
 
-    if _have(R, tuple(f"2tactile-{b}" for b in BRAINS)):
+    if _have(R, tuple(f"2tactile-{b}" for b in BRAINS), want):
         # 5. 2 tactile units, no nest reward: LRNN still completes the sequence; FFNN, GRNN don't
         t = {b: R[f"2tactile-{b}"] for b in BRAINS}
         cycles = {b: float(np.median(_stat(v, "cycles"))) for b, v in t.items()}
@@ -346,7 +350,7 @@ def check_claims(data: dict[str, Any]) -> list[Claim]:
     else:
         data["not_measured"].append("two-tactile")
 
-    if _have(R, tuple(f"changing-{b}" for b in BRAINS)):
+    if _have(R, tuple(f"changing-{b}" for b in BRAINS), want):
         # 6. controllers evolved at 50 ms still perform at the hardware's 90 ms
         rows = {}
         for b in BRAINS:
@@ -409,8 +413,9 @@ DECIDING = {
 }  # fmt: skip
 
 
-def _have(R: dict[str, list[dict[str, Any]]], arms: tuple[str, ...]) -> bool:
-    return all(R.get(a) for a in arms)
+def _have(R: dict[str, list[dict[str, Any]]], arms: tuple[str, ...], want: int = 1) -> bool:
+    """Whether every arm of ``arms`` has ``want`` finished runs (at least one)."""
+    return all(len(R.get(a) or []) >= max(want, 1) for a in arms)
 
 
 def _last_gen(R: dict[str, list[dict[str, Any]]]) -> float:

@@ -335,7 +335,8 @@ def write_report(
         figs = [f for f in figs if f[0] != "levels"]
     blocks += [("heading", "Claims"), ("claims", claims)]
     if data.get("not_measured"):
-        blocks.append(("text", "Not measured (their arms were not run): "
+        blocks.append(("text", "Not measured (their arms were not run, or not all of their "
+                               "seeds have finished): "
                                + ", ".join(data["not_measured"]) + "."))  # fmt: skip
     from .levels import claims_side_by_side
 

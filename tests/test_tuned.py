@@ -85,7 +85,7 @@ def test_tuned_levels_by_hand_and_a_corrupt_file_is_named(tmp_path):
 
 
 def test_the_level_does_not_depend_on_which_arms_were_run(tmp_path):
-    from evobrains.experiments.capi_doya_2005 import driver, levels
+    from evobrains.experiments.capi_doya_2005 import levels
 
     def build(arms, ceilings):
         names = {"certificate": "certificate (built)", "scripted": "scripted policy"}
@@ -93,7 +93,7 @@ def test_the_level_does_not_depend_on_which_arms_were_run(tmp_path):
                 "levels": {f"changing-{b}": {} for b in levels.BRAINS}}  # fmt: skip
         out = tmp_path / "-".join(arms)
         out.mkdir()
-        driver._tune_certificates(out, {"arms": arms, "seeds": [3], "quick": True}, data)
+        tuned.add_level(out, {"arms": arms, "seeds": [3], "quick": True}, data)
         assert list(data["level_names"])[:2] == ["certificate", "tuned"]
         return data["tuned"]
 
@@ -102,14 +102,14 @@ def test_the_level_does_not_depend_on_which_arms_were_run(tmp_path):
 
 
 def test_rows_tuned_ahead_of_their_arms_stay_in_the_file(tmp_path):
-    from evobrains.experiments.capi_doya_2005 import driver, levels
+    from evobrains.experiments.capi_doya_2005 import levels
 
     ahead = {"arm": "fixed-lrnn", "seed": 3, "fitness": 1.0}
     (tmp_path / "tuned.json").write_text(json.dumps([ahead]))
     names = {"certificate": "certificate (built)", "scripted": "scripted policy"}
     data = {"ceilings": [], "episodes": 4, "level_names": names,
             "levels": {f"changing-{b}": {} for b in levels.BRAINS}}  # fmt: skip
-    driver._tune_certificates(tmp_path, {"arms": ["changing-ffnn"], "seeds": [3], "quick": True},
+    tuned.add_level(tmp_path, {"arms": ["changing-ffnn"], "seeds": [3], "quick": True},
                               data)  # fmt: skip
     rows = json.loads((tmp_path / "tuned.json").read_text())
     assert rows[-1] == ahead and len(rows) == 4  # three brains of the changing world, then it

@@ -31,7 +31,6 @@ from ...config import Config, load_config
 from ...params import ConfigError
 from ...runs import run_jobs
 from ...runs.atomic import atomic_write_json
-from ...runs.progress import Progress
 from ..claims import Claim, write_claims
 from .portfolio import PORTFOLIOS, choose, member_dir
 
@@ -405,7 +404,7 @@ def build_report(
 ) -> list[Claim]:
     """Re-measure, draw, check the claims and write report.html from the run directories."""
     from . import claims as measure
-    from . import explain, figures, levels
+    from . import explain, figures, levels, tuned
 
     out_dir = Path(out_dir)
     info = arm_seeds(out_dir)
@@ -439,7 +438,7 @@ def build_report(
             again, data["episodes"], iterations=4 if info["quick"] else 25
         )
         atomic_write_json(out_dir / "ceilings.json", data["ceilings"])
-        _tune_certificates(out_dir, info, data, progress)
+        tuned.add_level(out_dir, info, data, progress)
     atomic_write_json(out_dir / "levels.json", data["levels"])
     if info.get("variant") in STRONG_VARIANTS:
         data["confirmed"] = levels.confirmations(data, 8 if info["quick"] else 200)
@@ -456,40 +455,3 @@ def build_report(
         atomic_write_json(out_dir / "reproduce.json", info)
     figures.write_report(out_dir, data, claims, figs, info, timing, why)
     return claims
-
-
-def _tune_certificates(out_dir: Path, info: dict[str, Any], data: dict[str, Any],
-                       progress: bool = False) -> None:  # fmt: skip
-    """The certificates tuned with every weight free (:mod:`.tuned`) for the environments
-    of the arms run, a level of their own (``tuned.json``; a rebuilt report reuses them)."""
-    from . import levels, tuned
-
-    envs = tuple(e for e in levels.ENVS if any(a.startswith(f"{e}-") for a in info["arms"]))
-    quick = {"iterations": 3, "population": 6} if info["quick"] else {}
-    # the LRNN's gain-tuned certificate is one of its starts on every layout, run or not (a
-    # property of the layout: deterministic, seconds a layout), so the level does not
-    # depend on which arms were run
-    have = {(c["arm"], c["seed"]) for c in data["ceilings"]}
-    more = [{"arm": f"{e}-lrnn", "seed": s} for e in envs for s in info["seeds"]
-            if (f"{e}-lrnn", s) not in have]  # fmt: skip
-    ceilings = data["ceilings"] + levels.layout_ceilings(
-        more, data["episodes"], iterations=4 if info["quick"] else 25
-    )
-    total = len(envs) * len(levels.BRAINS) * len(info["seeds"])  # minutes each, unless reused
-    cached = tuned.read_tuned(out_dir)
-    with Progress(total, "tuning certificates", mode="auto" if progress else "quiet",
-                  every_s=0.0, unit="layout") as bar:  # fmt: skip
-        data["tuned"] = tuned.tuned_certificates(
-            info["seeds"], envs, data["episodes"], ceilings=ceilings, cached=cached,
-            progress=lambda row: bar.update(arm=row["arm"]), **quick,
-        )  # fmt: skip
-    # rows of other environments or seeds (tuned ahead of their arms' runs) stay for later
-    mine = {(r["arm"], r["seed"]) for r in data["tuned"]}
-    later = [r for r in cached if (r["arm"], r["seed"]) not in mine]
-    atomic_write_json(out_dir / "tuned.json", data["tuned"] + later)
-    for arm, level in tuned.tuned_levels(data["tuned"]).items():
-        data["levels"][arm]["tuned"] = level
-    names = data["level_names"]
-    data["level_names"] = {"certificate": names["certificate"],
-                           "tuned": "certificate (tuned)",
-                           **{k: v for k, v in names.items() if k != "certificate"}}  # fmt: skip

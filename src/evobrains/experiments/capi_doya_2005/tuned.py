@@ -29,13 +29,22 @@ from typing import Any
 import numpy as np
 
 from ...evolution.cma_es import CmaEs
+from ...runs.atomic import atomic_write_json
+from ...runs.progress import Progress
 from ...seeding import TUNING, generator, held_out_seeds, tuning_seeds
 from ..claims import nanmean
 from .certificates import MotorGains, certificates_for, lrnn_certificate
-from .levels import BRAINS, ENVS, _alternation, _mean_fitness, problem_for
+from .levels import BRAINS, ENVS, _alternation, _mean_fitness, layout_ceilings, problem_for
 from .pose_memory import DISTIL_EPISODES
 
-__all__ = ["FREE", "tune_certificate", "tuned_certificates", "read_tuned", "tuned_levels"]
+__all__ = [
+    "FREE",
+    "tune_certificate",
+    "tuned_certificates",
+    "read_tuned",
+    "tuned_levels",
+    "add_level",
+]
 
 #: the segments tuning may move: every connection weight and threshold; not the unit counts,
 #: the LRNN's connection switches, nor the initial states
@@ -176,3 +185,40 @@ def tuned_levels(rows: list[dict[str, Any]]) -> dict[str, dict[str, Any]]:
             "seeds": len(mine),
         }
     return out
+
+
+def add_level(out_dir: Path, info: dict[str, Any], data: dict[str, Any],
+              progress: bool = False) -> None:  # fmt: skip
+    """A strong report's tuned level: the certificates tuned for the environments of the arms
+    run (``info``: the reproduction's arguments), written to ``tuned.json`` (rows there
+    reused; rows of other environments kept), added to ``data["levels"]`` and
+    ``data["level_names"]`` after the built certificate."""
+    envs = tuple(e for e in ENVS if any(a.startswith(f"{e}-") for a in info["arms"]))
+    quick = {"iterations": 3, "population": 6} if info["quick"] else {}
+    # the LRNN's gain-tuned certificate is one of its starts on every layout, run or not (a
+    # property of the layout: deterministic, seconds a layout), so the level does not
+    # depend on which arms were run
+    have = {(c["arm"], c["seed"]) for c in data["ceilings"]}
+    more = [{"arm": f"{e}-lrnn", "seed": s} for e in envs for s in info["seeds"]
+            if (f"{e}-lrnn", s) not in have]  # fmt: skip
+    ceilings = data["ceilings"] + layout_ceilings(
+        more, data["episodes"], iterations=4 if info["quick"] else 25
+    )
+    total = len(envs) * len(BRAINS) * len(info["seeds"])  # minutes each, unless reused
+    cached = read_tuned(out_dir)
+    with Progress(total, "tuning certificates", mode="auto" if progress else "quiet",
+                  every_s=0.0, unit="layout") as bar:  # fmt: skip
+        data["tuned"] = tuned_certificates(
+            info["seeds"], envs, data["episodes"], ceilings=ceilings, cached=cached,
+            progress=lambda row: bar.update(arm=row["arm"]), **quick,
+        )  # fmt: skip
+    # rows of other environments or seeds (tuned ahead of their arms' runs) stay for later
+    mine = {(r["arm"], r["seed"]) for r in data["tuned"]}
+    later = [r for r in cached if (r["arm"], r["seed"]) not in mine]
+    atomic_write_json(out_dir / "tuned.json", data["tuned"] + later)
+    for arm, level in tuned_levels(data["tuned"]).items():
+        data["levels"][arm]["tuned"] = level
+    names = data["level_names"]
+    data["level_names"] = {"certificate": names["certificate"],
+                           "tuned": "certificate (tuned)",
+                           **{k: v for k, v in names.items() if k != "certificate"}}  # fmt: skip

@@ -244,6 +244,31 @@ def test_order_summary_by_hand():
     assert rows["fixed-lrnn"]["cert"] == "18.0 (0.50)" and rows["changing-ffnn"]["cert"] == "-"
     assert rows["fixed-lrnn"]["certificate built as"] == "own (5), pose memory (5)"
     assert rows["fixed-grnn"]["certificate built as"] == "-"  # every row has every column
+    # a reproduction in progress: a level on fewer seeds says so and is not compared
+    for arm, n in (("changing-ffnn", 10), ("changing-grnn", 10), ("changing-lrnn", 1)):
+        levels[arm]["compare"]["seeds"] = n
+    assert ("strong: not compared until every brain has as many seeds (seeds: ffnn 10, "
+            "grnn 10, lrnn 1)") in order_summary(levels, names)  # fmt: skip
+    rows = {r["arm"]: r for r in levels_table(levels, names)}
+    assert rows["changing-lrnn"]["strong"] == "17.3 (0.50) [1 of 10 seeds]"
+    assert rows["changing-grnn"]["strong"] == "12.0 (0.50)"
+
+
+def test_fitness_curves_of_runs_of_different_lengths_share_the_run():
+    from evobrains.experiments.capi_doya_2005.figures import _curves
+
+    def run(gens, values):
+        return {"metrics": {"generation": np.array(gens), "mean": np.array(values, float)}}
+
+    same = [run([0, 1, 2], [0, 1, 2]), run([0, 1, 2], [2, 2, 2])]
+    x, ys = _curves(same, "mean", share=False)
+    assert x.tolist() == [0, 1, 2] and ys.tolist() == [[0, 1, 2], [2, 2, 2]]
+    # a portfolio's members: 2500 and 4000 generations, read on the share of each run
+    x, ys = _curves([run([0, 2500], [0.0, 10.0]), run([0, 2000, 4000], [0.0, 8.0, 8.0])],
+                    "mean", share=True)  # fmt: skip
+    assert x[0] == 0.0 and x[-1] == 1.0 and ys.shape == (2, x.size)
+    mid = int(np.argmin(np.abs(x - 0.5)))
+    assert ys[0, mid] == pytest.approx(5.0) and ys[1, mid] == pytest.approx(8.0)
 
 
 def test_confirmation_episodes_are_none_of_the_others_and_read_the_level_by_hand():

@@ -53,22 +53,37 @@ def _fig_fixed(data: dict[str, Any]) -> tuple[Any, str]:
     )
 
 
+def _curves(runs: list[dict[str, Any]], col: str, share: bool) -> tuple[np.ndarray, np.ndarray]:
+    """(x, curves) of ``col`` over the runs: per generation, or, with ``share``, on the share of
+    each run (runs of different lengths: a portfolio's seeds report different members)."""
+    if not share:
+        return runs[0]["metrics"]["generation"], np.array([r["metrics"][col] for r in runs])
+    x = np.linspace(0.0, 1.0, 201)
+    ys = []
+    for r in runs:
+        g = np.asarray(r["metrics"]["generation"], dtype=np.float64)
+        ys.append(np.interp(x, g / max(g[-1], 1.0), r["metrics"][col]))
+    return x, np.array(ys)
+
+
 def _fig_curves(data: dict[str, Any], env: str) -> tuple[Any, str]:
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.8), sharex=True, layout="constrained")
+    every = [r for b in BRAINS for r in data["runs"][f"{env}-{b}"]]
+    lengths = {tuple(np.asarray(r["metrics"]["generation"]).tolist()) for r in every}
+    share = len(lengths) > 1
     for b in BRAINS:
         runs = data["runs"][f"{env}-{b}"]
         if not runs:
             continue
-        gen = runs[0]["metrics"]["generation"]
         for ax, col in zip(axes, ("mean", "best")):
-            curves = np.array([r["metrics"][col] for r in runs])
-            plot_fitness_curves(ax, gen, curves, label=LABEL[b], color=BRAIN_COLOURS[b])
+            x, curves = _curves(runs, col, share)
+            plot_fitness_curves(ax, x, curves, label=LABEL[b], color=BRAIN_COLOURS[b])
     last = None
     for k, b in enumerate(BRAINS):
         runs = data["runs"][f"{env}-{b}"]
         if not runs:
             continue
-        last = float(runs[0]["metrics"]["generation"][-1])
+        last = 1.0 if share else float(runs[0]["metrics"]["generation"][-1])
         re = np.array([r["stats"]["fitness"] for r in runs])
         axes[1].errorbar(
             [last * (1.03 + 0.025 * k)],
@@ -91,7 +106,7 @@ def _fig_curves(data: dict[str, Any], env: str) -> tuple[Any, str]:
                 color="0.3",
             )
     for ax, what in zip(axes, ("average fitness of the population", "best fitness")):
-        ax.set_xlabel("generation")
+        ax.set_xlabel("share of the run (runs of different lengths)" if share else "generation")
         ax.set_ylabel(f"{what}\n(visit rewards per 100 s episode)")
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=8, loc="lower right")

@@ -129,7 +129,10 @@ def read_remeasured(out_dir: str | Path | None) -> list[dict[str, Any]] | None:
 
 
 def levels_table(levels: dict[str, Any], names: dict[str, str]) -> list[dict[str, Any]]:
-    """One row per environment and brain: fitness (nest alternation) at each level."""
+    """One row per environment and brain: fitness (nest alternation) at each level; a level
+    measured on fewer seeds than the most any arm has there says how many."""
+    most = {lv: max([r[lv].get("seeds", 0) for r in levels.values() if lv in r] or [0])
+            for lv in names}  # fmt: skip
     rows = []
     for arm, row in levels.items():
         out = {"arm": arm}
@@ -141,6 +144,8 @@ def levels_table(levels: dict[str, Any], names: dict[str, str]) -> list[dict[str
                 out[label] = f"{v['fitness']:.1f} ({v['nest_alternation']:.2f})"
             else:
                 out[label] = f"{v['fitness']:.1f}"
+            if v is not None and v.get("seeds", most[level]) < most[level]:
+                out[label] += f" [{v['seeds']} of {most[level]} seeds]"
         # which construction served how many layouts (chosen on tuning episodes)
         built = row.get("certificate", {}).get("constructions") or {}
         out["certificate built as"] = ", ".join(f"{k} ({n})" for k, n in built.items()) or "-"
@@ -193,6 +198,12 @@ def order_summary(levels: dict[str, Any], names: dict[str, str]) -> str:
             f = {b: levels[f"{env}-{b}"].get(level, {}).get("fitness") for b in BRAINS}
             if any(v is None for v in f.values()):
                 parts.append(f"{label}: not all three brains measured")
+                continue
+            n = {b: levels[f"{env}-{b}"][level].get("seeds") for b in BRAINS}
+            if len(set(n.values())) > 1:  # a reproduction in progress: unlike sets of layouts
+                seeds = ", ".join(f"{b} {n[b]}" for b in BRAINS)
+                parts.append(f"{label}: not compared until every brain has as many seeds "
+                             f"(seeds: {seeds})")  # fmt: skip
                 continue
             holds = f["lrnn"] > f["grnn"] > f["ffnn"]
             vals = ", ".join(f"{b} {f[b]:.1f}" for b in BRAINS)

@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 
 from ...evolution.cma_es import CmaEs
+from ...params import ConfigError
 from ...runs.atomic import atomic_write_json
 from ...runs.progress import Progress
 from ...seeding import TUNING, generator, held_out_seeds, tuning_seeds
@@ -104,18 +105,19 @@ def _digest(g: np.ndarray) -> str:
 
 
 def read_tuned(out_dir: str | Path) -> list[dict[str, Any]]:
-    """``tuned.json``'s rows ([] when there is none yet)."""
+    """``tuned.json``'s rows ([] when there is none yet); a file that is not one is a
+    ``ConfigError`` (the CLI: one line, exit 2)."""
     path = Path(out_dir) / "tuned.json"
     if not path.is_file():
         return []
     try:
         rows = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, json.JSONDecodeError) as e:
-        raise ValueError(
+        raise ConfigError(
             f"{path}: not a tuned-certificates file ({e}); delete it to rebuild"
         ) from None
     if not isinstance(rows, list):
-        raise ValueError(f"{path}: expected a list of rows, got {type(rows).__name__}")
+        raise ConfigError(f"{path}: expected a list of rows, got {type(rows).__name__}")
     return rows
 
 

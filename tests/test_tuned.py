@@ -8,7 +8,7 @@ import pytest
 
 from evobrains.experiments.capi_doya_2005 import tuned
 from evobrains.experiments.capi_doya_2005.certificates import certificates_for
-from evobrains.experiments.capi_doya_2005.levels import _mean_fitness, problem_for
+from evobrains.experiments.capi_doya_2005.levels import _choice_seeds, _mean_fitness, problem_for
 from evobrains.seeding import generator, held_out_seeds, tuning_seeds
 
 SMALL = {"iterations": 2, "population": 4}
@@ -54,7 +54,7 @@ def test_the_lrnn_starts_from_its_gain_tuned_certificate_when_that_scores_higher
     (row,) = [r for r in rows if r["arm"] == "changing-lrnn"]
     pr = problem_for("foraging-lrnn-changing", seed=2)
     starts = tuned._starts("lrnn", pr, gains)
-    f = _mean_fitness(pr, tuned._tune_seeds(2))(np.stack(list(starts.values())))
+    f = _mean_fitness(pr, _choice_seeds(2, tuned.TUNE_EPISODES))(np.stack(list(starts.values())))
     assert set(starts) == {"own", "pose memory", "own, gains tuned"}
     assert row["start"] == list(starts)[int(np.argmax(f))]
 

@@ -63,10 +63,12 @@ def _alternation(counts: np.ndarray) -> float:
     return float(c[3] / c[2]) if c[2] else float("nan")
 
 
-def _choice_seeds(seed: int) -> np.ndarray:
-    """Tuning episodes after those the FFNN's distillation fitted on (layout 0's): a
-    construction is not chosen on the episodes it was fitted to."""
-    return tuning_seeds(seed, DISTIL_EPISODES + TUNING_EPISODES)[DISTIL_EPISODES:]
+def _choice_seeds(seed: int, episodes: int | None = None) -> np.ndarray:
+    """``episodes`` (default :data:`TUNING_EPISODES`) tuning episodes after those the FFNN's
+    distillation fitted on (layout 0's): a construction is not chosen, nor tuned, on the
+    episodes it was fitted to."""
+    n = TUNING_EPISODES if episodes is None else episodes
+    return tuning_seeds(seed, DISTIL_EPISODES + n)[DISTIL_EPISODES:]
 
 
 def _best_construction(pr: Any, constructions: dict[str, np.ndarray],

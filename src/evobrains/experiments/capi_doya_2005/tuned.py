@@ -32,11 +32,18 @@ from ...evolution.cma_es import CmaEs
 from ...params import ConfigError
 from ...runs.atomic import atomic_write_json
 from ...runs.progress import Progress
-from ...seeding import TUNING, generator, held_out_seeds, tuning_seeds
+from ...seeding import TUNING, generator, held_out_seeds
 from ..claims import nanmean
 from .certificates import MotorGains, certificates_for, lrnn_certificate
-from .levels import BRAINS, ENVS, _alternation, _mean_fitness, layout_ceilings, problem_for
-from .pose_memory import DISTIL_EPISODES
+from .levels import (
+    BRAINS,
+    ENVS,
+    _alternation,
+    _choice_seeds,
+    _mean_fitness,
+    layout_ceilings,
+    problem_for,
+)
 
 __all__ = [
     "FREE",
@@ -63,10 +70,6 @@ POPULATION = 24
 #: pose memory from 10.1 to 16.4 and left the GRNN's own at 14.5 (no child beat it), 0.015
 #: gave 13.1 and 15.9
 SIGMAS = (0.05, 0.015)
-
-
-def _tune_seeds(seed: int) -> np.ndarray:
-    return tuning_seeds(seed, DISTIL_EPISODES + TUNE_EPISODES)[DISTIL_EPISODES:]
 
 
 def tune_certificate(pr: Any, brain: str, start: np.ndarray, seeds: np.ndarray,
@@ -142,7 +145,7 @@ def tuned_certificates(seeds: list[int], envs: tuple[str, ...], episodes: int, *
             arm = f"{env}-{brain}"
             for s in seeds:
                 pr = problem_for(f"foraging-{brain}-{env}", seed=s)
-                tune = _tune_seeds(s)
+                tune = _choice_seeds(s, TUNE_EPISODES)
                 starts = _starts(brain, pr, gains.get((arm, s)) if brain == "lrnn" else None)
                 names = list(starts)
                 f0 = _mean_fitness(pr, tune)(np.stack([starts[n] for n in names]))

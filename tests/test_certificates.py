@@ -5,14 +5,17 @@ import numpy as np
 import pytest
 
 from evobrains.experiments.capi_doya_2005.certificates import CERTIFICATES, certificate_for
+from evobrains.experiments.capi_doya_2005.levels import env_problem
 from evobrains.interop import problem_for
 from evobrains.seeding import held_out_seeds
 
 # (brain, environment) -> least mean fitness and nest alternation over layouts 1-3 x 20
 # held-out episodes; measured: lrnn 17.0 / 1.00 (both), grnn 14.9 fixed, 13.6 changing, 0.99,
 # ffnn 17.3 / 0.96 fixed (layouts 1-3, all of handedness +1: its mirrored genome), 7.75 / 0.60
-# changing (the swap reverses the handedness its pose memory relies on)
+# changing (the swap reverses the handedness its pose memory relies on); lrnn with 2 tactile
+# units 7.55 / 1.00 (its scripted ceiling there: about 11.8, nest visits earn nothing)
 FLOORS = {
+    ("lrnn", "2tactile"): (6.5, 0.95),
     ("lrnn", "changing"): (15.0, 0.95),
     ("lrnn", "fixed"): (15.0, 0.95),
     ("grnn", "changing"): (11.5, 0.9),
@@ -26,8 +29,8 @@ FLOORS = {
 def test_certificate_scores(brain, env):
     fits, alts = [], []
     for seed in (1, 2, 3):
-        pr = problem_for(f"foraging-{brain}-{env}", seed=seed)
-        g = certificate_for(brain, pr.landmarks)
+        pr = env_problem(env, brain, seed=seed)
+        g = certificate_for(brain, pr.landmarks, pr.world.n_inputs)
         assert np.all(g >= pr.layout.low) and np.all(g <= pr.layout.high)
         ts = held_out_seeds(seed, 20)
         f, counts = pr.evaluate_visits(np.repeat(g[None], 20, axis=0), ts[:, None])
@@ -38,10 +41,11 @@ def test_certificate_scores(brain, env):
     assert np.mean(fits) >= lo_fit and np.mean(alts) >= lo_alt, (fits, alts)
 
 
-@pytest.mark.parametrize("brain", [*sorted(CERTIFICATES), "ffnn"])
-def test_certificate_matches_reference_twin(brain):
-    pr = problem_for(f"foraging-{brain}-changing", seed=1)
-    g = certificate_for(brain, pr.landmarks)
+@pytest.mark.parametrize("brain,env", [*((b, "changing") for b in (*sorted(CERTIFICATES), "ffnn")),
+                                       ("lrnn", "2tactile")])  # fmt: skip
+def test_certificate_matches_reference_twin(brain, env):
+    pr = env_problem(env, brain, seed=1)
+    g = certificate_for(brain, pr.landmarks, pr.world.n_inputs)
     seed = int(held_out_seeds(1, 1)[0])
     fast = pr.trace(g, seed)
     ref = pr.reference_trace(g, seed)
@@ -156,3 +160,68 @@ def test_a_construction_outside_the_bounds_is_refused_not_clipped():
         ValueError, match=r"embed_ffnn into grnn: gene 0 is 11; allowed: \[-10, 10\]"
     ):
         embed_ffnn(g, "grnn")
+
+
+def _memory_run(genome, n_inputs, xs):
+    """The decoded LRNN's memory states after each input vector of ``xs`` (reference step)."""
+    from evobrains.brains import lrnn
+    from evobrains.worlds.foraging_ref import brain_step
+
+    net = lrnn.decode(genome, lrnn.layout(n_inputs, 2))
+    m, out = list(net["m0"]), []
+    for x in xs:
+        _, _, m = brain_step(net, list(x), [0.0] * net["n_hidden"], m)
+        out.append(tuple(int(v) for v in m))
+    return out
+
+
+def test_two_tactile_lrnn_knows_the_nest_by_its_sight_step_by_step():
+    """to_nest (unit 2) and seen_nest (4) by hand: set by a food or water pulse, the nest
+    seen, lost from view: the phase ends; the nest in view alone never starts one."""
+    from evobrains.experiments.capi_doya_2005.certificates import lrnn_certificate
+
+    def x(colour=None, tf=0.0, tw=0.0):  # angle, R, G, B, T_food, T_water
+        return [0.5, float(colour == "R"), float(colour == "G"), float(colour == "B"), tf, tw]
+
+    steps = [x("G"), x(), x("R"), x("R", tf=1), x(), x("B"), x("G"), x("G"), x(),
+             x("G"), x("B", tw=1), x("G"), x()]  # fmt: skip
+    m = _memory_run(lrnn_certificate(6), 6, steps)
+    to_nest = [s[2] for s in m]
+    seen = [s[4] for s in m]
+    last_food = [s[3] for s in m]
+    assert all(s[0] == 1 and s[1] == 1 for s in m)  # the two bias units
+    assert to_nest == [0, 0, 0, 1, 1, 1, 1, 1, 0, 0, 1, 1, 0]
+    assert seen[:3] == [1, 1, 1]  # seen before any visit: harmless while to_nest is off
+    assert seen[3:] == [0, 0, 0, 1, 1, 1, 1, 0, 1, 1]  # reset by each pulse
+    assert last_food == [0, 0, 0, 1, 1, 1, 1, 1, 1, 1, 0, 0, 0]
+
+
+def test_two_tactile_lrnn_ends_its_nest_phase_at_the_nest():
+    """In traced episodes (compiled kernel) to_nest goes off within 15 steps of an
+    in-order nest visit (about 8, the robot crossing it) far more often than anywhere else."""
+    from evobrains.experiments.capi_doya_2005.certificates import lrnn_certificate
+    from evobrains.worlds.foraging_physics import NEST
+
+    pr = env_problem("2tactile", "lrnn", seed=2)
+    g = lrnn_certificate(6)
+    at_nest = offs = 0
+    for t in held_out_seeds(2, 4):
+        tr = pr.trace(g, int(t))
+        n = tr["memory"][:, 2]
+        off = np.flatnonzero((n[:-1] == 1) & (n[1:] == 0)) + 1
+        nest = np.flatnonzero((tr["visit"] == NEST) & (tr["goal"] == NEST))  # in order
+        offs += off.size
+        at_nest += sum(np.any((off > v) & (off <= v + 15)) for v in nest)
+    assert offs > 20 and at_nest >= 0.9 * offs, (at_nest, offs)  # measured: 29 of 29
+
+
+def test_two_tactile_has_no_ffnn_or_grnn_construction():
+    from evobrains.experiments.capi_doya_2005.certificates import certificates_for
+
+    pr = env_problem("2tactile", "grnn", seed=0)
+    assert pr.world.n_inputs == 6
+    assert certificates_for("grnn", pr.landmarks, 6) == {}
+    assert certificates_for("ffnn", pr.landmarks, 6) == {}
+    assert list(certificates_for("lrnn", pr.landmarks, 6)) == ["own"]
+    with pytest.raises(ValueError, match="brain: got 'ffnn' with 2 tactile units"):
+        certificate_for("ffnn", pr.landmarks, 6)

@@ -27,6 +27,18 @@ network has no biases (eq. 1-3), and sigmoid(0) = 0.5 is the only free constant.
   cannot reverse; a matched goal brings both wheels into their linear range, where the
   angle steers toward it. These are the six ``MotorGains``.
 
+**LRNN with 2 tactile units** (137 genes; end of sec. 4.2: no ``T_nest``, no nest reward).
+Nothing signals the nest visit, but its sight does: the robot steers at the nest until it
+crosses it, and then the nest leaves the view behind it (the paper's LRNN "utilized the
+visibility of nest position"). A fifth memory unit, ``seen_nest``, is set by G, held, and
+reset by ``T_food`` or ``T_water``; ``to_nest`` is reset when the nest was seen and is no
+longer in view: its input G +4, self 7, lateral ``seen_nest`` -3 against threshold
+sigmoid(5) (on while heading to an unseen nest, 7, or to one in view, 8; off once it is
+lost, 4; G alone cannot set it, 4 < 5; a tactile pulse, +10, sets it whatever the rest).
+The hidden and output layers are the 7-input construction's. A nest lost from view before
+it is reached (another landmark nearer in the view) ends the nest phase early: a cost of
+using sight for touch.
+
 **GRNN** (76 genes): no biases and no binary units, so a constant hidden unit (self context
 weight 10 on an initial context of 1) stands in for the bias, and two flip-flops against it
 hold ``last_food`` and ``to_nest``. Matching the colour in view to the goal takes three
@@ -78,7 +90,7 @@ __all__ = [
 LEFT, RIGHT = 0, 1  # outputs (wheels)
 G_CONST, G_LAST_FOOD, G_TO_NEST, NEST_OR_WATER, FOOD_WATER = 0, 1, 2, 3, 4  # GRNN hidden
 X = {"angle": 0, "R": 1, "G": 2, "B": 3, "T_food": 4, "T_water": 5, "T_nest": 6}
-BIAS1, BIAS2, TO_NEST, LAST_FOOD = 0, 1, 2, 3  # LRNN memory units
+BIAS1, BIAS2, TO_NEST, LAST_FOOD, SEEN_NEST = 0, 1, 2, 3, 4  # LRNN memory units
 NEST_MATCH, WATER_MATCH, FOOD_MATCH, ANGLE, CONST = 0, 1, 2, 3, 4  # LRNN hidden units
 
 
@@ -103,7 +115,10 @@ def _set(lay: object, g: np.ndarray, name: str, index: tuple, value: float) -> N
 
 
 def lrnn_certificate(n_inputs: int = 7, gains: MotorGains | None = None) -> np.ndarray:
-    """The LRNN genome (147 genes for 7 inputs) of the module docstring."""
+    """The LRNN genome of the module docstring: 147 genes for 7 inputs, 137 for 6 (2 tactile
+    units: ``to_nest`` reset by the nest's sight, one more memory unit)."""
+    if n_inputs not in (6, 7):
+        raise ValueError(f"n_inputs: got {n_inputs}; allowed: 7 (3 tactile units), 6 (2)")
     k = gains or MotorGains()
     lay = lrnn.layout(n_inputs, 2)
     g = np.zeros(lay.size)
@@ -111,7 +126,8 @@ def lrnn_certificate(n_inputs: int = 7, gains: MotorGains | None = None) -> np.n
     for unit in (BIAS1, BIAS2):  # thresh 0, no inputs, unconnected: always 1
         _set(lay, g, "thresh", (unit,), 0.0)
         _set(lay, g, "connect", (unit,), 0.0)
-    for unit, on, off in ((TO_NEST, ("T_food", "T_water"), ("T_nest",)),
+    nest_off = ("T_nest",) if n_inputs == 7 else ()
+    for unit, on, off in ((TO_NEST, ("T_food", "T_water"), nest_off),
                           (LAST_FOOD, ("T_food",), ("T_water",))):  # fmt: skip
         for name in on:
             _set(lay, g, "w_im", (X[name], unit), 10.0)
@@ -121,6 +137,8 @@ def lrnn_certificate(n_inputs: int = 7, gains: MotorGains | None = None) -> np.n
         _set(lay, g, "thresh", (unit,), 0.7)
         _set(lay, g, "connect", (unit,), 1.0)
         _set(lay, g, "m0", (unit,), 0.0)
+    if n_inputs == 6:
+        _nest_by_sight(lay, g)
     # colour-match units: 10 colour + 10 per condition against the bias units
     w_mh = {
         NEST_MATCH: {TO_NEST: 10.0, BIAS1: -10.0, BIAS2: -5.0},
@@ -143,8 +161,24 @@ def lrnn_certificate(n_inputs: int = 7, gains: MotorGains | None = None) -> np.n
     _set(lay, g, "w_ho", (CONST, 0), k.const_l)
     _set(lay, g, "w_ho", (CONST, 1), k.const_r)
     g[lay.slice("n_hidden")] = 4.5  # ceil -> 5
-    g[lay.slice("n_memory")] = 3.5  # ceil -> 4
+    g[lay.slice("n_memory")] = 3.5 if n_inputs == 7 else 4.5  # ceil -> 4 or 5
     return np.clip(g, lay.low, lay.high)
+
+
+def _nest_by_sight(lay: object, g: np.ndarray) -> None:
+    """2 tactile units: ``seen_nest`` set by G, held, reset by a food or water pulse;
+    ``to_nest`` off once the nest has been seen and is out of view (module docstring)."""
+    for name, w in (("G", 5.0), ("T_food", -10.0), ("T_water", -10.0)):
+        _set(lay, g, "w_im", (X[name], SEEN_NEST), w)
+    _set(lay, g, "mem_self", (SEEN_NEST,), 5.0)
+    _set(lay, g, "thresh", (SEEN_NEST,), 1.0 / (1.0 + np.exp(-2.0)))  # on at a sum >= 2
+    _set(lay, g, "connect", (SEEN_NEST,), 1.0)
+    _set(lay, g, "m0", (SEEN_NEST,), 0.0)
+    _set(lay, g, "w_im", (X["G"], TO_NEST), 4.0)
+    _set(lay, g, "mem_self", (TO_NEST,), 7.0)
+    _set(lay, g, "thresh", (TO_NEST,), 1.0 / (1.0 + np.exp(-5.0)))  # on at a sum >= 5
+    pairs = [tuple(p) for p in lrnn.lateral_pairs(lay.segment("mem_self").shape[0])]
+    g[lay.slice("mem_lateral").start + pairs.index((SEEN_NEST, TO_NEST))] = -3.0
 
 
 def grnn_certificate(n_inputs: int = 7) -> np.ndarray:
@@ -243,19 +277,21 @@ def tune_gains(
     iterations: int = 25,
     population: int = 12,
     sigma: float = 3.0,
+    n_inputs: int = 7,
 ) -> tuple[MotorGains, float]:
     """The LRNN certificate's six :class:`MotorGains` tuned for one layout, and their score.
 
-    ``score`` maps genomes (N, 147) to their mean fitness (N,) on the tuning episodes (never
-    the test episodes). A (mu/mu_w, lambda) evolution strategy with cumulative step-size
-    adaptation (CMA-ES with the covariance fixed to the identity; Hansen 2016, "The CMA
-    evolution strategy: a tutorial"), ``population`` gains an iteration, clipped to the
-    weights' bounds [-10, 10], from the defaults with step ``sigma``. The best gains seen
+    ``score`` maps genomes (N, 147; 137 with ``n_inputs`` 6) to their mean fitness (N,) on
+    the tuning episodes (never the test episodes). A (mu/mu_w, lambda) evolution strategy
+    with cumulative step-size adaptation (CMA-ES with the covariance fixed to the identity;
+    Hansen 2016, "The CMA evolution strategy: a tutorial"), ``population`` gains an
+    iteration, clipped to the weights' bounds [-10, 10], from the defaults with step
+    ``sigma``. The best gains seen
     (the defaults included) are returned, so the tuned certificate never scores below the
     default one on the tuning episodes. Only the motor gains move: the logic (memory, colour
     match) stays hand-built, so the score is a ceiling of that construction on that layout,
     not of the brain."""
-    lay = lrnn.layout(7, 2)
+    lay = lrnn.layout(n_inputs, 2)
     lo, hi = float(lay.low[lay.slice("w_ho")].min()), float(lay.high[lay.slice("w_ho")].max())
     mean = np.array(astuple(MotorGains()), dtype=np.float64)
     n, mu = mean.size, population // 2
@@ -266,10 +302,11 @@ def tune_gains(
     ds = 1 + 2 * max(0.0, np.sqrt((mueff - 1) / (n + 1)) - 1) + cs
     chi = np.sqrt(n) * (1 - 1 / (4 * n) + 1 / (21 * n * n))  # E|N(0, I)|
     path = np.zeros(n)
-    best_x, best_f = mean.copy(), float(score(lrnn_certificate(gains=MotorGains())[None])[0])
+    best_x = mean.copy()
+    best_f = float(score(lrnn_certificate(n_inputs, MotorGains())[None])[0])
     for _ in range(iterations):
         x = np.clip(mean + sigma * rng.standard_normal((population, n)), lo, hi)
-        f = np.asarray(score(np.stack([lrnn_certificate(gains=MotorGains(*r)) for r in x])))
+        f = np.asarray(score(np.stack([lrnn_certificate(n_inputs, MotorGains(*r)) for r in x])))
         top = np.argsort(-f, kind="stable")[:mu]
         if f[top[0]] > best_f:
             best_x, best_f = x[top[0]].copy(), float(f[top[0]])
@@ -330,12 +367,16 @@ CERTIFICATES = {"lrnn": lrnn_certificate, "grnn": grnn_certificate}
 LAYOUTS = {"ffnn": ffnn.layout, "grnn": grnn.layout, "lrnn": lrnn.layout}
 
 
-def certificate_for(brain: str, landmarks: np.ndarray) -> np.ndarray:
+def certificate_for(brain: str, landmarks: np.ndarray, n_inputs: int = 7) -> np.ndarray:
     """The brain's own construction in a layout (``landmarks``: a problem's (phases, 3, 2),
-    its first phase read): the FFNN's depends on the layout's handedness."""
+    its first phase read): the FFNN's depends on the layout's handedness. With 2 tactile
+    units (``n_inputs`` 6) only the LRNN has one."""
+    if n_inputs == 6 and brain != "lrnn":
+        raise ValueError(f"brain: got {brain!r} with 2 tactile units; allowed: 'lrnn' (the "
+                         "only construction that finds the nest without T_nest)")  # fmt: skip
     if brain == "ffnn":
         return ffnn_certificate(handedness(np.asarray(landmarks)[0]))
-    return CERTIFICATES[brain]()
+    return CERTIFICATES[brain](n_inputs)
 
 
 def embed_ffnn(genome: np.ndarray, brain: str, n_inputs: int = 7) -> np.ndarray:
@@ -353,10 +394,16 @@ def embed_ffnn(genome: np.ndarray, brain: str, n_inputs: int = 7) -> np.ndarray:
     return _inside(g, lay, f"embed_ffnn into {brain}")
 
 
-def certificates_for(brain: str, landmarks: np.ndarray) -> dict[str, np.ndarray]:
+def certificates_for(brain: str, landmarks: np.ndarray,
+                     n_inputs: int = 7) -> dict[str, np.ndarray]:  # fmt: skip
     """Every construction of ``brain`` in a layout, by name: its own and, for the GRNN and
     the LRNN, the FFNN's embedded (:func:`embed_ffnn`). Which serves a layout best is for
-    episodes other than the test ones to say (:func:`.levels.measure_levels`)."""
+    episodes other than the test ones to say (:func:`.levels.measure_levels`). With 2
+    tactile units (``n_inputs`` 6) the LRNN's own is the only one: the FFNN's rules read
+    ``T_nest``, and the GRNN's five units are all taken by its 3-tactile construction (it
+    has none to spare for the nest's sight), so those brains get ``{}``."""
+    if n_inputs == 6:
+        return {"own": lrnn_certificate(6)} if brain == "lrnn" else {}
     pose = ffnn_certificate(handedness(np.asarray(landmarks)[0]))
     if brain == "ffnn":
         return {"pose memory": pose}

@@ -141,6 +141,17 @@ def _archive_convergence(m: dict[str, Any]) -> str:
     )
 
 
+def _two_tactile_certificate(levels: dict[str, Any]) -> str:
+    c = levels.get("2tactile-lrnn", {}).get("certificate")
+    if c is None:
+        return ""
+    return (
+        f'; an LRNN can use it: its certificate, one memory unit for "nest seen", '
+        f"scores {_f(c['fitness'])} with nest alternation {_f(c['nest_alternation'], 2)} "
+        "on the same test episodes"
+    )
+
+
 def explain(claims: list, data: dict[str, Any]) -> dict[str, str]:
     """Claim id -> one paragraph, for the claims that fail."""
     R = data["runs"]
@@ -236,8 +247,11 @@ def explain(claims: list, data: dict[str, Any]) -> dict[str, str]:
                 + ", ".join(f"{LABEL[b]} {_pct(io[b])}" for b in BRAINS)
                 + "; re-measured fitness (food and water visits only) "
                 + ", ".join(f"{LABEL[b]} {_f(fit[b])}" for b in BRAINS)
-                + ". Without the nest reward and the nest's tactile unit nothing tells the "
-                "agent when it has been to the nest, and "
+                + ". Without the nest reward and the nest's tactile unit only the nest's "
+                "sight tells the agent it has been there (it leaves the view as the robot "
+                "crosses it)"
+                + _two_tactile_certificate(data.get("levels", {}))
+                + ", and "
                 + (
                     "the LRNN does no better than the memoryless FFNN. "
                     if m["lrnn_gt_ffnn"]["p_greater"] >= 0.05

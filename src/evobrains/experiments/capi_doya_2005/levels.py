@@ -50,12 +50,29 @@ __all__ = [
     "LEVELS",
 ]
 
-ENVS = ("fixed", "changing")
+ENVS = ("fixed", "changing", "2tactile")
 BRAINS = ("ffnn", "grnn", "lrnn")
+ENV_NAMES = {"fixed": "Fixed environment", "changing": "Changing environment",
+             "2tactile": "2 tactile units, no nest reward (changing)"}  # fmt: skip
 
 
-def problem_for(preset: str, *, seed: int) -> Any:
-    return build_problem(load_config(preset, seed=seed).problem_spec())
+def certified(env: str) -> tuple[str, ...]:
+    """The brains with a construction in ``env`` (:func:`.certificates.certificates_for`)."""
+    return ("lrnn",) if env == "2tactile" else BRAINS
+
+
+def problem_for(preset: str, *, seed: int, overrides: tuple[str, ...] = ()) -> Any:
+    return build_problem(load_config(preset, overrides, seed=seed).problem_spec())
+
+
+def env_problem(env: str, brain: str, *, seed: int) -> Any:
+    """The problem of one environment and brain on seed ``seed``'s layout, as the
+    reproduction's arm builds it: the 2-tactile arms are the LRNN's 2-tactile preset with
+    the brain set over it."""
+    if env == "2tactile":
+        return problem_for("foraging-lrnn-changing-2tactile", seed=seed,
+                           overrides=(f'brain.name="{brain}"',))  # fmt: skip
+    return problem_for(f"foraging-{brain}-{env}", seed=seed)
 
 
 def _alternation(counts: np.ndarray) -> float:
@@ -97,11 +114,13 @@ def measure_levels(seeds: list[int], episodes: int, remeasured: list[dict[str, A
             row: dict[str, Any] = {}
             cert, scripted, alt, chosen = [], [], [], {}
             for s in seeds:
-                pr = problem_for(f"foraging-{brain}-{env}", seed=s)
+                pr = env_problem(env, brain, seed=s)
                 ts = held_out_seeds(s, episodes)
                 scripted.append(float(pr.evaluate_policy("scripted", ts).mean()))
-                name, g = _best_construction(pr, certificates_for(brain, pr.landmarks),
-                                             _choice_seeds(s))  # fmt: skip
+                built = certificates_for(brain, pr.landmarks, pr.world.n_inputs)
+                if not built:  # no construction (2 tactile units: FFNN, GRNN)
+                    continue
+                name, g = _best_construction(pr, built, _choice_seeds(s))
                 chosen[name] = chosen.get(name, 0) + 1
                 f, c = pr.evaluate_visits(np.repeat(g[None], episodes, axis=0), ts[:, None])
                 cert.append(float(f.mean()))
@@ -159,13 +178,13 @@ def levels_figure(levels: dict[str, Any], names: dict[str, str]) -> tuple[Any, s
     import matplotlib.pyplot as plt
 
     arms = list(levels)
-    fig, ax = plt.subplots(figsize=(10, 3.6))
+    fig, ax = plt.subplots(figsize=(max(10.0, 1.35 * len(arms)), 3.6))
     width = 0.8 / len(names)
     for k, (level, label) in enumerate(names.items()):
         vals = [levels[a].get(level, {}).get("fitness", np.nan) for a in arms]
         ax.bar(np.arange(len(arms)) + (k - (len(names) - 1) / 2) * width, vals, width,
                label=label)  # fmt: skip
-    ax.set_xticks(np.arange(len(arms)), arms)
+    ax.set_xticks(np.arange(len(arms)), arms, fontsize=9)
     ax.set_ylabel("fitness on held-out episodes")
     ax.axhline(0, color="k", lw=0.5)
     # above the axes: inside, the scripted ceiling's bars (about 24) ran under it
@@ -175,7 +194,8 @@ def levels_figure(levels: dict[str, Any], names: dict[str, str]) -> tuple[Any, s
     caption = (
         "What each brain can represent (certificate: a built controller in the paper's "
         "genome layout, the FFNN's distilled from memoryless rules that let its pose hold the "
-        "bit, so a lower bound, which a search may pass) against what each search "
+        "bit, so a lower bound, which a search may pass; with 2 tactile units only the LRNN "
+        "has one) against what each search "
         "finds, and the scripted ceiling; mean fitness over the seeds' layouts on the same "
         "held-out test episodes."
     )
@@ -192,14 +212,16 @@ def order_summary(levels: dict[str, Any], names: dict[str, str]) -> str:
     """Whether LRNN > GRNN > FFNN holds at each level, per environment, in one line each
     (a level missing a brain says so: a missing certificate is not a 0)."""
     lines = []
-    for env in ENVS:
+    for env in (e for e in ENVS if all(f"{e}-{b}" in levels for b in BRAINS)):
         parts = []
         for level, label in names.items():
             if level == "scripted":  # the same policy for every brain: no order to test
                 continue
             f = {b: levels[f"{env}-{b}"].get(level, {}).get("fitness") for b in BRAINS}
             if any(v is None for v in f.values()):
-                parts.append(f"{label}: not all three brains measured")
+                have = ", ".join(f"{b} {v:.1f}" for b, v in f.items() if v is not None)
+                parts.append(f"{label}: not all three brains measured"
+                             + (f" ({have})" if have else ""))  # fmt: skip
                 continue
             n = {b: levels[f"{env}-{b}"][level].get("seeds") for b in BRAINS}
             if len(set(n.values())) > 1:  # a reproduction in progress: unlike sets of layouts
@@ -211,7 +233,7 @@ def order_summary(levels: dict[str, Any], names: dict[str, str]) -> str:
             vals = ", ".join(f"{b} {f[b]:.1f}" for b in BRAINS)
             parts.append(f"{label}: LRNN > GRNN > FFNN {'holds' if holds else 'does not hold'} "
                          f"({vals})")  # fmt: skip
-        lines.append(f"{env.capitalize()} environment. " + "; ".join(parts) + ".")
+        lines.append(f"{ENV_NAMES[env]}. " + "; ".join(parts) + ".")
     return "\n\n".join(lines)
 
 
@@ -256,7 +278,7 @@ def _mean_fitness(pr: Any, seeds: np.ndarray) -> Any:
 
 def layout_ceilings(remeasured: list[dict[str, Any]], episodes: int, *,
                     iterations: int = 25) -> list[dict[str, Any]]:  # fmt: skip
-    """For each LRNN run of ``remeasured`` (fixed and changing environments): the
+    """For each LRNN run of ``remeasured`` (every environment of :data:`ENVS`): the
     certificate with its motor gains tuned for the run's layout (:func:`~.certificates.
     tune_gains`, on :data:`TUNING_EPISODES` tuning episodes of the run seed), scored on the
     run's ``episodes`` test episodes. The bar asks fitness >= 15 of every seed; this says
@@ -268,11 +290,13 @@ def layout_ceilings(remeasured: list[dict[str, Any]], episodes: int, *,
         if brain != "lrnn" or env not in ENVS:
             continue
         s = int(r["seed"])
-        pr = problem_for(f"foraging-lrnn-{env}", seed=s)
+        pr = env_problem(env, "lrnn", seed=s)
+        n_in = pr.world.n_inputs
         score = _mean_fitness(pr, tuning_seeds(s, TUNING_EPISODES))
-        gains, tuned = tune_gains(score, generator(s, TUNING), iterations=iterations)
+        gains, tuned = tune_gains(score, generator(s, TUNING), iterations=iterations,
+                                  n_inputs=n_in)  # fmt: skip
         test = held_out_seeds(s, episodes)
-        g = np.repeat(lrnn_certificate(gains=gains)[None], episodes, axis=0)
+        g = np.repeat(lrnn_certificate(n_in, gains)[None], episodes, axis=0)
         f, c = pr.evaluate_visits(g, test[:, None])
         out.append({
             "arm": r["arm"], "seed": s, "fitness": float(f.mean()),

@@ -41,8 +41,9 @@ from .levels import (
     _alternation,
     _choice_seeds,
     _mean_fitness,
+    certified,
+    env_problem,
     layout_ceilings,
-    problem_for,
 )
 
 __all__ = [
@@ -97,9 +98,9 @@ def tune_certificate(pr: Any, brain: str, start: np.ndarray, seeds: np.ndarray,
 
 
 def _starts(brain: str, pr: Any, gains: list[float] | None) -> dict[str, np.ndarray]:
-    out = dict(certificates_for(brain, pr.landmarks))
+    out = dict(certificates_for(brain, pr.landmarks, pr.world.n_inputs))
     if gains is not None:
-        out["own, gains tuned"] = lrnn_certificate(gains=MotorGains(*gains))
+        out["own, gains tuned"] = lrnn_certificate(pr.world.n_inputs, MotorGains(*gains))
     return out
 
 
@@ -144,9 +145,11 @@ def tuned_certificates(seeds: list[int], envs: tuple[str, ...], episodes: int, *
         for bi, brain in enumerate(BRAINS):
             arm = f"{env}-{brain}"
             for s in seeds:
-                pr = problem_for(f"foraging-{brain}-{env}", seed=s)
+                pr = env_problem(env, brain, seed=s)
                 tune = _choice_seeds(s, TUNE_EPISODES)
                 starts = _starts(brain, pr, gains.get((arm, s)) if brain == "lrnn" else None)
+                if not starts:  # no construction to tune (2 tactile units: FFNN, GRNN)
+                    continue
                 names = list(starts)
                 f0 = _mean_fitness(pr, tune)(np.stack([starts[n] for n in names]))
                 name = names[int(np.argmax(f0))]
@@ -209,7 +212,7 @@ def add_level(out_dir: Path, info: dict[str, Any], data: dict[str, Any],
     ceilings = data["ceilings"] + layout_ceilings(
         more, data["episodes"], iterations=4 if info["quick"] else 25
     )
-    total = len(envs) * len(BRAINS) * len(info["seeds"])  # minutes each, unless reused
+    total = sum(len(certified(e)) for e in envs) * len(info["seeds"])  # minutes each
     cached = read_tuned(out_dir)
     with Progress(total, "tuning certificates", mode="auto" if progress else "quiet",
                   every_s=0.0, unit="layout") as bar:  # fmt: skip

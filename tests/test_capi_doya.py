@@ -158,10 +158,12 @@ def test_quick_reproduction_writes_everything(tmp_path):
     html = (out / "report.html").read_text()
     assert html.count("data:image/png;base64,") >= 9 and "data:image/gif;base64," in html
     assert len(list((out / "runs").iterdir())) == 18
-    # the levels cover the 2-tactile environment, where only the LRNN has a construction
+    # the levels cover the 2-tactile environment: the LRNN's own construction, the others'
+    # the pose memory without its nest rule
     lv = json.loads((out / "levels.json").read_text())
     assert lv["2tactile-lrnn"]["certificate"]["fitness"] > 5
-    assert "certificate" not in lv["2tactile-ffnn"] and "scripted" in lv["2tactile-grnn"]
+    assert lv["2tactile-lrnn"]["certificate"]["constructions"] == {"own": 2}
+    assert lv["2tactile-grnn"]["certificate"]["constructions"] == {"pose memory": 2}
     why = json.loads((out / "explanations.json").read_text())
     assert "an LRNN can use it: its certificate" in why["two-tactile"]
     # the report rebuilds from the run directories alone, with the same claims

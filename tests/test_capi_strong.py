@@ -239,12 +239,12 @@ def test_order_summary_by_hand():
     assert "cert: not all three brains measured (grnn 14.3, lrnn 17.5)" in order_summary(
         levels, names
     )
-    # 2 tactile units: only the LRNN has a construction; the environment's line says so
-    two = {"2tactile-ffnn": row(), "2tactile-grnn": row(), "2tactile-lrnn": row(8.0)}
+    # a third environment gets its own line, under its own name
+    two = {"2tactile-ffnn": row(2.2), "2tactile-grnn": row(2.2), "2tactile-lrnn": row(8.0)}
     assert order_summary({**levels, **two}, names).split("\n\n")[2] == (
-        "2 tactile units, no nest reward (changing). cert: not all three brains measured "
-        "(lrnn 8.0); paper: not all three brains measured; strong: not all three brains "
-        "measured.")  # fmt: skip
+        "2 tactile units, no nest reward (changing). cert: LRNN > GRNN > FFNN does not hold "
+        "(ffnn 2.2, grnn 2.2, lrnn 8.0); paper: not all three brains measured; strong: not "
+        "all three brains measured.")  # fmt: skip
     from evobrains.experiments.capi_doya_2005.levels import levels_table
 
     levels["fixed-lrnn"]["certificate"]["constructions"] = {"own": 5, "pose memory": 5}

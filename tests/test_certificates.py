@@ -13,8 +13,10 @@ from evobrains.seeding import held_out_seeds
 # held-out episodes; measured: lrnn 17.0 / 1.00 (both), grnn 14.9 fixed, 13.6 changing, 0.99,
 # ffnn 17.3 / 0.96 fixed (layouts 1-3, all of handedness +1: its mirrored genome), 7.75 / 0.60
 # changing (the swap reverses the handedness its pose memory relies on); lrnn with 2 tactile
-# units 7.55 / 1.00 (its scripted ceiling there: about 11.8, nest visits earn nothing)
+# units 7.55 / 1.00 (its scripted ceiling there: about 11.8, nest visits earn nothing), the
+# FFNN's rules without their nest step there 2.0 / 0.56
 FLOORS = {
+    ("ffnn", "2tactile"): (1.0, 0.5),
     ("lrnn", "2tactile"): (6.5, 0.95),
     ("lrnn", "changing"): (15.0, 0.95),
     ("lrnn", "fixed"): (15.0, 0.95),
@@ -101,7 +103,7 @@ def test_ffnn_certificate_in_layouts_of_both_handednesses():
         assert pr.evaluate(g, ts[:, None]).mean() >= floor
 
 
-@pytest.mark.parametrize("env", ["fixed", "changing"])
+@pytest.mark.parametrize("env", ["fixed", "changing", "2tactile"])
 @pytest.mark.parametrize("seed", [5, 1])  # handedness -1 and +1
 def test_the_ffnn_embedded_in_grnn_and_lrnn_is_the_same_controller(env, seed):
     from evobrains.experiments.capi_doya_2005.certificates import certificates_for
@@ -109,15 +111,15 @@ def test_the_ffnn_embedded_in_grnn_and_lrnn_is_the_same_controller(env, seed):
     ts = held_out_seeds(seed, 2)
     traces = []
     for brain in ("ffnn", "grnn", "lrnn"):
-        pr = problem_for(f"foraging-{brain}-{env}", seed=seed)
-        g = certificates_for(brain, pr.landmarks)["pose memory"]
+        pr = env_problem(env, brain, seed=seed)
+        g = certificates_for(brain, pr.landmarks, pr.world.n_inputs)["pose memory"]
         assert np.all(g >= pr.layout.low) and np.all(g <= pr.layout.high)
         traces.append([pr.trace(g, int(t)) for t in ts])
     for other in traces[1:]:
         for a, b in zip(traces[0], other):
             for key in ("pose", "hidden", "outputs", "reward", "visit"):  # bit for bit
                 assert np.array_equal(a[key], b[key]), key
-    assert np.mean([t["fitness"] for t in traces[0]]) > 5
+    assert np.mean([t["fitness"] for t in traces[0]]) > (0 if env == "2tactile" else 5)
 
 
 def test_the_other_handedness_is_the_exact_mirror_of_the_stored_weights():
@@ -215,13 +217,20 @@ def test_two_tactile_lrnn_ends_its_nest_phase_at_the_nest():
     assert offs > 20 and at_nest >= 0.9 * offs, (at_nest, offs)  # measured: 29 of 29
 
 
-def test_two_tactile_has_no_ffnn_or_grnn_construction():
-    from evobrains.experiments.capi_doya_2005.certificates import certificates_for
+def test_two_tactile_constructions_are_the_lrnn_own_and_the_pose_memory_without_t_nest():
+    from evobrains.brains import ffnn
+    from evobrains.experiments.capi_doya_2005.certificates import (
+        FFNN_W_IH,
+        certificates_for,
+        ffnn_certificate,
+    )
 
     pr = env_problem("2tactile", "grnn", seed=0)
     assert pr.world.n_inputs == 6
-    assert certificates_for("grnn", pr.landmarks, 6) == {}
-    assert certificates_for("ffnn", pr.landmarks, 6) == {}
-    assert list(certificates_for("lrnn", pr.landmarks, 6)) == ["own"]
-    with pytest.raises(ValueError, match="brain: got 'ffnn' with 2 tactile units"):
-        certificate_for("ffnn", pr.landmarks, 6)
+    assert list(certificates_for("grnn", pr.landmarks, 6)) == ["pose memory"]
+    assert list(certificates_for("ffnn", pr.landmarks, 6)) == ["pose memory"]
+    assert list(certificates_for("lrnn", pr.landmarks, 6)) == ["own", "pose memory"]
+    w = ffnn_certificate(-1, 6)[ffnn.layout(6, 2).slice("w_ih")]
+    assert np.array_equal(w, FFNN_W_IH[:6].ravel())  # the 3-tactile rules, T_nest's row gone
+    with pytest.raises(ValueError, match="brain: got 'grnn' with 2 tactile units"):
+        certificate_for("grnn", pr.landmarks, 6)

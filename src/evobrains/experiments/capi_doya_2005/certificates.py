@@ -37,7 +37,10 @@ sigmoid(5) (on while heading to an unseen nest, 7, or to one in view, 8; off onc
 lost, 4; G alone cannot set it, 4 < 5; a tactile pulse, +10, sets it whatever the rest).
 The hidden and output layers are the 7-input construction's. A nest lost from view before
 it is reached (another landmark nearer in the view) ends the nest phase early: a cost of
-using sight for touch.
+using sight for touch. There the FFNN's rules (below) lose their nest step with ``T_nest``'s
+row, and the GRNN has no construction of its own (its five units are all taken by the
+3-tactile one, and its flip-flop's hold, self 10 against the constant's -5, leaves too
+little margin for a reset on the nest's sight): it keeps the FFNN's, embedded.
 
 **GRNN** (76 genes): no biases and no binary units, so a constant hidden unit (self context
 weight 10 on an initial context of 1) stands in for the bias, and two flip-flops against it
@@ -339,10 +342,14 @@ FFNN_W_HO = np.array([  # hidden units (rows) -> left, right wheel
 
 def ffnn_certificate(hand: int = -1, n_inputs: int = 7) -> np.ndarray:
     """The FFNN genome (46 genes) of :mod:`.pose_memory`'s rules for a layout of handedness
-    ``hand`` (:func:`.pose_memory.handedness`)."""
-    if n_inputs != 7:
-        raise ValueError(f"n_inputs: got {n_inputs}; allowed: 7 (the rules read T_nest)")
+    ``hand`` (:func:`.pose_memory.handedness`). With 2 tactile units (``n_inputs`` 6, 41
+    genes) the same weights without ``T_nest``'s row: the rules' walk along the nest's edge,
+    which reads it, is lost, and the robot leaves the nest on the heading it crossed it with
+    (a lower bound there, well below the 3-tactile one)."""
+    if n_inputs not in (6, 7):
+        raise ValueError(f"n_inputs: got {n_inputs}; allowed: 7 (3 tactile units), 6 (2)")
     w_ih, w_ho = (FFNN_W_IH, FFNN_W_HO) if hand < 0 else mirror_weights(FFNN_W_IH, FFNN_W_HO)
+    w_ih = w_ih[:n_inputs]  # T_nest is the last input
     lay = ffnn.layout(n_inputs, 2)
     g = np.zeros(lay.size)
     g[lay.slice("w_ih")] = w_ih.ravel()
@@ -370,12 +377,12 @@ LAYOUTS = {"ffnn": ffnn.layout, "grnn": grnn.layout, "lrnn": lrnn.layout}
 def certificate_for(brain: str, landmarks: np.ndarray, n_inputs: int = 7) -> np.ndarray:
     """The brain's own construction in a layout (``landmarks``: a problem's (phases, 3, 2),
     its first phase read): the FFNN's depends on the layout's handedness. With 2 tactile
-    units (``n_inputs`` 6) only the LRNN has one."""
-    if n_inputs == 6 and brain != "lrnn":
-        raise ValueError(f"brain: got {brain!r} with 2 tactile units; allowed: 'lrnn' (the "
-                         "only construction that finds the nest without T_nest)")  # fmt: skip
+    units (``n_inputs`` 6) the GRNN has none of its own (:func:`certificates_for`)."""
+    if n_inputs == 6 and brain == "grnn":
+        raise ValueError("brain: got 'grnn' with 2 tactile units; allowed: 'ffnn', 'lrnn' "
+                         "(the GRNN's own construction needs T_nest)")  # fmt: skip
     if brain == "ffnn":
-        return ffnn_certificate(handedness(np.asarray(landmarks)[0]))
+        return ffnn_certificate(handedness(np.asarray(landmarks)[0]), n_inputs)
     return CERTIFICATES[brain](n_inputs)
 
 
@@ -399,12 +406,14 @@ def certificates_for(brain: str, landmarks: np.ndarray,
     """Every construction of ``brain`` in a layout, by name: its own and, for the GRNN and
     the LRNN, the FFNN's embedded (:func:`embed_ffnn`). Which serves a layout best is for
     episodes other than the test ones to say (:func:`.levels.measure_levels`). With 2
-    tactile units (``n_inputs`` 6) the LRNN's own is the only one: the FFNN's rules read
-    ``T_nest``, and the GRNN's five units are all taken by its 3-tactile construction (it
-    has none to spare for the nest's sight), so those brains get ``{}``."""
-    if n_inputs == 6:
-        return {"own": lrnn_certificate(6)} if brain == "lrnn" else {}
-    pose = ffnn_certificate(handedness(np.asarray(landmarks)[0]))
+    tactile units (``n_inputs`` 6) the pose memory lacks its nest rule (:func:`ffnn_
+    certificate`) and the GRNN has no construction of its own: its five units are all taken
+    by the 3-tactile one, which resets ``to_nest`` on ``T_nest``, and none is left for the
+    nest's sight; it keeps the FFNN's."""
+    pose = ffnn_certificate(handedness(np.asarray(landmarks)[0]), n_inputs)
     if brain == "ffnn":
         return {"pose memory": pose}
-    return {"own": CERTIFICATES[brain](), "pose memory": embed_ffnn(pose, brain)}
+    embedded = embed_ffnn(pose, brain, n_inputs)
+    if n_inputs == 6 and brain == "grnn":
+        return {"pose memory": embedded}
+    return {"own": CERTIFICATES[brain](n_inputs), "pose memory": embedded}

@@ -56,11 +56,6 @@ ENV_NAMES = {"fixed": "Fixed environment", "changing": "Changing environment",
              "2tactile": "2 tactile units, no nest reward (changing)"}  # fmt: skip
 
 
-def certified(env: str) -> tuple[str, ...]:
-    """The brains with a construction in ``env`` (:func:`.certificates.certificates_for`)."""
-    return ("lrnn",) if env == "2tactile" else BRAINS
-
-
 def problem_for(preset: str, *, seed: int, overrides: tuple[str, ...] = ()) -> Any:
     return build_problem(load_config(preset, overrides, seed=seed).problem_spec())
 
@@ -118,8 +113,6 @@ def measure_levels(seeds: list[int], episodes: int, remeasured: list[dict[str, A
                 ts = held_out_seeds(s, episodes)
                 scripted.append(float(pr.evaluate_policy("scripted", ts).mean()))
                 built = certificates_for(brain, pr.landmarks, pr.world.n_inputs)
-                if not built:  # no construction (2 tactile units: FFNN, GRNN)
-                    continue
                 name, g = _best_construction(pr, built, _choice_seeds(s))
                 chosen[name] = chosen.get(name, 0) + 1
                 f, c = pr.evaluate_visits(np.repeat(g[None], episodes, axis=0), ts[:, None])
@@ -194,8 +187,8 @@ def levels_figure(levels: dict[str, Any], names: dict[str, str]) -> tuple[Any, s
     caption = (
         "What each brain can represent (certificate: a built controller in the paper's "
         "genome layout, the FFNN's distilled from memoryless rules that let its pose hold the "
-        "bit, so a lower bound, which a search may pass; with 2 tactile units only the LRNN "
-        "has one) against what each search "
+        "bit, so a lower bound, which a search may pass; with 2 tactile units the same rules "
+        "without the nest's touch) against what each search "
         "finds, and the scripted ceiling; mean fitness over the seeds' layouts on the same "
         "held-out test episodes."
     )

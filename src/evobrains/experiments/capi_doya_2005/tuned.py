@@ -41,7 +41,6 @@ from .levels import (
     _alternation,
     _choice_seeds,
     _mean_fitness,
-    certified,
     env_problem,
     layout_ceilings,
 )
@@ -148,8 +147,6 @@ def tuned_certificates(seeds: list[int], envs: tuple[str, ...], episodes: int, *
                 pr = env_problem(env, brain, seed=s)
                 tune = _choice_seeds(s, TUNE_EPISODES)
                 starts = _starts(brain, pr, gains.get((arm, s)) if brain == "lrnn" else None)
-                if not starts:  # no construction to tune (2 tactile units: FFNN, GRNN)
-                    continue
                 names = list(starts)
                 f0 = _mean_fitness(pr, tune)(np.stack([starts[n] for n in names]))
                 name = names[int(np.argmax(f0))]
@@ -212,7 +209,7 @@ def add_level(out_dir: Path, info: dict[str, Any], data: dict[str, Any],
     ceilings = data["ceilings"] + layout_ceilings(
         more, data["episodes"], iterations=4 if info["quick"] else 25
     )
-    total = sum(len(certified(e)) for e in envs) * len(info["seeds"])  # minutes each
+    total = len(envs) * len(BRAINS) * len(info["seeds"])  # minutes each, unless reused
     cached = read_tuned(out_dir)
     with Progress(total, "tuning certificates", mode="auto" if progress else "quiet",
                   every_s=0.0, unit="layout") as bar:  # fmt: skip

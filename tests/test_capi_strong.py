@@ -227,7 +227,7 @@ def test_order_summary_by_hand():
     fixed, changing = order_summary(levels, names).split("\n\n")
     assert fixed == ("Fixed environment. cert: LRNN > GRNN > FFNN does not hold (ffnn 17.7, "
                      "grnn 14.9, lrnn 17.6); paper: LRNN > GRNN > FFNN does not hold (ffnn 5.0, "
-                     "grnn 4.0, lrnn 3.0); strong: not all three brains measured.")  # fmt: skip
+                     "grnn 4.0, lrnn 3.0); strong: not measured in this environment.")  # fmt: skip
     assert "cert: LRNN > GRNN > FFNN holds (ffnn 7.7, grnn 14.3, lrnn 17.5)" in changing
     assert "strong: LRNN > GRNN > FFNN holds (ffnn 9.0, grnn 12.0, lrnn 17.3)" in changing
     levels["fixed-grnn"]["certificate"]["fitness"] = 17.7  # the FFNN's, embedded: a tie
@@ -243,8 +243,8 @@ def test_order_summary_by_hand():
     two = {"2tactile-ffnn": row(2.2), "2tactile-grnn": row(2.2), "2tactile-lrnn": row(8.0)}
     assert order_summary({**levels, **two}, names).split("\n\n")[2] == (
         "2 tactile units, no nest reward (changing). cert: LRNN > GRNN > FFNN does not hold "
-        "(ffnn 2.2, grnn 2.2, lrnn 8.0); paper: not all three brains measured; strong: not "
-        "all three brains measured.")  # fmt: skip
+        "(ffnn 2.2, grnn 2.2, lrnn 8.0); paper: not measured in this environment; strong: "
+        "not measured in this environment.")  # fmt: skip
     from evobrains.experiments.capi_doya_2005.levels import levels_table
 
     levels["fixed-lrnn"]["certificate"]["constructions"] = {"own": 5, "pose memory": 5}

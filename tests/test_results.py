@@ -86,7 +86,7 @@ def test_an_archives_tuned_certificates_are_what_the_report_would_reuse(arc):
         env, brain = r["arm"].split("-")
         assert (r["iterations"], r["population"], r["sigmas"], r["episodes"]) == (
             tuned.ITERATIONS, tuned.POPULATION, list(tuned.SIGMAS), 20)  # fmt: skip
-        pr = levels.problem_for(f"foraging-{brain}-{env}", seed=r["seed"])
+        pr = levels.env_problem(env, brain, seed=r["seed"])
         start = tuned._starts(brain, pr, gains.get((r["arm"], r["seed"])))[r["start"]]
         assert tuned._digest(start) == r["start_digest"], (r["arm"], r["seed"])
         g, lay = np.array(r["genome"]), pr.layout

@@ -211,10 +211,12 @@ def order_summary(levels: dict[str, Any], names: dict[str, str]) -> str:
             if level == "scripted":  # the same policy for every brain: no order to test
                 continue
             f = {b: levels[f"{env}-{b}"].get(level, {}).get("fitness") for b in BRAINS}
+            if all(v is None for v in f.values()):
+                parts.append(f"{label}: not measured in this environment")
+                continue
             if any(v is None for v in f.values()):
                 have = ", ".join(f"{b} {v:.1f}" for b, v in f.items() if v is not None)
-                parts.append(f"{label}: not all three brains measured"
-                             + (f" ({have})" if have else ""))  # fmt: skip
+                parts.append(f"{label}: not all three brains measured ({have})")
                 continue
             n = {b: levels[f"{env}-{b}"][level].get("seeds") for b in BRAINS}
             if len(set(n.values())) > 1:  # a reproduction in progress: unlike sets of layouts

@@ -234,3 +234,17 @@ def test_two_tactile_constructions_are_the_lrnn_own_and_the_pose_memory_without_
     assert np.array_equal(w, FFNN_W_IH[:6].ravel())  # the 3-tactile rules, T_nest's row gone
     with pytest.raises(ValueError, match="brain: got 'grnn' with 2 tactile units"):
         certificate_for("grnn", pr.landmarks, 6)
+
+
+def test_each_environments_problem_is_its_arms():
+    """The levels build each environment's problem as the paper reproduction's arm does
+    (levels cannot import the driver, so the two spellings are held equal here)."""
+    from evobrains.config import load_config
+    from evobrains.experiments.capi_doya_2005.driver import ARMS
+    from evobrains.tasks import build_problem
+
+    for arm in ARMS:
+        want = build_problem(load_config(arm.preset, arm.overrides, seed=3).problem_spec())
+        got = env_problem(arm.environment, arm.brain, seed=3)
+        assert got.world == want.world and got.brain_params == want.brain_params, arm.id
+        assert np.array_equal(got.landmarks, want.landmarks) and got.layout.size == want.layout.size

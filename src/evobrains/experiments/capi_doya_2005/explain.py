@@ -20,6 +20,7 @@ import numpy as np
 
 from .archive_claims import archive_search
 from .claims import BRAINS
+from .levels import ENVS
 
 __all__ = ["explain", "arm_diagnostics"]
 
@@ -155,12 +156,9 @@ def _two_tactile_certificate(levels: dict[str, Any]) -> str:
 def explain(claims: list, data: dict[str, Any]) -> dict[str, str]:
     """Claim id -> one paragraph, for the claims that fail."""
     R = data["runs"]
-    diag = {
-        env: {b: arm_diagnostics(R.get(f"{env}-{b}", [])) for b in BRAINS}
-        for env in ("fixed", "changing", "2tactile")
-    }
+    diag = {env: {b: arm_diagnostics(R.get(f"{env}-{b}", [])) for b in BRAINS} for env in ENVS}
     chosen = {env: archive_search(R, tuple(f"{env}-{b}" for b in BRAINS))
-              for env in ("fixed", "changing", "2tactile")}  # fmt: skip
+              for env in ENVS}  # fmt: skip
     out: dict[str, str] = {}
     for c in claims:
         if c.passed:

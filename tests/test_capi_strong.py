@@ -262,6 +262,21 @@ def test_order_summary_by_hand():
     assert rows["changing-grnn"]["strong"] == "12.0 (0.50)"
 
 
+def test_the_report_counts_only_the_claims_measured():
+    from types import SimpleNamespace as C
+
+    from evobrains.experiments.capi_doya_2005.figures import _held_sentence
+
+    two = [C(passed=True), C(passed=False)]
+    assert _held_sentence(1, two, {"not_measured": []}) == "1 of 2 claims hold."
+    assert _held_sentence(1, two, {"not_measured": ["two-tactile"]}) == (
+        "1 of the 2 claims measured hold; the other 1 of the 3 wait for their arms (two-tactile)."
+    )
+    assert _held_sentence(0, [], {"not_measured": ["a", "b"]}).startswith(
+        "None of the 2 claims is measured yet"
+    )
+
+
 def test_fitness_curves_of_runs_of_different_lengths_share_the_run():
     from evobrains.experiments.capi_doya_2005.figures import _curves
 
@@ -344,6 +359,7 @@ def test_quick_strong_subset(tmp_path):
     page = (out / "report.html").read_text()
     assert "What each brain can represent" in page and "<details>" in page
     assert "Not measured" in page and "changing-order" in page
+    assert "of the 1 claims measured hold; the other 5 of the 6 wait for their arms" in page
     assert "Per seed: the level each search reached" in page and "of 2 seeds at the bar" in page
     assert all({"hidden_goal_accuracy", "memory_goal_accuracy", "goal_baseline"} <= set(r)
                for r in rows)  # fmt: skip

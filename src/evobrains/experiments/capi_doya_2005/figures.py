@@ -270,6 +270,20 @@ def _arm_table(data: dict[str, Any]) -> list[dict[str, Any]]:
     return rows
 
 
+def _held_sentence(held: int, claims: list, data: dict[str, Any]) -> str:
+    """How many claims hold, counting only the claims measured: "0 of 0" read as a verdict."""
+    waiting = data.get("not_measured") or []
+    if not waiting:
+        return f"{held} of {len(claims)} claims hold."
+    n = len(claims) + len(waiting)
+    if not claims:
+        return f"None of the {n} claims is measured yet: their arms are not all run or finished."
+    return (
+        f"{held} of the {len(claims)} claims measured hold; the other {len(waiting)} of the "
+        f"{n} wait for their arms ({', '.join(waiting)})."
+    )
+
+
 def write_report(
     out_dir: Path,
     data: dict[str, Any],
@@ -283,12 +297,13 @@ def write_report(
     variant = info.get("variant", "paper")
     # driver.STRONG_VARIANTS, by their prefix (tested): the driver imports this module
     searcher = "the strong search (MAP-Elites)" if variant.startswith("strong") else "GAOT's GA"
+    verdict = _held_sentence(held, claims, data)
     intro = (
         "This page reproduces Capi, G. & Doya, K. (2005), Evolution of neural architecture "
         "fitting environmental dynamics, Adaptive Behavior 13(1). Every arm was evolved with "
         f"{searcher} for seeds {info['seeds']}; every best controller was then re-measured on "
-        f"{data['episodes']} fresh episodes that evolution never saw. {held} of {len(claims)} "
-        "claims hold. A claim that does not hold is reported with its numbers; see "
+        f"{data['episodes']} fresh episodes that evolution never saw. {verdict}"
+        " A claim that does not hold is reported with its numbers; see "
         "docs/capi-doya-2005.md for what may explain it."
     )
     have = sum(len(runs) for runs in data["runs"].values())

@@ -248,3 +248,21 @@ def test_each_environments_problem_is_its_arms():
         got = env_problem(arm.environment, arm.brain, seed=3)
         assert got.world == want.world and got.brain_params == want.brain_params, arm.id
         assert np.array_equal(got.landmarks, want.landmarks) and got.layout.size == want.layout.size
+
+
+@pytest.mark.parametrize("env,n_inputs", [("changing", 7), ("2tactile", 6)])
+def test_the_memory_claims_reading_passes_on_a_memory_built_to_hold_the_goal(env, n_inputs):
+    """The memory-encodes-goal rule (claims.py: median accuracy >= 0.8 and >= 0.2 over the
+    baseline) can pass: the LRNN certificate's flip-flops name the next target by
+    construction (measured on layouts 0-9, 20 test episodes: 1.00 changing and fixed, 0.83-0.97
+    with 2 tactile units, where to_nest goes off some steps after the nest visit)."""
+    from evobrains.experiments.capi_doya_2005.certificates import lrnn_certificate
+    from evobrains.experiments.capi_doya_2005.state_codes import memory_code_accuracy, seq_pos
+
+    pr = env_problem(env, "lrnn", seed=0)
+    traces = pr.traces(lrnn_certificate(n_inputs), held_out_seeds(0, 6))
+    for tr in traces:
+        tr["seq_pos"] = seq_pos(tr)
+    goal = memory_code_accuracy(traces)
+    assert goal["accuracy"] >= 0.9 and goal["accuracy"] - goal["baseline"] >= 0.4, goal
+    assert memory_code_accuracy(traces, key="phase")["accuracy"] >= 0.9

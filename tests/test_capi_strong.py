@@ -206,6 +206,26 @@ def test_seed_levels_by_hand():
     text = seed_levels_summary(rows)
     assert "changing-lrnn: 1 of 3 seeds at the bar" in text and "2 at least at the inter" in text
     assert "median 200 episodes" in text and "fixed-ffnn: 0 of 1" in text
+    assert "(fitness >= 15 with nest alternation >= 0.9)" in text
+
+
+def test_with_two_tactile_units_the_levels_ask_half_the_fitness():
+    """A cycle earns 2 there, not 4 (no nest reward): the same behaviour scores half, and the
+    thresholds halve; the alternation asked is the same."""
+    from evobrains.experiments.capi_doya_2005.levels import levels_for, seed_levels
+    from evobrains.experiments.capi_doya_2005.levels import seed_levels_summary as summary
+
+    assert levels_for("changing-lrnn") == levels_for("fixed-ffnn") == (
+        ("bar", 15.0, 0.9), ("intermediate", 12.0, 0.7))  # fmt: skip
+    assert levels_for("2tactile-grnn") == (("bar", 7.5, 0.9), ("intermediate", 6.0, 0.7))
+    runs = [{"arm": "2tactile-lrnn", "seed": s, "fitness": f, "nest_alternation": a,
+             "episodes": 10} for s, (f, a) in enumerate([(8.0, 0.99), (7.4, 1.0), (6.0, 0.7),
+                                                         (16.0, 0.69)])]  # fmt: skip
+    assert [r["level"] for r in seed_levels(runs)] == ["bar", "intermediate", "intermediate",
+                                                       "below"]  # fmt: skip
+    assert "(fitness >= 7.5 with nest alternation >= 0.9)" in summary(seed_levels(runs))
+    with pytest.raises(ValueError, match="arm: got 'windy-lrnn'"):
+        levels_for("windy-lrnn")
 
 
 def test_order_summary_by_hand():

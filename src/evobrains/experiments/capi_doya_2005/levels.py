@@ -48,6 +48,7 @@ __all__ = [
     "layout_ceilings",
     "confirmations",
     "LEVELS",
+    "levels_for",
 ]
 
 ENVS = ("fixed", "changing", "2tactile")
@@ -235,10 +236,24 @@ def order_summary(levels: dict[str, Any], names: dict[str, str]) -> str:
 # issue 11's levels of one run's best on the test episodes: (name, least fitness, least
 # nest alternation), highest first; "bar" is the sequence followed, "intermediate" progress
 LEVELS = (("bar", 15.0, 0.9), ("intermediate", 12.0, 0.7))
+# LEVELS are set where an F-N-W-N cycle earns 4 (3 tactile units); with 2 tactile units the
+# nest earns nothing and the same cycle 2 (scripted 11.9 against 23.6), so the same
+# behaviour scores half and the fitness thresholds halve (docs/fidelity.md)
+REWARD_SHARE = {"fixed": 1.0, "changing": 1.0, "2tactile": 0.5}
 
 
-def _level(fitness: float, alternation: float | None) -> str:
-    for name, f_min, a_min in LEVELS:
+def levels_for(arm: str) -> tuple[tuple[str, float, float], ...]:
+    """:data:`LEVELS` for ``arm`` (``<environment>-<brain>``), the fitness thresholds
+    scaled by what a cycle of the sequence earns in its environment."""
+    env = arm.split("-", 1)[0]
+    if env not in REWARD_SHARE:
+        raise ValueError(f"arm: got {arm!r}; allowed: <environment>-<brain> with an "
+                         f"environment of {sorted(REWARD_SHARE)}")  # fmt: skip
+    return tuple((name, f_min * REWARD_SHARE[env], a_min) for name, f_min, a_min in LEVELS)
+
+
+def _level(fitness: float, alternation: float | None, arm: str) -> str:
+    for name, f_min, a_min in levels_for(arm):
         if alternation is not None and fitness >= f_min and alternation >= a_min:
             return name
     return "below"
@@ -317,7 +332,7 @@ def confirmations(data: dict[str, Any], episodes: int = CONFIRM_EPISODES) -> lis
                 "arm": arm, "seed": int(r["seed"]), "episodes": episodes,
                 "fitness": float(f.mean()), "fitness_se": float(f.std() / np.sqrt(f.size)),
                 "nest_alternation": alt,
-                "level": _level(float(f.mean()), None if np.isnan(alt) else alt),
+                "level": _level(float(f.mean()), None if np.isnan(alt) else alt, arm),
             })  # fmt: skip
     return out
 
@@ -343,7 +358,8 @@ def seed_levels(remeasured: list[dict[str, Any]],
         row = {
             "arm": r["arm"], "seed": r["seed"], "fitness": round(float(r["fitness"]), 2),
             "nest alternation": "-" if alt is None else round(alt, 2),
-            "level": _level(float(r["fitness"]), alt), "episodes": int(r["episodes"]),
+            "level": _level(float(r["fitness"]), alt, r["arm"]),
+            "episodes": int(r["episodes"]),
         }  # fmt: skip
         if "search" in r:  # a portfolio's: the member search whose genome is reported
             row["search"] = r["search"]
@@ -377,11 +393,12 @@ def seed_levels_summary(rows: list[dict[str, Any]], *, tuned: bool = False) -> s
         mine = [r for r in rows if r["arm"] == arm]
         bar = sum(r["level"] == "bar" for r in mine)
         mid = sum(r["level"] in ("bar", "intermediate") for r in mine)
+        (_, bar_f, bar_a), (_, mid_f, mid_a) = levels_for(arm)
         lines.append(
-            f"{arm}: {bar} of {len(mine)} seeds at the bar (fitness >= 15 with nest "
-            f"alternation >= 0.9), {mid} at least at the intermediate level (>= 12 with "
-            f">= 0.7); median {int(np.median([r['episodes'] for r in mine])):,} episodes "
-            "searched per seed."
+            f"{arm}: {bar} of {len(mine)} seeds at the bar (fitness >= {bar_f:g} with nest "
+            f"alternation >= {bar_a:g}), {mid} at least at the intermediate level (>= "
+            f"{mid_f:g} with >= {mid_a:g}); median "
+            f"{int(np.median([r['episodes'] for r in mine])):,} episodes searched per seed."
         )
         again = [r[k] for r in mine for k in r if k.startswith("on ") and r[k] != "-"]
         if again:
@@ -396,7 +413,7 @@ def seed_levels_summary(rows: list[dict[str, Any]], *, tuned: bool = False) -> s
         if tops:
             lines[-1] += (
                 f" Layout ceilings ({how}): "
-                f"{min(tops):.2f}-{max(tops):.2f}, {sum(t >= LEVELS[0][1] for t in tops)} of "
+                f"{min(tops):.2f}-{max(tops):.2f}, {sum(t >= bar_f for t in tops)} of "
                 f"{len(tops)} at or above the bar's fitness."
             )
     return "\n\n".join(lines)

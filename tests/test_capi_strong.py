@@ -515,3 +515,32 @@ def test_state_goal_accuracy_reads_the_hidden_units_and_the_memory_alike():
     assert lrnn["memory_goal_accuracy"] > lrnn["goal_baseline"] + 0.1
     flat = state_goal_accuracy([{**trace(False), "hidden": np.full((400, 2), 0.2)}] * 4)
     assert flat["hidden_goal_accuracy"] == flat["goal_baseline"]  # a constant state: nothing
+
+
+def test_report_compare_shows_another_reproduction_beside_this_one(tmp_path, capsys):
+    """`evobrains report DIR --compare OTHER`: the compared search's level and claims join the
+    report, and reproduce.json keeps the comparison for the reports after; misuse exits 2."""
+    from evobrains import cli
+
+    paper, strong = tmp_path / "paper", tmp_path / "strong"
+    driver.reproduce(paper, seeds=1, seed_base=0, quick=True, arms=("changing-lrnn",),
+                     progress=False)  # fmt: skip
+    driver.reproduce(strong, seeds=1, seed_base=0, quick=True, variant="strong-base",
+                     arms=("changing-lrnn",), progress=False)  # fmt: skip
+    assert "compare" not in json.loads((strong / "reproduce.json").read_text())
+    assert cli.main(["report", "--quiet", str(strong), "--compare", str(paper)]) == 0
+    info = json.loads((strong / "reproduce.json").read_text())
+    assert info["compare"] == str(paper.resolve()) and info["compare_variant"] == "paper"
+    levels = json.loads((strong / "levels.json").read_text())
+    mine = json.loads((paper / "remeasured.json").read_text())[0]["fitness"]
+    assert levels["changing-lrnn"]["compare"]["fitness"] == pytest.approx(mine)
+    page = (strong / "report.html").read_text()
+    assert "paper search (compared)" in page and "paper (compared)" in page
+    assert cli.main(["report", "--quiet", str(strong)]) == 0  # the comparison is kept
+    assert "paper search (compared)" in (strong / "report.html").read_text()
+    capsys.readouterr()
+    assert cli.main(["report", str(strong), "--compare", str(tmp_path / "none")]) == 2
+    assert "--compare: got" in capsys.readouterr().err
+    run = next((paper / "runs").iterdir())
+    assert cli.main(["report", str(run), "--compare", str(paper)]) == 2
+    assert "only with a reproduction directory" in capsys.readouterr().err

@@ -73,6 +73,12 @@ def _parser() -> argparse.ArgumentParser:
     rep.add_argument(
         "--quiet", action="store_true", help="no progress on the steps that take minutes"
     )
+    rep.add_argument(
+        "--compare",
+        default=None,
+        help="capi-doya-2005: another reproduction directory whose searches the report shows "
+        "beside this one's from now on (recorded in DIR/reproduce.json)",
+    )
 
     arc = sub.add_parser(
         "archive",
@@ -293,8 +299,11 @@ def cmd_report(args: argparse.Namespace) -> int:
 
     path = Path(args.dir)
     if is_reproduction(path):
-        build_report(path, progress=not args.quiet)
+        build_report(path, progress=not args.quiet, compare=args.compare)
         out = path / "report.html"
+    elif args.compare:
+        raise ConfigError(f"--compare: got {args.compare!r} for {args.dir!r}; allowed: only "
+                          "with a reproduction directory")  # fmt: skip
     else:
         from .report import build_run_report
 

@@ -139,9 +139,11 @@ def resume(
     return _run(mod, out, what, where, progress=progress)
 
 
-def build_report(out_dir: str | Path, *, progress: bool = False) -> Any:
+def build_report(out_dir: str | Path, *, progress: bool = False,
+                 compare: str | None = None) -> Any:  # fmt: skip
     """Rebuild a reproduction's claims, figures and report.html, holding its lock;
-    ``progress``: show the steps that take minutes, for a driver that has them."""
+    ``progress``: show the steps that take minutes, for a driver that has them; ``compare``:
+    another reproduction to show beside this one, for a driver that compares."""
     out = Path(out_dir)
     args = read_arguments(out)
     if not (out / "reproduce.json").is_file():
@@ -151,10 +153,16 @@ def build_report(out_dir: str | Path, *, progress: bool = False) -> Any:
         )
     paper = (args or json.loads((out / "reproduce.json").read_text(encoding="utf-8")))["paper"]
     mod = driver(paper)
+    takes = inspect.signature(mod.build_report).parameters
+    if compare and "compare" not in takes:
+        raise ConfigError(f"--compare: got {compare!r}; allowed: only for a reproduction that "
+                          f"compares (not {paper})")  # fmt: skip
+    extra = {"progress": progress} if "progress" in takes else {}
+    if compare:
+        extra["compare"] = compare
     with DirectoryLock(out, what="reproduction directory"):
         try:
-            takes = inspect.signature(mod.build_report).parameters
-            return mod.build_report(out, **({"progress": progress} if "progress" in takes else {}))
+            return mod.build_report(out, **extra)
         except WriteFailed as e:
             e.then = e.then or f"free space (or make it writable), then `evobrains report {out}`"
             raise

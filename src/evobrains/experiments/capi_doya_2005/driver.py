@@ -400,13 +400,22 @@ def reproduce(
 
 
 def build_report(
-    out_dir: Path, *, evolve_s: float | None = None, progress: bool = False
+    out_dir: Path,
+    *,
+    evolve_s: float | None = None,
+    progress: bool = False,
+    compare: str | None = None,
 ) -> list[Claim]:
-    """Re-measure, draw, check the claims and write report.html from the run directories."""
+    """Re-measure, draw, check the claims and write report.html from the run directories;
+    ``compare`` names another reproduction to show beside this one, recorded in
+    reproduce.json for the reports after."""
     from . import claims as measure
     from . import explain, figures, levels, tuned
 
     out_dir = Path(out_dir)
+    if compare:
+        atomic_write_json(out_dir / "reproduce.json",
+                          {**arm_seeds(out_dir), **_compare_info(compare)})  # fmt: skip
     info = arm_seeds(out_dir)
     chosen = []  # each seed whose member searches have all finished
     if info.get("members"):

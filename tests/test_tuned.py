@@ -114,3 +114,34 @@ def test_rows_tuned_ahead_of_their_arms_stay_in_the_file(tmp_path):
     rows = json.loads((tmp_path / "tuned.json").read_text())
     assert rows[-1] == ahead and len(rows) == 4  # three brains of the changing world, then it
     assert ahead not in data["tuned"]
+
+
+def test_an_environment_tuned_ahead_of_its_arms_shows_its_level(tmp_path):
+    """Once tuned.json holds every brain's row of an environment for the seeds, its tuned
+    level shows (reused, not tuned again), though none of its arms was run."""
+    from evobrains.experiments.capi_doya_2005 import levels
+
+    def build(out, arms, rows=None):
+        names = {"certificate": "certificate (built)", "scripted": "scripted policy"}
+        data = {"ceilings": [], "episodes": 4, "level_names": names,
+                "levels": {f"{e}-{b}": {} for e in levels.ENVS for b in levels.BRAINS}}  # fmt: skip
+        out.mkdir()
+        if rows is not None:
+            (out / "tuned.json").write_text(rows)
+        tuned.add_level(out, {"arms": arms, "seeds": [3], "quick": True}, data)
+        return data
+
+    ahead = build(tmp_path / "ahead", ["fixed-ffnn"])  # tunes the fixed world's three brains
+    rows = json.loads((tmp_path / "ahead" / "tuned.json").read_text())
+    assert {r["arm"] for r in rows} == {f"fixed-{b}" for b in levels.BRAINS}
+    rows[0]["fitness"] = 99.0  # a reused row is read, not tuned again
+    data = build(tmp_path / "run", ["changing-ffnn"], json.dumps(rows))
+    for b in levels.BRAINS:
+        want = (
+            99.0
+            if rows[0]["arm"] == f"fixed-{b}"
+            else ahead["levels"][f"fixed-{b}"]["tuned"]["fitness"]
+        )
+        assert data["levels"][f"fixed-{b}"]["tuned"]["fitness"] == want
+        assert "tuned" in data["levels"][f"changing-{b}"]
+        assert "tuned" not in data["levels"][f"2tactile-{b}"]  # none of its rows held

@@ -198,7 +198,13 @@ def add_level(out_dir: Path, info: dict[str, Any], data: dict[str, Any],
     run (``info``: the reproduction's arguments), written to ``tuned.json`` (rows there
     reused; rows of other environments kept), added to ``data["levels"]`` and
     ``data["level_names"]`` after the built certificate."""
-    envs = tuple(e for e in ENVS if any(a.startswith(f"{e}-") for a in info["arms"]))
+    cached = read_tuned(out_dir)
+    # an environment whose arms are not run yet shows its level too once tuned.json holds
+    # every row of it (tuned ahead of the runs): reusing costs seconds, tuning hours
+    held = {(r["arm"], int(r["seed"])) for r in cached}
+    envs = tuple(e for e in ENVS if any(a.startswith(f"{e}-") for a in info["arms"])
+                 or all((f"{e}-{b}", s) in held for b in BRAINS
+                        for s in info["seeds"]))  # fmt: skip
     quick = {"iterations": 3, "population": 6} if info["quick"] else {}
     # the LRNN's gain-tuned certificate is one of its starts on every layout, run or not (a
     # property of the layout: deterministic, seconds a layout), so the level does not
@@ -210,7 +216,6 @@ def add_level(out_dir: Path, info: dict[str, Any], data: dict[str, Any],
         more, data["episodes"], iterations=4 if info["quick"] else 25
     )
     total = len(envs) * len(BRAINS) * len(info["seeds"])  # minutes each, unless reused
-    cached = read_tuned(out_dir)
     with Progress(total, "tuning certificates", mode="auto" if progress else "quiet",
                   every_s=0.0, unit="layout") as bar:  # fmt: skip
         data["tuned"] = tuned_certificates(

@@ -244,17 +244,22 @@ def test_order_summary_by_hand():
         "changing-grnn": row(14.3, 1.5, 12.0), "changing-lrnn": row(17.5, 1.4, 17.3),
     }  # fmt: skip
     names = {"certificate": "cert", "search": "paper", "compare": "strong", "scripted": "s"}
-    fixed, changing = order_summary(levels, names).split("\n\n")
-    assert fixed == ("Fixed environment. cert: LRNN > GRNN > FFNN does not hold (ffnn 17.7, "
-                     "grnn 14.9, lrnn 17.6); paper: LRNN > GRNN > FFNN does not hold (ffnn 5.0, "
-                     "grnn 4.0, lrnn 3.0); strong: not measured in this environment.")  # fmt: skip
-    assert "cert: LRNN > GRNN > FFNN holds (ffnn 7.7, grnn 14.3, lrnn 17.5)" in changing
-    assert "strong: LRNN > GRNN > FFNN holds (ffnn 9.0, grnn 12.0, lrnn 17.3)" in changing
+    fixed, changing, note = order_summary(levels, names).split("\n\n")
+    assert fixed == ("Fixed environment. cert: LRNN > GRNN > FFNN does not hold in the means "
+                     "(ffnn 17.7, grnn 14.9, lrnn 17.6); paper: LRNN > GRNN > FFNN does not hold "
+                     "in the means (ffnn 5.0, grnn 4.0, lrnn 3.0); strong: not measured in this "
+                     "environment.")  # fmt: skip
+    assert "more than noise is the changing-order claim's test" in note
+    assert (
+        "cert: LRNN > GRNN > FFNN holds in the means (ffnn 7.7, grnn 14.3, lrnn 17.5)" in changing
+    )
+    assert (
+        "strong: LRNN > GRNN > FFNN holds in the means (ffnn 9.0, grnn 12.0, lrnn 17.3)" in changing
+    )
     levels["fixed-grnn"]["certificate"]["fitness"] = 17.7  # the FFNN's, embedded: a tie
     levels["fixed-lrnn"]["certificate"]["fitness"] = 18.0
-    assert "cert: LRNN > GRNN > FFNN does not hold (ffnn 17.7, grnn 17.7, lrnn 18.0)" in (
-        order_summary(levels, names)
-    )
+    assert ("cert: LRNN > GRNN > FFNN does not hold in the means (ffnn 17.7, grnn 17.7, "
+            "lrnn 18.0)") in order_summary(levels, names)  # fmt: skip
     del levels["changing-ffnn"]["certificate"]  # missing is not 0
     assert "cert: not all three brains measured (grnn 14.3, lrnn 17.5)" in order_summary(
         levels, names
@@ -263,7 +268,7 @@ def test_order_summary_by_hand():
     two = {"2tactile-ffnn": row(2.2), "2tactile-grnn": row(2.2), "2tactile-lrnn": row(8.0)}
     assert order_summary({**levels, **two}, names).split("\n\n")[2] == (
         "2 tactile units, no nest reward (changing). cert: LRNN > GRNN > FFNN does not hold "
-        "(ffnn 2.2, grnn 2.2, lrnn 8.0); paper: not measured in this environment; strong: "
+        "in the means (ffnn 2.2, grnn 2.2, lrnn 8.0); paper: not measured in this environment; strong: "
         "not measured in this environment.")  # fmt: skip
     from evobrains.experiments.capi_doya_2005.levels import levels_table
 

@@ -228,8 +228,11 @@ def order_summary(levels: dict[str, Any], names: dict[str, str]) -> str:
             holds = f["lrnn"] > f["grnn"] > f["ffnn"]
             vals = ", ".join(f"{b} {f[b]:.1f}" for b in BRAINS)
             parts.append(f"{label}: LRNN > GRNN > FFNN {'holds' if holds else 'does not hold'} "
-                         f"({vals})")  # fmt: skip
+                         f"in the means ({vals})")  # fmt: skip
         lines.append(f"{ENV_NAMES[env]}. " + "; ".join(parts) + ".")
+    if lines:  # a difference of means over ten layouts can be noise: the claims test it
+        lines.append("Means over the seeds' layouts; whether a search's order is more than "
+                     "noise is the changing-order claim's test (below).")  # fmt: skip
     return "\n\n".join(lines)
 
 

@@ -143,3 +143,20 @@ def test_only_the_paper_world_counts_when_a_late_stage_rebuilds_the_archive():
     conv = archive_changing_claims(R)[1]
     assert conv.measured["t90_median"] == {"ffnn": 0.05, "grnn": 0.3, "lrnn": 0.5}
     assert conv.measured["share_of_rise_after_80pct_of_run"] == 0.0 and conv.passed
+
+
+def test_the_memory_paragraph_says_where_the_sequence_followers_keep_the_phase():
+    from evobrains.experiments.capi_doya_2005.explain import _where_the_phase_is
+
+    def row(seed, alt, mem, hid, arm="changing-lrnn"):
+        return {"arm": arm, "seed": seed, "nest_alternation": alt,
+                "memory_goal_accuracy": mem, "hidden_goal_accuracy": hid}  # fmt: skip
+
+    loops = [row(0, 0.5, 0.6, 0.5), row(1, 0.95, 0.9, 0.5), row(2, 0.3, 0.5, 0.4)]
+    assert "no reason to hold it in memory" in _where_the_phase_is(loops)
+    follow = [row(0, 0.95, 0.98, 0.5), row(1, 0.92, 0.5, 0.52), row(2, 0.99, 0.74, 0.8),
+              row(3, 0.4, 0.6, 0.5), row(0, 0.99, None, 0.9, arm="changing-grnn")]  # fmt: skip
+    text = _where_the_phase_is(follow)
+    assert "Of the 3 seeds whose LRNN alternates at the nest >= 90 % of the time, 1 name" in text
+    assert "(seed 1 50 % (hidden units 52 %), seed 2 74 % (hidden units 80 %))" in text
+    assert _where_the_phase_is(follow[:1]).endswith("(accuracy >= 80 %).")

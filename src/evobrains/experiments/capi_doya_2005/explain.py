@@ -153,6 +153,32 @@ def _two_tactile_certificate(levels: dict[str, Any]) -> str:
     )
 
 
+def _where_the_phase_is(remeasured: list[dict[str, Any]]) -> str:
+    """The end of the memory claim's paragraph: a controller that does not pursue the
+    sequence has no reason to hold its target; of those that do (nest alternation >= 0.9),
+    which name it in their memory units' on/off pattern and which do not."""
+    rows = [r for r in remeasured if r["arm"] == "changing-lrnn"
+            and r.get("memory_goal_accuracy") is not None]  # fmt: skip
+    follow = [r for r in rows if r["nest_alternation"] >= 0.9]
+    if len(follow) * 2 <= len(rows):
+        return (": a controller that does not pursue the sequence's target has no reason to "
+                "hold it in memory.")  # fmt: skip
+    held = [r for r in follow if r["memory_goal_accuracy"] >= 0.8]
+    other = ", ".join(f"seed {r['seed']} {_pct(r['memory_goal_accuracy'])} (hidden units "
+                      f"{_pct(r['hidden_goal_accuracy'])})"
+                      for r in follow if r["memory_goal_accuracy"] < 0.8)  # fmt: skip
+    return (
+        f". Of the {len(follow)} seeds whose LRNN alternates at the nest >= 90 % of the time, "
+        f"{len(held)} name the next target in their memory units' on/off pattern (accuracy "
+        ">= 80 %)"
+        + (f"; the others follow the sequence while their memory pattern names it less well "
+           f"({other}), so they keep part of the phase elsewhere: in the hidden units' pattern "
+           "where that column is high, else in values or a pose the on/off reading does not "
+           "see. The claim reads how evolution stored the bit, not whether it is held."
+           if other else ".")
+    )  # fmt: skip
+
+
 def explain(claims: list, data: dict[str, Any]) -> dict[str, str]:
     """Claim id -> one paragraph, for the claims that fail."""
     R = data["runs"]
@@ -232,8 +258,8 @@ def explain(claims: list, data: dict[str, Any]) -> dict[str, str]:
                 f"{_pct(m['median_accuracy'])} against {_pct(m['median_baseline'])} for "
                 f"always guessing the commonest target. The evolved LRNNs make "
                 f"{_pct(lr.get('in_order', np.nan))} of their visits in order (nest "
-                f"alternation {_pct(lr.get('alternation', np.nan))}): a controller that does "
-                "not pursue the sequence's target has no reason to hold it in memory."
+                f"alternation {_pct(lr.get('alternation', np.nan))})"
+                + _where_the_phase_is(data.get("remeasured") or [])
             )
         elif c.id == "two-tactile":
             cyc, io = m["median_cycles_per_episode"], m["in_order_fraction"]

@@ -302,6 +302,18 @@ def test_the_report_counts_only_the_claims_measured():
     )
 
 
+def test_the_cli_says_no_claim_is_measured_rather_than_none_holds(capsys):
+    from pathlib import Path
+    from types import SimpleNamespace as C
+
+    from evobrains.cli import _print_claims
+
+    _print_claims([], Path("out"))
+    assert capsys.readouterr().out.startswith("no claim measured yet")
+    _print_claims([C(passed=True, id="a", claim="A")], Path("out"))
+    assert capsys.readouterr().out.startswith("1/1 claims hold")
+
+
 def test_fitness_curves_of_runs_of_different_lengths_share_the_run():
     from evobrains.experiments.capi_doya_2005.figures import _curves
 

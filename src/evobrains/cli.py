@@ -365,6 +365,10 @@ def _workers(args: argparse.Namespace) -> int:
 
 def _print_claims(claims: list, out: Path) -> None:
     held = sum(c.passed for c in claims)
+    if not claims:  # "0/0 claims hold" would read as a verdict
+        print(f"no claim measured yet (their arms are not all run or finished) -> "
+              f"{out / 'report.html'}")  # fmt: skip
+        return
     print(f"{held}/{len(claims)} claims hold -> {out / 'report.html'}")
     for c in claims:
         print(f"  [{'holds' if c.passed else 'fails'}] {c.id}: {c.claim}")

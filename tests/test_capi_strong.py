@@ -268,8 +268,8 @@ def test_order_summary_by_hand():
     two = {"2tactile-ffnn": row(2.2), "2tactile-grnn": row(2.2), "2tactile-lrnn": row(8.0)}
     assert order_summary({**levels, **two}, names).split("\n\n")[2] == (
         "2 tactile units, no nest reward (changing). cert: LRNN > GRNN > FFNN does not hold "
-        "in the means (ffnn 2.2, grnn 2.2, lrnn 8.0); paper: not measured in this environment; strong: "
-        "not measured in this environment.")  # fmt: skip
+        "in the means (ffnn 2.2, grnn 2.2, lrnn 8.0); paper: not measured in this "
+        "environment; strong: not measured in this environment.")  # fmt: skip
     from evobrains.experiments.capi_doya_2005.levels import levels_table
 
     levels["fixed-lrnn"]["certificate"]["constructions"] = {"own": 5, "pose memory": 5}

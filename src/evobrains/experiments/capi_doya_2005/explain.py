@@ -172,9 +172,10 @@ def _where_the_phase_is(remeasured: list[dict[str, Any]]) -> str:
         f"{len(held)} name the next target in their memory units' on/off pattern (accuracy "
         ">= 80 %)"
         + (f"; the others follow the sequence while their memory pattern names it less well "
-           f"({other}), so they keep part of the phase elsewhere: in the hidden units' pattern "
-           "where that column is high, else in values or a pose the on/off reading does not "
-           "see. The claim reads how evolution stored the bit, not whether it is held."
+           f"({other}). Binary memory units are an LRNN's only state, so what their pattern "
+           "does not name the robot keeps in its pose and what it sees, as the FFNN's "
+           "construction does (the hidden units read the memory with the present inputs). "
+           "The claim reads how evolution stored the phase, not whether it is held."
            if other else ".")
     )  # fmt: skip
 

@@ -27,6 +27,7 @@ from .state_codes import memory_code_accuracy, seq_pos, state_goal_accuracy
 __all__ = ["BRAINS", "collect", "check_claims", "memory_code_accuracy", "t_rise"]
 
 HARDWARE_PERIOD = 0.09  # s, the Cyber Rodent's sensing-to-motor period (sec. 5)
+MEMORY_ACCURACY_MIN = 0.8  # memory-encodes-goal: the median accuracy its rule asks
 
 
 def _mean_stats(rows: list[dict[str, float]]) -> dict[str, float]:
@@ -298,9 +299,10 @@ def check_claims(data: dict[str, Any]) -> list[Claim]:
                     "median_baseline": float(np.median(base)),
                     "cycle_position_accuracy": [p["accuracy"] for p in phase],
                 },
-                bool(np.median(acc) >= 0.8 and np.median(acc - base) >= 0.2),
+                bool(np.median(acc) >= MEMORY_ACCURACY_MIN and np.median(acc - base) >= 0.2),
                 "memory pattern -> next target lookup table, cross-fitted over halves of the test "
-                "episodes; passes when the median accuracy >= 0.8 and beats always-the-commonest "
+                f"episodes; passes when the median accuracy >= {MEMORY_ACCURACY_MIN} and beats "
+                "always-the-commonest "
                 "target by >= 0.2",
             )
         )

@@ -19,8 +19,8 @@ from typing import Any
 import numpy as np
 
 from .archive_claims import archive_search
-from .claims import BRAINS
-from .levels import ENVS
+from .claims import BRAINS, MEMORY_ACCURACY_MIN
+from .levels import ENVS, LEVELS
 
 __all__ = ["explain", "arm_diagnostics"]
 
@@ -159,18 +159,20 @@ def _where_the_phase_is(remeasured: list[dict[str, Any]]) -> str:
     which name it in their memory units' on/off pattern and which do not."""
     rows = [r for r in remeasured if r["arm"] == "changing-lrnn"
             and r.get("memory_goal_accuracy") is not None]  # fmt: skip
-    follow = [r for r in rows if r["nest_alternation"] >= 0.9]
+    alternates = LEVELS[0][2]  # the bar's nest alternation: the sequence followed
+    follow = [r for r in rows if r["nest_alternation"] >= alternates]
     if len(follow) * 2 <= len(rows):
         return (": a controller that does not pursue the sequence's target has no reason to "
                 "hold it in memory.")  # fmt: skip
-    held = [r for r in follow if r["memory_goal_accuracy"] >= 0.8]
+    held = [r for r in follow if r["memory_goal_accuracy"] >= MEMORY_ACCURACY_MIN]
     other = ", ".join(f"seed {r['seed']} {_pct(r['memory_goal_accuracy'])} (hidden units "
                       f"{_pct(r['hidden_goal_accuracy'])})"
-                      for r in follow if r["memory_goal_accuracy"] < 0.8)  # fmt: skip
+                      for r in follow
+                      if r["memory_goal_accuracy"] < MEMORY_ACCURACY_MIN)  # fmt: skip
     return (
-        f". Of the {len(follow)} seeds whose LRNN alternates at the nest >= 90 % of the time, "
-        f"{len(held)} name the next target in their memory units' on/off pattern (accuracy "
-        ">= 80 %)"
+        f". Of the {len(follow)} seeds whose LRNN alternates at the nest >= "
+        f"{_pct(alternates)} of the time, {len(held)} name the next target in their memory "
+        f"units' on/off pattern (accuracy >= {_pct(MEMORY_ACCURACY_MIN)})"
         + (f"; the others follow the sequence while their memory pattern names it less well "
            f"({other}). Binary memory units are an LRNN's only state, so what their pattern "
            "does not name the robot keeps in its pose and what it sees, as the FFNN's "

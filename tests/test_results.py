@@ -75,20 +75,25 @@ def test_an_archive_holds_finished_runs_of_its_reproduction(arc, tmp_path, monke
 def test_an_archives_tuned_certificates_are_what_the_report_would_reuse(arc):
     # the report reuses a row whose start and settings match today's: check that they do,
     # that only the free weights moved, and that each genome scores its row's test fitness
-    from evobrains.experiments.capi_doya_2005 import levels, tuned
+    from evobrains.experiments.archive import read_rows
+    from evobrains.experiments.capi_doya_2005 import levels, row_cache, tuned
     from evobrains.seeding import held_out_seeds
 
     rows = tuned.read_tuned(arc)
     assert rows and len({(r["arm"], r["seed"]) for r in rows}) == len(rows)
     lrnn = [{"arm": r["arm"], "seed": r["seed"]} for r in rows if r["arm"].endswith("-lrnn")]
-    gains = {(c["arm"], c["seed"]): c["gains"] for c in levels.layout_ceilings(lrnn, 20)}
+    ceilings = levels.layout_ceilings(lrnn, 20)
+    gains = {(c["arm"], c["seed"]): c["gains"] for c in ceilings}
+    # the layout ceilings the archive keeps are these, key and numbers, where it has them
+    kept = {(c["arm"], c["seed"]): c for c in read_rows(arc / "ceilings.json", "ceilings")}
+    assert all(kept.get((c["arm"], c["seed"]), c) == c for c in ceilings)
     for r in rows:
         env, brain = r["arm"].split("-")
         assert (r["iterations"], r["population"], r["sigmas"], r["episodes"]) == (
             tuned.ITERATIONS, tuned.POPULATION, list(tuned.SIGMAS), 20)  # fmt: skip
         pr = levels.env_problem(env, brain, seed=r["seed"])
         start = tuned._starts(brain, pr, gains.get((r["arm"], r["seed"])))[r["start"]]
-        assert tuned._digest(start) == r["start_digest"], (r["arm"], r["seed"])
+        assert row_cache.digest(start) == r["start_digest"], (r["arm"], r["seed"])
         g, lay = np.array(r["genome"]), pr.layout
         fixed = np.ones(lay.size, bool)
         for name in tuned.FREE[brain]:

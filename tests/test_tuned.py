@@ -80,7 +80,7 @@ def test_tuned_levels_by_hand_and_a_corrupt_file_is_named(tmp_path):
     assert lv["changing-grnn"]["fitness"] == 3.0
     assert tuned.read_tuned(tmp_path) == []
     (tmp_path / "tuned.json").write_text("{not json")
-    with pytest.raises(ValueError, match="tuned.json: not a tuned-certificates file"):
+    with pytest.raises(ValueError, match="tuned certificates: .*tuned.json.* not a list of rows"):
         tuned.read_tuned(tmp_path)
 
 
@@ -145,3 +145,29 @@ def test_an_environment_tuned_ahead_of_its_arms_shows_its_level(tmp_path):
         assert data["levels"][f"fixed-{b}"]["tuned"]["fitness"] == want
         assert "tuned" in data["levels"][f"changing-{b}"]
         assert "tuned" not in data["levels"][f"2tactile-{b}"]  # none of its rows held
+
+
+def test_layout_ceilings_are_reused_only_where_their_key_matches(tmp_path, monkeypatch):
+    """ceilings.json: a second build reads its rows (the same numbers, no tuning); a row of
+    other settings is measured again; rows of other runs stay in the file."""
+    from evobrains.experiments.capi_doya_2005 import levels
+
+    runs = [{"arm": "changing-lrnn", "seed": 3}, {"arm": "changing-ffnn", "seed": 3}]
+    other = {"arm": "fixed-lrnn", "seed": 5, "fitness": 1.0}
+    (tmp_path / "ceilings.json").write_text(json.dumps([other]))
+    first = levels.cached_ceilings(tmp_path, runs, 4, iterations=2)
+    assert [(r["arm"], r["seed"]) for r in first] == [("changing-lrnn", 3)]  # LRNN runs only
+    assert json.loads((tmp_path / "ceilings.json").read_text()) == [*first, other]
+
+    calls = []
+    real = levels.tune_gains
+    monkeypatch.setattr(levels, "tune_gains", lambda *a, **k: calls.append(1) or real(*a, **k))
+    assert levels.cached_ceilings(tmp_path, runs, 4, iterations=2) == first and calls == []
+    again = levels.cached_ceilings(tmp_path, runs, 4, iterations=3)  # other settings: tuned
+    assert calls == [1] and again[0]["iterations"] == 3
+    stale = {**first[0], "start_digest": "0" * 16, "fitness": 99.0}  # another construction
+    assert levels.layout_ceilings(runs, 4, iterations=2, cached=[stale]) == first
+
+    (tmp_path / "ceilings.json").write_text("[1, 2]")
+    with pytest.raises(ValueError, match="layout ceilings: .*ceilings.json.* arm and a seed"):
+        levels.cached_ceilings(tmp_path, runs, 4, iterations=2)

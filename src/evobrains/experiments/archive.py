@@ -47,7 +47,7 @@ from ..runs.checkpoint import CheckpointError, load_checkpoint
 from ..runs.lock import DirectoryLock, vacant
 from .reproduce import ARGUMENTS, WHAT, read_arguments
 
-__all__ = ["ARCHIVED_FILES", "Archived", "archive", "finished_runs"]
+__all__ = ["ARCHIVED_FILES", "Archived", "archive", "finished_runs", "read_rows", "merged_rows"]
 
 # what a finished run is, for a reader and for `evobrains resume` (which keeps it)
 ARCHIVED_FILES = (
@@ -152,11 +152,13 @@ def archive(src: str | Path, dest: str | Path, *, unfinished: bool = False) -> A
 
 
 #: derived files of a reproduction that take minutes to rebuild (capi_doya_2005's tuned
-#: certificates), lists of rows with an arm and a seed
-CACHES = ("tuned.json",)
+#: certificates and layout ceilings), lists of rows with an arm and a seed
+CACHES = ("tuned.json", "ceilings.json")
 
 
-def _rows(path: Path, what: str) -> list[dict[str, Any]]:
+def read_rows(path: Path, what: str) -> list[dict[str, Any]]:
+    """The rows of a cache file ([] when there is none); one that is not a list of rows with
+    an arm and a seed is a ``ConfigError`` naming ``what`` (the CLI: one line, exit 2)."""
     if not path.is_file():
         return []
     try:
@@ -178,12 +180,16 @@ def _merged_caches(src: Path, dest: Path) -> dict[str, list[dict[str, Any]]]:
     cache SRC has (read before anything is written: a bad file stops the archive whole)."""
     out = {}
     for name in CACHES:
-        new = _rows(src / name, "SRC")
+        new = read_rows(src / name, "SRC")
         if new:
-            fresh = {(r["arm"], r["seed"]) for r in new}
-            kept = [r for r in _rows(dest / name, "DEST") if (r["arm"], r["seed"]) not in fresh]
-            out[name] = kept + new
+            out[name] = merged_rows(new, read_rows(dest / name, "DEST"))
     return out
+
+
+def merged_rows(new: list[dict[str, Any]], old: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """``new``, then the rows of ``old`` for other (arm, seed) pairs."""
+    mine = {(r["arm"], r["seed"]) for r in new}
+    return new + [r for r in old if (r["arm"], r["seed"]) not in mine]
 
 
 def _name(run: Path, root: Path) -> str:

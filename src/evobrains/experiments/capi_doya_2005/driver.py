@@ -443,10 +443,9 @@ def build_report(
         "scripted": "scripted policy",
     }  # fmt: skip
     if info.get("variant") in STRONG_VARIANTS:  # the bar is per seed: read each by its layout
-        data["ceilings"] = levels.layout_ceilings(
-            again, data["episodes"], iterations=4 if info["quick"] else 25
+        data["ceilings"] = levels.cached_ceilings(
+            out_dir, again, data["episodes"], iterations=4 if info["quick"] else 25
         )
-        atomic_write_json(out_dir / "ceilings.json", data["ceilings"])
         tuned.add_level(out_dir, info, data, progress)
     atomic_write_json(out_dir / "levels.json", data["levels"])
     if info.get("variant") in STRONG_VARIANTS:

@@ -32,11 +32,14 @@ import numpy as np
 
 from ...config import load_config
 from ...report.html import short
+from ...runs.atomic import atomic_write_json
 from ...seeding import TUNING, confirmation_seeds, generator, held_out_seeds, tuning_seeds
 from ...tasks import build_problem
+from ..archive import merged_rows, read_rows
 from ..claims import nanmean
 from .certificates import certificates_for, lrnn_certificate, tune_gains
 from .pose_memory import DISTIL_EPISODES
+from .row_cache import digest, reusable
 
 __all__ = [
     "measure_levels",
@@ -46,6 +49,7 @@ __all__ = [
     "seed_levels",
     "seed_levels_summary",
     "layout_ceilings",
+    "cached_ceilings",
     "confirmations",
     "LEVELS",
     "levels_for",
@@ -289,14 +293,21 @@ def _mean_fitness(pr: Any, seeds: np.ndarray) -> Any:
     return score
 
 
-def layout_ceilings(remeasured: list[dict[str, Any]], episodes: int, *,
-                    iterations: int = 25) -> list[dict[str, Any]]:  # fmt: skip
+def layout_ceilings(
+    remeasured: list[dict[str, Any]],
+    episodes: int,
+    *,
+    iterations: int = 25,
+    cached: list[dict[str, Any]] | None = None,
+) -> list[dict[str, Any]]:
     """For each LRNN run of ``remeasured`` (every environment of :data:`ENVS`): the
     certificate with its motor gains tuned for the run's layout (:func:`~.certificates.
     tune_gains`, on :data:`TUNING_EPISODES` tuning episodes of the run seed), scored on the
     run's ``episodes`` test episodes. The bar asks fitness >= 15 of every seed; this says
     how far above it each layout's hand-built controller gets. Deterministic per seed;
-    ``iterations`` of the tuning (about 240 tuning episodes each)."""
+    ``iterations`` of the tuning (about 240 tuning episodes each). ``cached``: rows of an
+    earlier build, reused when their key (these settings, the untuned certificate) matches."""
+    old = {(r.get("arm"), r.get("seed")): r for r in cached or []}
     out = []
     for r in sorted(remeasured, key=lambda r: (r["arm"], r["seed"])):
         env, _, brain = r["arm"].partition("-")
@@ -305,6 +316,11 @@ def layout_ceilings(remeasured: list[dict[str, Any]], episodes: int, *,
         s = int(r["seed"])
         pr = env_problem(env, "lrnn", seed=s)
         n_in = pr.world.n_inputs
+        key = {"iterations": iterations, "tuning_episodes": TUNING_EPISODES,
+               "episodes": episodes, "start_digest": digest(lrnn_certificate(n_in))}  # fmt: skip
+        if reusable(old.get((r["arm"], s)), key):
+            out.append(old[(r["arm"], s)])
+            continue
         score = _mean_fitness(pr, tuning_seeds(s, TUNING_EPISODES))
         gains, tuned = tune_gains(score, generator(s, TUNING), iterations=iterations,
                                   n_inputs=n_in)  # fmt: skip
@@ -315,8 +331,20 @@ def layout_ceilings(remeasured: list[dict[str, Any]], episodes: int, *,
             "arm": r["arm"], "seed": s, "fitness": float(f.mean()),
             "nest_alternation": _alternation(c), "tuning_fitness": tuned,
             "gains": list(astuple(gains)),  # MotorGains' field order
+            **key,
         })  # fmt: skip
     return out
+
+
+def cached_ceilings(out_dir: str | Path, runs: list[dict[str, Any]], episodes: int, *,
+                    iterations: int = 25) -> list[dict[str, Any]]:  # fmt: skip
+    """:func:`layout_ceilings` of ``runs`` through ``out_dir/ceilings.json``: its rows reused
+    where their key matches, the file rewritten with these rows and its rows of other runs."""
+    path = Path(out_dir) / "ceilings.json"
+    old = read_rows(path, "layout ceilings")
+    rows = layout_ceilings(runs, episodes, iterations=iterations, cached=old)
+    atomic_write_json(path, merged_rows(rows, old))
+    return rows
 
 
 def confirmations(data: dict[str, Any], episodes: int = CONFIRM_EPISODES) -> list[dict[str, Any]]:

@@ -21,18 +21,16 @@ spent once.
 
 from __future__ import annotations
 
-import hashlib
-import json
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from ...evolution.cma_es import CmaEs
-from ...params import ConfigError
 from ...runs.atomic import atomic_write_json
 from ...runs.progress import Progress
 from ...seeding import TUNING, generator, held_out_seeds
+from ..archive import merged_rows, read_rows
 from ..claims import nanmean
 from .certificates import MotorGains, certificates_for, lrnn_certificate
 from .levels import (
@@ -41,9 +39,10 @@ from .levels import (
     _alternation,
     _choice_seeds,
     _mean_fitness,
+    cached_ceilings,
     env_problem,
-    layout_ceilings,
 )
+from .row_cache import digest, reusable
 
 __all__ = [
     "FREE",
@@ -103,25 +102,10 @@ def _starts(brain: str, pr: Any, gains: list[float] | None) -> dict[str, np.ndar
     return out
 
 
-def _digest(g: np.ndarray) -> str:
-    return hashlib.sha256(np.ascontiguousarray(g, dtype=np.float64).tobytes()).hexdigest()[:16]
-
-
 def read_tuned(out_dir: str | Path) -> list[dict[str, Any]]:
     """``tuned.json``'s rows ([] when there is none yet); a file that is not one is a
     ``ConfigError`` (the CLI: one line, exit 2)."""
-    path = Path(out_dir) / "tuned.json"
-    if not path.is_file():
-        return []
-    try:
-        rows = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, json.JSONDecodeError) as e:
-        raise ConfigError(
-            f"{path}: not a tuned-certificates file ({e}); delete it to rebuild"
-        ) from None
-    if not isinstance(rows, list):
-        raise ConfigError(f"{path}: expected a list of rows, got {type(rows).__name__}")
-    return rows
+    return read_rows(Path(out_dir) / "tuned.json", "tuned certificates")
 
 
 def tuned_certificates(seeds: list[int], envs: tuple[str, ...], episodes: int, *,
@@ -150,11 +134,11 @@ def tuned_certificates(seeds: list[int], envs: tuple[str, ...], episodes: int, *
                 names = list(starts)
                 f0 = _mean_fitness(pr, tune)(np.stack([starts[n] for n in names]))
                 name = names[int(np.argmax(f0))]
-                key = {"start": name, "start_digest": _digest(starts[name]),
+                key = {"start": name, "start_digest": digest(starts[name]),
                        "iterations": iterations, "population": population, "sigmas": list(sigmas),
                        "episodes": episodes}  # fmt: skip
                 prev = old.get((arm, s))
-                if prev is not None and all(prev.get(k) == v for k, v in key.items()):
+                if reusable(prev, key):
                     out.append(prev)
                     if progress is not None:
                         progress(prev)
@@ -212,8 +196,8 @@ def add_level(out_dir: Path, info: dict[str, Any], data: dict[str, Any],
     have = {(c["arm"], c["seed"]) for c in data["ceilings"]}
     more = [{"arm": f"{e}-lrnn", "seed": s} for e in envs for s in info["seeds"]
             if (f"{e}-lrnn", s) not in have]  # fmt: skip
-    ceilings = data["ceilings"] + layout_ceilings(
-        more, data["episodes"], iterations=4 if info["quick"] else 25
+    ceilings = data["ceilings"] + cached_ceilings(
+        out_dir, more, data["episodes"], iterations=4 if info["quick"] else 25
     )
     total = len(envs) * len(BRAINS) * len(info["seeds"])  # minutes each, unless reused
     with Progress(total, "tuning certificates", mode="auto" if progress else "quiet",
@@ -222,10 +206,7 @@ def add_level(out_dir: Path, info: dict[str, Any], data: dict[str, Any],
             info["seeds"], envs, data["episodes"], ceilings=ceilings, cached=cached,
             progress=lambda row: bar.update(arm=row["arm"]), **quick,
         )  # fmt: skip
-    # rows of other environments or seeds (tuned ahead of their arms' runs) stay for later
-    mine = {(r["arm"], r["seed"]) for r in data["tuned"]}
-    later = [r for r in cached if (r["arm"], r["seed"]) not in mine]
-    atomic_write_json(out_dir / "tuned.json", data["tuned"] + later)
+    atomic_write_json(out_dir / "tuned.json", merged_rows(data["tuned"], cached))
     for arm, level in tuned_levels(data["tuned"]).items():
         data["levels"][arm]["tuned"] = level
     names = data["level_names"]

@@ -18,6 +18,7 @@ from .operators import (
     simple_xover,
     unif_mutation,
 )
+from .ribs_cma_me import RibsCmaMe, RibsCmaMeParams
 from .selection import norm_geom_probabilities, norm_geom_select, range_proportional_probabilities
 from .steady_state import SteadyStateEA, SteadyStateParams
 
@@ -26,6 +27,7 @@ ALGORITHMS = {
     "steady_state": (SteadyStateParams, SteadyStateEA),
     "map_elites": (MapElitesParams, MapElites),
     "cma_me": (CmaMeParams, CmaMe),
+    "ribs_cma_me": (RibsCmaMeParams, RibsCmaMe),
 }
 
 __all__ = [
@@ -35,6 +37,8 @@ __all__ = [
     "CmaMe",
     "CmaMeParams",
     "GridArchive",
+    "RibsCmaMe",
+    "RibsCmaMeParams",
     "MapElites",
     "MapElitesParams",
     "EvalRequest",

@@ -42,6 +42,7 @@ from .base import (
 __all__ = [
     "ArchiveParams",
     "ArchiveSearch",
+    "GridParams",
     "GridArchive",
     "check_restarts",
     "ARRAYS",
@@ -52,12 +53,20 @@ __all__ = [
 
 
 @dataclass(frozen=True)
-class ArchiveParams(Params):
-    """The archive's fields, shared by the ``[map_elites]`` and ``[cma_me]`` tables."""
+class GridParams(Params):
+    """A grid archive's fields, shared by every quality-diversity table (``[map_elites]``,
+    ``[cma_me]``, ``[ribs_cma_me]``)."""
 
     bins: int = param(20, Interval(int, 2, 1000), "cells per descriptor axis")
     descriptors: int = param(2, Interval(int, 1, 3), "behaviour descriptors (axes) in [0, 1]")
     initial: int = param(1000, Interval(int, 1, 10_000_000), "random genomes in generation 0")
+
+
+@dataclass(frozen=True)
+class ArchiveParams(GridParams):
+    """The project's archive search's fields, shared by the ``[map_elites]`` and ``[cma_me]``
+    tables."""
+
     reevaluate: float = param(
         0.1, Interval(float, 0, 1, closed="left"), "share of each generation re-scoring elites"
     )
@@ -178,6 +187,27 @@ class GridArchive:
             )
         for k in ARRAYS:
             setattr(self, k, np.array(arrays[k], dtype=getattr(self, k).dtype))
+
+
+def told_values(req: EvalRequest | None, fitness: np.ndarray, descriptors: np.ndarray | None,
+                dims: int) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    """A quality-diversity tell's fitness (N,) and descriptors (N, ``dims``) as float64,
+    checked against the pending request ``req``."""
+    if req is None:
+        raise RuntimeError("tell() without a pending ask()")
+    n = req.genomes.shape[0]
+    f = np.asarray(fitness, dtype=np.float64).reshape(-1)
+    if descriptors is None:
+        raise ValueError("descriptors: got None; allowed: (N, D) behaviour descriptors")
+    d = np.asarray(descriptors, dtype=np.float64).reshape(n, -1)
+    if f.shape[0] != n or d.shape[1] != dims:
+        raise ValueError(
+            f"fitness/descriptors: got {f.shape[0]} values and {d.shape} descriptors; "
+            f"allowed: {n} values and ({n}, {dims})"
+        )
+    if not np.all(np.isfinite(f)):
+        raise ValueError("fitness: values must be finite")
+    return f, d
 
 
 class ArchiveSearch:
@@ -346,20 +376,8 @@ class ArchiveSearch:
 
     def tell(self, fitness: np.ndarray, descriptors: np.ndarray | None = None) -> object:
         req = self._pending
-        if req is None:
-            raise RuntimeError("tell() without a pending ask()")
+        f, d = told_values(req, fitness, descriptors, self.params.descriptors)
         n = req.genomes.shape[0]
-        f = np.asarray(fitness, dtype=np.float64).reshape(-1)
-        if descriptors is None:
-            raise ValueError("descriptors: got None; allowed: (N, D) behaviour descriptors")
-        d = np.asarray(descriptors, dtype=np.float64).reshape(n, -1)
-        if f.shape[0] != n or d.shape[1] != self.params.descriptors:
-            raise ValueError(
-                f"fitness/descriptors: got {f.shape[0]} values and {d.shape} descriptors; "
-                f"allowed: {n} values and ({n}, {self.params.descriptors})"
-            )
-        if not np.all(np.isfinite(f)):
-            raise ValueError("fitness: values must be finite")
         self._pending = None
         self.evaluations += n
         if self._remap:

@@ -152,6 +152,7 @@ def test_bad_settings_are_one_clear_error(tmp_path, override, message):
     with pytest.raises(ConfigError, match=message):
         c = load_config("foraging-lrnn-changing-ribs-cma-me", [*SMALL, *override], seed=1)
         run_experiment(c, tmp_path / "x", progress="quiet")
+    assert not (tmp_path / "x").exists()  # refused before anything is written
 
 
 def test_without_pyribs_the_error_says_what_to_install(monkeypatch):

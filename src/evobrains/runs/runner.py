@@ -165,10 +165,9 @@ def run_experiment(
     _refuse_arm(config)
     spec = config.problem_spec(training=True)  # the search's own episodes
     problem = build_problem(spec)  # fails before anything is written
-    _check_descriptors(config, problem)
-    _check_selection(config, problem)
     _check_restarts(config)
     _check_training_start(config)
+    algo = _make_algorithm(config, problem)  # so do its checks (descriptors, selection, own)
     stage = Stage(config, -1, problem)
     try:
         RunDir.check_new(out_dir)
@@ -179,7 +178,6 @@ def run_experiment(
             except WriteFailed as e:
                 e.then = f"nothing was run: free space, remove {out_dir} and run again"
                 raise
-            algo = _make_algorithm(config, problem)
             return _loop(
                 config,
                 rd,

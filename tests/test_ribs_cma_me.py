@@ -159,3 +159,13 @@ def test_without_pyribs_the_error_says_what_to_install(monkeypatch):
     monkeypatch.setitem(sys.modules, "ribs", None)  # import ribs raises ImportError
     with pytest.raises(ConfigError, match=r'pip install "evobrains\[qd\]"'):
         fresh(3)
+
+
+def test_the_same_run_with_one_or_two_threads(tmp_path):
+    for t in (1, 2):
+        c = load_config("foraging-lrnn-changing-ribs-cma-me",
+                        [*SMALL, "generations=3", f"evaluation.threads={t}"], seed=2)  # fmt: skip
+        run_experiment(c, tmp_path / f"t{t}", progress="quiet")
+    assert _rows(tmp_path / "t1") == _rows(tmp_path / "t2")
+    best = [json.loads((tmp_path / f"t{t}" / "best.json").read_text()) for t in (1, 2)]
+    assert best[0] == best[1]

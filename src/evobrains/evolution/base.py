@@ -7,6 +7,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from threadpoolctl import ThreadpoolController
 
 from .. import seeding
 from ..seeding import generator_from_state
@@ -16,10 +17,24 @@ __all__ = [
     "GenerationStats",
     "PopulationCheckpoint",
     "checkpoint_meta",
+    "one_blas_thread",
     "generator_from",
     "population_stats",
     "restore_counters",
 ]
+
+
+_BLAS: list[ThreadpoolController] = []
+
+
+def one_blas_thread() -> Any:
+    """A context with one BLAS thread, for an algorithm's small dense algebra: BLAS threads
+    only fight the kernel's for the cores, and one thread makes the numbers the same
+    whatever the machine's. The libraries are looked up once, at the first call (a lookup,
+    as ``threadpool_limits`` makes at each, costs about 4 ms)."""
+    if not _BLAS:
+        _BLAS.append(ThreadpoolController())
+    return _BLAS[0].limit(limits=1)
 
 
 @dataclass(frozen=True)

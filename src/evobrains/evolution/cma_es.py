@@ -17,7 +17,8 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-from threadpoolctl import threadpool_limits
+
+from .base import one_blas_thread
 
 __all__ = ["CmaState", "cma_update", "cma_sample", "CmaEs"]
 
@@ -101,7 +102,7 @@ class CmaEs:
 
     def ask(self) -> np.ndarray:
         """(population, n) genes, inside the bounds."""
-        with threadpool_limits(1):  # small dense algebra beside the compiled rollout
+        with one_blas_thread():  # small dense algebra beside the compiled rollout
             return self._genes(cma_sample(self.s, self.population, self.rng))
 
     def tell(self, genes: np.ndarray, fitness: np.ndarray) -> None:
@@ -112,7 +113,7 @@ class CmaEs:
         if fitness[order[0]] > self.best_fitness:
             self.best, self.best_fitness = genes[order[0]].copy(), float(fitness[order[0]])
         ranked = (genes[order] - self.low) / (self.high - self.low)
-        with threadpool_limits(1):
+        with one_blas_thread():
             self.s = cma_update(self.s, ranked)
 
     def state(self) -> dict[str, np.ndarray]:

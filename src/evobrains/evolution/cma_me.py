@@ -23,10 +23,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from threadpoolctl import threadpool_limits
 
 from ..params import Interval, param
 from .archive import NOT_ADDED, ArchiveParams, ArchiveSearch
+from .base import one_blas_thread
 from .cma_es import CmaState, cma_sample, cma_update
 
 __all__ = ["CmaMeParams", "CmaMe"]
@@ -87,7 +87,7 @@ class CmaMe(ArchiveSearch):
     def _children(self, n: int) -> np.ndarray:
         # small dense algebra: BLAS threads only fight the kernel's (measured 5.2 s vs
         # 0.09 s per generation on 2 cores with the rollout running)
-        with threadpool_limits(1):
+        with one_blas_thread():
             return self._sample(n)
 
     def _sample(self, n: int) -> np.ndarray:
@@ -104,7 +104,7 @@ class CmaMe(ArchiveSearch):
         return np.vstack(out)
 
     def _learn(self, children: np.ndarray, status: np.ndarray, gain: np.ndarray) -> None:
-        with threadpool_limits(1):
+        with one_blas_thread():
             self._learn_all(children, status, gain)
 
     def _learn_all(self, children: np.ndarray, status: np.ndarray, gain: np.ndarray) -> None:

@@ -37,11 +37,17 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from threadpoolctl import ThreadpoolController
 
 from ..params import ConfigError, Interval, Options, param
 from .archive import GridParams, told_values
-from .base import EvalRequest, GenerationStats, checkpoint_meta, generator_from, restore_counters
+from .base import (
+    EvalRequest,
+    GenerationStats,
+    checkpoint_meta,
+    generator_from,
+    one_blas_thread,
+    restore_counters,
+)
 
 __all__ = ["RibsCmaMeParams", "RibsCmaMe"]
 
@@ -66,16 +72,6 @@ class RibsCmaMeParams(GridParams):
         "when an emitter restarts at a random elite: none of its children entered the "
         "archive, or also when its CMA-ES has converged",
     )
-
-
-_THREADS: list[ThreadpoolController] = []
-
-
-def one_blas_thread() -> Any:
-    """A context with one BLAS thread; the libraries are looked up once (4 ms a lookup)."""
-    if not _THREADS:
-        _THREADS.append(ThreadpoolController())
-    return _THREADS[0].limit(limits=1)
 
 
 def _ribs() -> Any:

@@ -2,9 +2,10 @@ import pytest
 
 from evobrains.config import load_config
 from evobrains.report import build_run_report
+from evobrains.report.archive_map import _elites
 from evobrains.report.run_report import RUN_FIGURES
-from evobrains.runs import run_experiment
-from evobrains.tasks import TASKS
+from evobrains.runs import RunDir, run_experiment
+from evobrains.tasks import TASKS, build_problem
 
 CASES = {
     "foraging": ("foraging-lrnn-changing", ("best_trajectory", "best_activations")),
@@ -28,3 +29,35 @@ def test_run_report_has_the_worlds_figures(tmp_path, task):
         assert (d / "figures" / f"{name}.svg").is_file()
     html = (d / "report.html").read_text()
     assert html.count("data:image/png;base64,") == 3
+
+
+QD = [("foraging-lrnn-changing-strong", "map_elites"),
+      ("foraging-lrnn-changing-ribs-cma-me", "ribs_cma_me")]  # fmt: skip
+
+
+@pytest.mark.parametrize("preset, table", QD)
+def test_a_quality_diversity_run_report_maps_its_archive(tmp_path, preset, table):
+    if table == "ribs_cma_me":
+        pytest.importorskip("ribs")
+    small = ["population=24", "generations=3", f"{table}.initial=30", "evaluation.episodes=1",
+             "evaluation.select_top=3", "evaluation.select_episodes=2"]  # fmt: skip
+    d = run_experiment(load_config(preset, small, seed=1), tmp_path / "r", progress="quiet").run_dir
+    build_run_report(d)
+    assert (d / "figures" / "archive.png").stat().st_size > 1000
+    html = (d / "report.html").read_text()
+    cfg = load_config(preset, small, seed=1)
+    elites, generation = _elites(RunDir(d), cfg, build_problem(cfg.problem_spec()))
+    assert generation == 3 and 0 < elites["cell"].size <= 400
+    assert f"{elites['cell'].size} of 400 cells filled" in html
+    assert html.count("data:image/png;base64,") == 4  # fitness, archive, trajectory, activations
+
+
+def test_an_unreadable_checkpoint_leaves_the_map_out_and_says_why(tmp_path):
+    small = ["population=24", "generations=2", "map_elites.initial=30", "evaluation.episodes=1"]
+    cfg = load_config("foraging-lrnn-changing-strong", small, seed=1)
+    d = run_experiment(cfg, tmp_path / "r", progress="quiet").run_dir
+    (d / "checkpoint" / "state.npz").write_bytes(b"not a checkpoint")
+    build_run_report(d)
+    html = (d / "report.html").read_text()
+    assert "No archive map: checkpoint" in html and "unreadable" in html
+    assert not (d / "figures" / "archive.png").exists()

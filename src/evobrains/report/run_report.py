@@ -1,5 +1,7 @@
 """The report of one run directory: fitness curves, the task's own figures, the config.
 
+A quality-diversity run's report also maps its archive (:mod:`.archive_map`).
+
 ``evobrains run`` (at the end of a run) and ``evobrains report DIR`` call
 :func:`build_run_report`; it reads only the run directory, so it rebuilds a report without
 re-running anything. It holds the run directory's lock while it writes (figures/ and
@@ -22,6 +24,7 @@ from ..runs.atomic import WriteFailed
 from ..runs.lock import DirectoryLock
 from ..tasks import build_problem
 from . import arm, foraging, transport
+from .archive_map import archive_figure
 from .figures import plt, save_figure
 from .html import write_html_report
 
@@ -71,6 +74,13 @@ def _build(rd: RunDir) -> Path:
             ("heading", "Fitness"),
             ("figure", paths["png"], "Best and mean fitness per generation."),
         ]
+    problem = build_problem(config.problem_spec())
+    archive = archive_figure(rd, config, problem)
+    if archive is not None and archive[0] is None:
+        blocks += [("heading", "Archive"), ("text", archive[1])]
+    elif archive is not None:
+        paths = save_figure(archive[0], rd.figures_dir, "archive")
+        blocks += [("heading", "Archive"), ("figure", paths["png"], archive[1])]
     best = rd.best() if rd.best_path.is_file() else None
     if best is not None:
         blocks += [
@@ -88,7 +98,6 @@ def _build(rd: RunDir) -> Path:
         ]
         figures = RUN_FIGURES.get(config.run.task)
         if figures is not None:
-            problem = build_problem(config.problem_spec())
             genome = np.array(best["genome"], dtype=np.float64)
             for name, fig, caption in figures(problem=problem, config=config, genome=genome):
                 paths = save_figure(fig, rd.figures_dir, name)

@@ -1,0 +1,77 @@
+"""A quality-diversity run's map: its archive's elites over the behaviour descriptors.
+
+What MAP-Elites and CMA-ME are for is the map, not one genome: where in the behaviour space
+the search found controllers, and how fit each region's best is. The run's last checkpoint
+holds the archive (written at the last generation, and at a clean stop); the algorithm is
+rebuilt from it (:meth:`from_state`, no pickle: pyribs' CMA-ME replays what it was told) and
+asked for its :meth:`elites`. Two descriptors give a heatmap, one a profile; with three,
+each cell of the first two shows the best elite over the third.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ..evolution import ALGORITHMS
+from ..runs import RunDir
+from ..runs.checkpoint import CheckpointError, load_checkpoint
+from .figures import plt
+
+__all__ = ["archive_figure"]
+
+
+def _elites(rd: RunDir, config: Any, problem: Any) -> tuple[dict[str, np.ndarray], int] | None:
+    cls = ALGORITHMS[config.run.algorithm][1]
+    if not getattr(cls, "wants_descriptors", False) or not rd.checkpoint_path.is_file():
+        return None
+    arrays, meta = load_checkpoint(rd.checkpoint_path)  # CheckpointError: one clear line
+    try:
+        algo = cls.from_state(problem.layout, config.algorithm, arrays, meta["algo"],
+                              population=config.run.population,
+                              generations=config.run.generations)  # fmt: skip
+    except (KeyError, ValueError) as e:
+        raise CheckpointError(f"checkpoint {rd.checkpoint_path}: {e}") from None
+    return algo.elites(), int(algo.generation)
+
+
+def archive_figure(rd: RunDir, config: Any, problem: Any) -> tuple[Any, str] | None:
+    """(figure, caption) of the run's archive at its last checkpoint; None for an algorithm
+    without one (GAOT, the steady-state EA) or a run without a checkpoint (an archived one);
+    (None, why) for a checkpoint that cannot be read: the rest of the report stands."""
+    try:
+        got = _elites(rd, config, problem)
+    except CheckpointError as e:
+        return None, f"No archive map: {e}."
+    if got is None:
+        return None
+    e, generation = got
+    bins, dims = config.algorithm.bins, config.algorithm.descriptors
+    grid = np.full((bins,) * dims, np.nan)
+    grid.flat[e["cell"]] = e["fitness"]
+    names = list(getattr(problem, "descriptor_names", ()))
+    names = names if len(names) == dims else [f"descriptor {k}" for k in range(dims)]
+    filled = e["cell"].size
+    fig, ax = plt.subplots(figsize=(5.8, 4.6), layout="constrained")
+    if dims == 1:
+        ax.bar((np.arange(bins) + 0.5) / bins, grid, width=1 / bins, color="tab:blue")
+        ax.set_xlabel(names[0])
+        ax.set_ylabel("elite fitness")
+        ax.set_xlim(0, 1)
+    else:
+        best = np.fmax.reduce(grid, axis=tuple(range(2, dims))) if dims > 2 else grid
+        im = ax.imshow(best.T, origin="lower", extent=(0, 1, 0, 1), aspect="auto",
+                       cmap="viridis", interpolation="nearest")  # fmt: skip
+        fig.colorbar(im, ax=ax, label="elite fitness")
+        ax.set_xlabel(names[0])
+        ax.set_ylabel(names[1])
+    ax.set_title(f"archive at generation {generation}: {filled} of {bins**dims} cells")
+    third = f", each cell the best over {names[2]}" if dims > 2 else ""
+    caption = (
+        f"The archive at the run's last checkpoint (generation {generation}): each cell's "
+        f"elite fitness (its mean over the scores it has had), empty cells blank{third}; "
+        f"{filled} of {bins**dims} cells filled, the fittest {np.max(e['fitness']):.2f}. "
+        "Descriptors are in [0, 1] as the search reads them."
+    )
+    return fig, caption

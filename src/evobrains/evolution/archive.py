@@ -32,6 +32,7 @@ import numpy as np
 
 from ..params import Boolean, ConfigError, Interval, Options, Params, param
 from .base import (
+    AskTell,
     EvalRequest,
     GenerationStats,
     checkpoint_meta,
@@ -210,7 +211,7 @@ def told_values(req: EvalRequest | None, fitness: np.ndarray, descriptors: np.nd
     return f, d
 
 
-class ArchiveSearch:
+class ArchiveSearch(AskTell):
     """What MAP-Elites and CMA-ME share: the archive, the re-scored elites, ask/tell
     bookkeeping and checkpoints. A subclass makes the children (:meth:`_children`), may
     learn from how they fared (:meth:`_learn`), and names its extra state arrays
@@ -349,15 +350,9 @@ class ArchiveSearch:
         self.archive.insert(genomes, fitness, desc, counts=1)
 
     # -- ask / tell -------------------------------------------------------------------------
-    @property
-    def done(self) -> bool:
-        return self.started and self._pending is None and self.generation >= self.generations
-
     def ask(self) -> EvalRequest:
-        if self._pending is not None:
-            return self._pending
-        if self.done:
-            raise RuntimeError(f"{self.name} has finished: no more generations to ask for")
+        if (again := self._asked_again()) is not None:
+            return again
         if not self.started:
             g = self.layout.random(self.rng, self.params.initial)
             self._pending = EvalRequest(g, np.arange(g.shape[0]), 0, 0)

@@ -13,6 +13,7 @@ from .. import seeding
 from ..seeding import generator_from_state
 
 __all__ = [
+    "AskTell",
     "EvalRequest",
     "GenerationStats",
     "PopulationCheckpoint",
@@ -118,7 +119,30 @@ def restore_counters(algo: Any, meta: dict[str, Any]) -> None:
     algo.started = bool(meta["started"])
 
 
-class PopulationCheckpoint:
+class AskTell:
+    """The ask/tell bookkeeping of every algorithm: ``ask`` returns its pending request again
+    until ``tell`` (so a caller may ask twice), and a finished search refuses to ask."""
+
+    name: str
+    generation: int
+    generations: int
+    started: bool
+    _pending: EvalRequest | None
+
+    @property
+    def done(self) -> bool:
+        return self.started and self._pending is None and self.generation >= self.generations
+
+    def _asked_again(self) -> EvalRequest | None:
+        """The pending request, or None when a new one is due; a finished search raises."""
+        if self._pending is not None:
+            return self._pending
+        if self.done:
+            raise RuntimeError(f"{self.name} has finished: no more generations to ask for")
+        return None
+
+
+class PopulationCheckpoint(AskTell):
     """Checkpointing shared by the population algorithms: the state between generations is
     the population, its stored fitness, the counters and the generator's state."""
 

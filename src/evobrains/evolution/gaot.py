@@ -158,16 +158,10 @@ class GaotGA(PopulationCheckpoint):
         self._weights = rank_weights(params.selection_q, population) if compiled else None
 
     # -- public interface ------------------------------------------------------------------
-    @property
-    def done(self) -> bool:
-        return self.started and self._pending is None and self.generation >= self.generations
-
     def ask(self) -> EvalRequest:
         """The rows to evaluate next (possibly none). Idempotent until ``tell``."""
-        if self._pending is not None:
-            return self._pending
-        if self.done:
-            raise RuntimeError("the GA has finished: no more generations to ask for")
+        if (again := self._asked_again()) is not None:
+            return again
         if not self.started:
             self.pop[:] = self.layout.random(self.rng, self.population)
             ids = np.arange(self.population)

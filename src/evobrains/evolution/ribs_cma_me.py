@@ -41,6 +41,7 @@ import numpy as np
 from ..params import ConfigError, Interval, Options, param
 from .archive import GridParams, told_values
 from .base import (
+    AskTell,
     EvalRequest,
     GenerationStats,
     checkpoint_meta,
@@ -87,7 +88,7 @@ def _ribs() -> Any:
     return ribs
 
 
-class RibsCmaMe:
+class RibsCmaMe(AskTell):
     """Ask/tell CMA-ME of pyribs. ``population`` rows per generation, split evenly between
     the emitters (the first ``population % emitters`` get one more)."""
 
@@ -158,15 +159,9 @@ class RibsCmaMe:
         return np.clip(np.nan_to_num(d, nan=0.0), 0.0, 1.0)  # as GridArchive.cell_of reads them
 
     # -- ask / tell -------------------------------------------------------------------------
-    @property
-    def done(self) -> bool:
-        return self.started and self._pending is None and self.generation >= self.generations
-
     def ask(self) -> EvalRequest:
-        if self._pending is not None:
-            return self._pending
-        if self.done:
-            raise RuntimeError(f"{self.name} has finished: no more generations to ask for")
+        if (again := self._asked_again()) is not None:
+            return again
         if not self.started:
             g = self.layout.random(self.rng, self.params.initial)
             self._pending = EvalRequest(g, np.arange(g.shape[0]), 0, 0)

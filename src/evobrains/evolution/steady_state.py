@@ -81,15 +81,9 @@ class SteadyStateEA(PopulationCheckpoint):
         self.started = False
         self._pending: EvalRequest | None = None
 
-    @property
-    def done(self) -> bool:
-        return self.started and self._pending is None and self.generation >= self.generations
-
     def ask(self) -> EvalRequest:
-        if self._pending is not None:
-            return self._pending
-        if self.done:
-            raise RuntimeError("the EA has finished: no more generations to ask for")
+        if (again := self._asked_again()) is not None:
+            return again
         if not self.started:
             self.pop[:] = self.layout.random(self.rng, self.population)
             self._pending = EvalRequest(self.pop.copy(), np.arange(self.population), 0, 0)

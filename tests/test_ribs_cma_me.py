@@ -87,7 +87,7 @@ def test_a_checkpoint_of_other_settings_is_refused():
     with pytest.raises(ValueError, match="seeds have shape"):
         RibsCmaMe.from_state(Box(), RibsCmaMeParams(bins=10, initial=50, emitters=2), arrays,
                              meta, population=36, generations=5)  # fmt: skip
-    with pytest.raises(ValueError, match="told_fitness has shape"):
+    with pytest.raises(ValueError, match="told_fitness and told_descriptors have shapes"):
         RibsCmaMe.from_state(Box(), RibsCmaMeParams(bins=10, initial=50), arrays, meta,
                              population=40, generations=5)  # fmt: skip
 

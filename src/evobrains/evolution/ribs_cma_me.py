@@ -117,16 +117,20 @@ class RibsCmaMe(AskTell):
         # pyribs' generators: the archive's, then one per emitter, drawn once from the run's
         self.seeds = rng.integers(0, 2**63 - 1, size=params.emitters + 1, dtype=np.int64)
         n = layout.size
-        self.archive = self._lib.archives.GridArchive(
-            solution_dim=n, dims=[params.bins] * params.descriptors,
-            ranges=[(0.0, 1.0)] * params.descriptors, seed=int(self.seeds[0]),
-        )  # fmt: skip
+        self.archive = self._new_archive()
         self.scheduler: Any = None
         self.initial_genomes = np.zeros((0, n))
         self.initial_fitness = np.zeros(0)
         self.initial_descriptors = np.zeros((0, params.descriptors))
         self._told_f: list[np.ndarray] = []
         self._told_d: list[np.ndarray] = []
+
+    def _new_archive(self) -> Any:
+        D = self.params.descriptors
+        return self._lib.archives.GridArchive(
+            solution_dim=self.layout.size, dims=[self.params.bins] * D, ranges=[(0.0, 1.0)] * D,
+            seed=int(self.seeds[0]),
+        )  # fmt: skip
 
     # -- unit box <-> genes -----------------------------------------------------------------
     def _to_unit(self, g: np.ndarray) -> np.ndarray:
@@ -250,14 +254,13 @@ class RibsCmaMe(AskTell):
                 f"checkpoint seeds have shape {algo.seeds.shape}, expected "
                 f"({params.emitters + 1},): written with another number of emitters"
             )
-        algo.archive = algo._lib.archives.GridArchive(
-            solution_dim=layout.size, dims=[params.bins] * params.descriptors,
-            ranges=[(0.0, 1.0)] * params.descriptors, seed=int(algo.seeds[0]),
-        )  # fmt: skip
+        algo.archive = algo._new_archive()
         tf, td = arrays["told_fitness"], arrays["told_descriptors"]
-        if tf.shape[1:] != (population,) or td.shape[1:] != (population, params.descriptors):
+        D = params.descriptors
+        if tf.shape[1:] != (population,) or td.shape != (tf.shape[0], population, D):
             raise ValueError(
-                f"checkpoint told_fitness has shape {tf.shape}, expected (G, {population})"
+                f"checkpoint told_fitness and told_descriptors have shapes {tf.shape} and "
+                f"{td.shape}, expected (G, {population}) and (G, {population}, {D})"
             )
         if bool(meta["started"]):
             g0 = np.array(arrays["initial_genomes"], dtype=np.float64)

@@ -169,3 +169,21 @@ def test_the_same_run_with_one_or_two_threads(tmp_path):
     assert _rows(tmp_path / "t1") == _rows(tmp_path / "t2")
     best = [json.loads((tmp_path / f"t{t}" / "best.json").read_text()) for t in (1, 2)]
     assert best[0] == best[1]
+
+
+def test_the_comparison_example_runs_both_on_the_same_settings(tmp_path):
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "examples"))
+    try:
+        from ribs_vs_own_cma_me import OWN, PRESET, run_one
+    finally:
+        sys.path.pop(0)
+    rows = [run_one(name, 0, 1, tmp_path) for name in ("ribs_cma_me", "cma_me")]
+    assert [r["evaluations"] for r in rows] == [1000 + 144] * 2  # the same budget
+    assert all(np.isfinite(r["test_fitness"]) for r in rows)
+    assert run_one("cma_me", 0, 1, tmp_path) == rows[1]  # a finished run is read again
+    own = load_config(PRESET, OWN, seed=0)
+    theirs = load_config(PRESET, [], seed=0)
+    for k in ("bins", "initial", "emitters", "sigma0"):
+        assert getattr(own.algorithm, k) == getattr(theirs.algorithm, k), k

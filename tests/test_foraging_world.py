@@ -157,10 +157,11 @@ def test_spec_docstring_headings():
 def test_task_presets_and_describe():
     assert "foraging" in TASKS
     names = [n for n in preset_names() if n.startswith("foraging-")]
-    beyond = [n for n in names if "-strong" in n]  # beyond the paper: not GAOT's budget
-    assert beyond == ["foraging-lrnn-changing-strong", "foraging-lrnn-changing-strong-pool",
+    beyond = [n for n in names if "-strong" in n or "-ribs" in n]  # not GAOT's budget
+    assert beyond == ["foraging-lrnn-changing-ribs-cma-me", "foraging-lrnn-changing-strong",
+                      "foraging-lrnn-changing-strong-pool",
                       "foraging-lrnn-changing-strong-sparse-long"]  # fmt: skip
-    assert all(load_config(n).run.algorithm == "map_elites" for n in beyond)
+    assert [load_config(n).run.algorithm for n in beyond] == ["ribs_cma_me", *["map_elites"] * 3]
     names = [n for n in names if n not in beyond]
     assert len(names) == 7
     for n in names:

@@ -354,9 +354,7 @@ class ArchiveSearch(AskTell):
         if (again := self._asked_again()) is not None:
             return again
         if not self.started:
-            g = self.layout.random(self.rng, self.params.initial)
-            self._pending = EvalRequest(g, np.arange(g.shape[0]), 0, 0)
-            return self._pending
+            return self._random_start(self.params.initial)
         if self._next_search_due():
             self._pending = self._start_next_search()
             return self._pending

@@ -124,6 +124,8 @@ class AskTell:
     until ``tell`` (so a caller may ask twice), and a finished search refuses to ask."""
 
     name: str
+    layout: Any
+    rng: np.random.Generator
     generation: int
     generations: int
     started: bool
@@ -132,6 +134,12 @@ class AskTell:
     @property
     def done(self) -> bool:
         return self.started and self._pending is None and self.generation >= self.generations
+
+    def _random_start(self, n: int) -> EvalRequest:
+        """Generation 0 of an archive search: ``n`` random genomes, pending."""
+        g = self.layout.random(self.rng, n)
+        self._pending = EvalRequest(g, np.arange(g.shape[0]), 0, 0)
+        return self._pending
 
     def _asked_again(self) -> EvalRequest | None:
         """The pending request, or None when a new one is due; a finished search raises."""

@@ -167,9 +167,7 @@ class RibsCmaMe(AskTell):
         if (again := self._asked_again()) is not None:
             return again
         if not self.started:
-            g = self.layout.random(self.rng, self.params.initial)
-            self._pending = EvalRequest(g, np.arange(g.shape[0]), 0, 0)
-            return self._pending
+            return self._random_start(self.params.initial)
         with one_blas_thread():
             g = self._from_unit(self.scheduler.ask())
         self._pending = EvalRequest(g, np.arange(g.shape[0]), self.generation + 1, 0)

@@ -61,3 +61,16 @@ def test_an_unreadable_checkpoint_leaves_the_map_out_and_says_why(tmp_path):
     html = (d / "report.html").read_text()
     assert "No archive map: checkpoint" in html and "unreadable" in html
     assert not (d / "figures" / "archive.png").exists()
+
+
+def test_a_ribs_run_reported_without_pyribs_says_why_it_has_no_map(tmp_path, monkeypatch):
+    import sys
+
+    pytest.importorskip("ribs")
+    small = ["population=24", "generations=2", "ribs_cma_me.initial=30", "evaluation.episodes=1"]
+    cfg = load_config("foraging-lrnn-changing-ribs-cma-me", small, seed=1)
+    d = run_experiment(cfg, tmp_path / "r", progress="quiet").run_dir
+    monkeypatch.setitem(sys.modules, "ribs", None)  # as on a machine without the qd extra
+    build_run_report(d)
+    html = (d / "report.html").read_text()
+    assert "No archive map: algorithm: got" in html and "evobrains[qd]" in html

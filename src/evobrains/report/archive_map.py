@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from ..evolution import ALGORITHMS
+from ..params import ConfigError
 from ..runs import RunDir
 from ..runs.checkpoint import CheckpointError, load_checkpoint
 from .figures import plt
@@ -31,6 +32,8 @@ def _elites(rd: RunDir, config: Any, problem: Any) -> tuple[dict[str, np.ndarray
         algo = cls.from_state(problem.layout, config.algorithm, arrays, meta["algo"],
                               population=config.run.population,
                               generations=config.run.generations)  # fmt: skip
+    except ConfigError:
+        raise  # the algorithm cannot be built here (pyribs missing), whatever the checkpoint
     except (KeyError, ValueError) as e:
         raise CheckpointError(f"checkpoint {rd.checkpoint_path}: {e}") from None
     return algo.elites(), int(algo.generation)
@@ -42,7 +45,7 @@ def archive_figure(rd: RunDir, config: Any, problem: Any) -> tuple[Any, str] | N
     (None, why) for a checkpoint that cannot be read: the rest of the report stands."""
     try:
         got = _elites(rd, config, problem)
-    except CheckpointError as e:
+    except (CheckpointError, ConfigError) as e:  # ConfigError: pyribs not installed here
         return None, f"No archive map: {e}."
     if got is None:
         return None

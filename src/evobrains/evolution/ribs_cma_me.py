@@ -180,8 +180,9 @@ class RibsCmaMe(AskTell):
         self._told(req.genomes, f, d)
         return self.stats()
 
-    def _told(self, genomes: np.ndarray, f: np.ndarray, d: np.ndarray) -> None:
-        """What a tell changes, also what a resume replays."""
+    def _told(self, genomes: np.ndarray | None, f: np.ndarray, d: np.ndarray) -> None:
+        """What a tell changes, also what a resume replays (``genomes``: generation 0's;
+        pyribs holds the later ones itself)."""
         self.evaluations += f.size
         with one_blas_thread():
             if not self.started:

@@ -183,8 +183,9 @@ def test_unfinished_runs_travel_with_their_checkpoints_and_resume(made, tmp_path
     )
 
 
-def test_the_tuned_certificates_travel_and_merge_by_arm_and_seed(made, tmp_path):
-    # a derived file, but minutes of tuning: carried, SRC's rows in place of DEST's
+def test_the_tuned_certificates_travel_and_pool_by_arm_and_seed(made, tmp_path):
+    # a derived file, but minutes of tuning: carried, SRC's rows first, DEST's kept where
+    # they differ (which one a report wants depends on its settings, unknown here)
     src = tmp_path / "src"
     shutil.copytree(made, src)
     dest = tmp_path / "arc"
@@ -196,7 +197,9 @@ def test_the_tuned_certificates_travel_and_merge_by_arm_and_seed(made, tmp_path)
     (src / "tuned.json").write_text(json.dumps([{"arm": "fixed-ffnn", "seed": 0, "fitness": 2.0}]))
     archive(src, dest)
     rows = json.loads((dest / "tuned.json").read_text())
-    assert sorted((r["seed"], r["fitness"]) for r in rows) == [(0, 2.0), (5, 5.0)]
+    assert [(r["seed"], r["fitness"]) for r in rows] == [(0, 2.0), (0, 1.0), (5, 5.0)]
+    archive(src, dest)  # again: nothing doubles
+    assert json.loads((dest / "tuned.json").read_text()) == rows
     (src / "tuned.json").write_text('[{"arm": "fixed-ffnn"}]')
     before = _files(dest)
     with pytest.raises(ConfigError, match="SRC: .*tuned.json.* an arm and a seed"):

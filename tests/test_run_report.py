@@ -74,3 +74,34 @@ def test_a_ribs_run_reported_without_pyribs_says_why_it_has_no_map(tmp_path, mon
     build_run_report(d)
     html = (d / "report.html").read_text()
     assert "No archive map: algorithm: got" in html and "evobrains[qd]" in html
+
+
+def test_an_archived_quality_diversity_run_keeps_its_map_without_its_checkpoint(tmp_path):
+    from evobrains.experiments.archive import archive
+    from evobrains.report.archive_map import ELITES
+
+    small = ["population=24", "generations=3", "map_elites.initial=30", "evaluation.episodes=1"]
+    cfg = load_config("foraging-lrnn-changing-strong", small, seed=2)
+    d = run_experiment(cfg, tmp_path / "r", progress="quiet").run_dir
+    build_run_report(d)
+    live = (d / "report.html").read_text()
+    archive(d, tmp_path / "a")
+    a = tmp_path / "a"
+    assert not (a / "checkpoint").exists() and (a / ELITES).stat().st_size < 20_000
+    kept, generation = _elites(RunDir(a), cfg, build_problem(cfg.problem_spec()))
+    mine, _ = _elites(RunDir(d), cfg, build_problem(cfg.problem_spec()))
+    assert generation == 3 and "genomes" not in kept
+    for k in kept:  # the map's arrays, as the checkpoint's archive holds them
+        assert (kept[k] == mine[k]).all(), k
+    build_run_report(a)
+    html = (a / "report.html").read_text()
+    caption = f"{kept['cell'].size} of 400 cells filled"
+    assert caption in html and caption in live
+    archive(a, tmp_path / "b")  # an archive of the archive carries the map
+    assert (tmp_path / "b" / ELITES).read_bytes() == (a / ELITES).read_bytes()
+    (a / ELITES).unlink()  # archived before maps were kept: archiving again adds it
+    assert archive(d, a).kept == [d.name] and (a / ELITES).is_file()
+    (a / ELITES).write_bytes(b"not an archive map")
+    build_run_report(a)
+    html = (a / "report.html").read_text()
+    assert "No archive map: checkpoint" in html and "unreadable" in html

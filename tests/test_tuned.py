@@ -167,6 +167,12 @@ def test_layout_ceilings_are_reused_only_where_their_key_matches(tmp_path, monke
     assert calls == [1] and again[0]["iterations"] == 3
     stale = {**first[0], "start_digest": "0" * 16, "fitness": 99.0}  # another construction
     assert levels.layout_ceilings(runs, 4, iterations=2, cached=[stale]) == first
+    calls.clear()  # two places' rows of one run, pooled by `evobrains archive`:
+    assert levels.layout_ceilings(runs, 4, iterations=2, cached=[stale, first[0]]) == first
+    assert calls == []  # the row of its own settings is found behind the other
+    (tmp_path / "ceilings.json").write_text(json.dumps([stale, first[0], other]))
+    assert levels.cached_ceilings(tmp_path, runs, 4, iterations=2) == first and calls == []
+    assert json.loads((tmp_path / "ceilings.json").read_text()) == [*first, other]  # pruned
 
     (tmp_path / "ceilings.json").write_text("[1, 2]")
     with pytest.raises(ValueError, match="layout ceilings: .*ceilings.json.* arm and a seed"):

@@ -2,11 +2,14 @@
 
 A finished run is its ``config.toml``, ``run.json``, ``best.json`` and ``metrics.csv`` (and
 an arm run's ``result.json`` and ``examples.csv``): a few hundred KB, against the megabytes
-of its checkpoint, which a finished run no longer needs. ``evobrains archive SRC DEST``
-copies those files of every finished run under SRC (one run directory, or a reproduction
-with all of its runs) to the same place under DEST, and merges them with what DEST holds, so
-that the runs of one reproduction made in several places (machines, sessions, shards of
-arms) come together in one folder that is small enough to keep or send:
+of its checkpoint, which a finished run no longer needs (a quality-diversity run keeps its
+archive's map, ``elites.npz``, read from the checkpoint by
+:func:`..report.archive_map.save_elites`, and added to an archived run that lacks it when
+the run is archived again). ``evobrains archive SRC DEST`` copies those files of every
+finished run under SRC (one run directory, or a reproduction with all of its runs) to the
+same place under DEST, and merges them with what DEST holds, so that the runs of one
+reproduction made in several places (machines, sessions, shards of arms) come together in
+one folder that is small enough to keep or send:
 
 - ``evobrains report DEST`` rebuilds its claims, figures and report from the runs there;
 - a copy of DEST is a reproduction to continue: ``evobrains resume`` keeps the finished runs
@@ -24,7 +27,10 @@ seed base, quick and variant); DEST's arguments then name the arms of both. Deri
 (claims, figures, the report, and a portfolio's ``runs/`` copies of its chosen member runs)
 are not copied: they are rebuilt from the merged runs, but for :data:`CACHES`, which cost
 minutes to rebuild and which the report reuses only where their settings still match: their
-rows are merged, SRC's in place of DEST's for the same arm and seed.
+rows are pooled, SRC's first, and a row of DEST is dropped only where SRC has the same row
+(two places may have measured one arm and seed with different settings, and which of the two
+a later report wants is not known here: it reuses the one measured with its own settings and
+writes back only those).
 
 Each run's files are written into a temporary folder beside their place and renamed into
 it, so a crash leaves a run archived whole or not at all; DEST's lock is held meanwhile (one
@@ -41,6 +47,7 @@ from pathlib import Path
 from typing import Any
 
 from ..params import ConfigError
+from ..report.archive_map import ELITES, save_elites
 from ..runs import RunDir
 from ..runs.atomic import atomic_write_bytes, atomic_write_json, write_errors
 from ..runs.checkpoint import CheckpointError, load_checkpoint
@@ -57,6 +64,7 @@ ARCHIVED_FILES = (
     "metrics.csv",
     "result.json",
     "examples.csv",
+    ELITES,  # an archived quality-diversity run's map, carried when an archive is archived
 )
 CHECKPOINT = "checkpoint/state.npz"  # an unfinished run's, archived with ``unfinished``
 # a reproduction's own file that names its runs' arms besides ARGUMENTS
@@ -144,6 +152,8 @@ def archive(src: str | Path, dest: str | Path, *, unfinished: bool = False) -> A
         for run, there, copy in moves:
             if copy:
                 _copy_run(run, there, with_checkpoint=run in carry)
+            elif run not in carry and not (there / ELITES).is_file():
+                save_elites(run, there)  # archived before maps were kept
             lands = out.kept if not copy else out.carried if run in carry else out.copied
             lands.append(_name(run, src))
         for name, rows in caches.items():
@@ -176,13 +186,13 @@ def read_rows(path: Path, what: str) -> list[dict[str, Any]]:
 
 
 def _merged_caches(src: Path, dest: Path) -> dict[str, list[dict[str, Any]]]:
-    """{name: DEST's rows with SRC's in place of those of the same arm and seed}, for each
-    cache SRC has (read before anything is written: a bad file stops the archive whole)."""
+    """{name: SRC's rows, then DEST's that SRC does not hold}, for each cache SRC has (read
+    before anything is written: a bad file stops the archive whole)."""
     out = {}
     for name in CACHES:
         new = read_rows(src / name, "SRC")
         if new:
-            out[name] = merged_rows(new, read_rows(dest / name, "DEST"))
+            out[name] = new + [r for r in read_rows(dest / name, "DEST") if r not in new]
     return out
 
 
@@ -240,6 +250,8 @@ def _copy_run(run: Path, there: Path, *, with_checkpoint: bool) -> None:
     if with_checkpoint:
         (tmp / CHECKPOINT).parent.mkdir()
         atomic_write_bytes(tmp / CHECKPOINT, (run / CHECKPOINT).read_bytes())
+    else:
+        save_elites(run, tmp)
     for f in ARCHIVED_FILES:
         if (run / f).is_file():
             atomic_write_bytes(tmp / f, (run / f).read_bytes())

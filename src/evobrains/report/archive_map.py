@@ -6,27 +6,44 @@ holds the archive (written at the last generation, and at a clean stop); the alg
 rebuilt from it (:meth:`from_state`, no pickle: pyribs' CMA-ME replays what it was told) and
 asked for its :meth:`elites`. Two descriptors give a heatmap, one a profile; with three,
 each cell of the first two shows the best elite over the third.
+
+An archived run (``evobrains archive``) has no checkpoint: the archive writes its map's
+arrays beside its numbers instead (:data:`ELITES`, :func:`save_elites`: every filled cell's
+fitness, descriptors and score count, without the genomes, a few KB where the checkpoint
+takes MB), and the report reads those.
 """
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from ..evolution import ALGORITHMS
 from ..params import ConfigError
-from ..runs import RunDir
-from ..runs.checkpoint import CheckpointError, load_checkpoint
+from ..runs import RunDir, load_run_config
+from ..runs.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
+from ..tasks import build_problem
 from .figures import plt
 
-__all__ = ["archive_figure"]
+__all__ = ["ELITES", "archive_figure", "save_elites"]
+
+ELITES = "elites.npz"  # an archived run's map (the checkpoint's format: checksummed arrays)
+_MAPPED = ("cell", "fitness", "descriptors", "counts")  # what a map needs of the elites
 
 
 def _elites(rd: RunDir, config: Any, problem: Any) -> tuple[dict[str, np.ndarray], int] | None:
     cls = ALGORITHMS[config.run.algorithm][1]
-    if not getattr(cls, "wants_descriptors", False) or not rd.checkpoint_path.is_file():
+    if not getattr(cls, "wants_descriptors", False):
         return None
+    if not rd.checkpoint_path.is_file():
+        if not (rd.path / ELITES).is_file():
+            return None
+        arrays, meta = load_checkpoint(rd.path / ELITES)  # CheckpointError: one clear line
+        if set(arrays) != set(_MAPPED) or not isinstance(meta.get("generation"), int):
+            raise CheckpointError(f"checkpoint {rd.path / ELITES}: not an archive map")
+        return arrays, meta["generation"]
     arrays, meta = load_checkpoint(rd.checkpoint_path)  # CheckpointError: one clear line
     try:
         algo = cls.from_state(problem.layout, config.algorithm, arrays, meta["algo"],
@@ -39,10 +56,30 @@ def _elites(rd: RunDir, config: Any, problem: Any) -> tuple[dict[str, np.ndarray
     return algo.elites(), int(algo.generation)
 
 
+def save_elites(run: Path, there: Path) -> bool:
+    """Write the map of the finished run ``run`` (its last checkpoint's archive) to
+    ``there``/:data:`ELITES`; False, writing nothing, for a run without a map (not a
+    quality-diversity run, no readable checkpoint, or pyribs missing here)."""
+    rd = RunDir(run)
+    if not rd.checkpoint_path.is_file():
+        return False
+    config = load_run_config(rd)
+    try:
+        got = _elites(rd, config, build_problem(config.problem_spec()))
+    except (CheckpointError, ConfigError):
+        return False
+    if got is None:
+        return False
+    e, generation = got
+    save_checkpoint(Path(there) / ELITES, {k: e[k] for k in _MAPPED},
+                    {"generation": generation, "algorithm": config.run.algorithm})  # fmt: skip
+    return True
+
+
 def archive_figure(rd: RunDir, config: Any, problem: Any) -> tuple[Any, str] | None:
-    """(figure, caption) of the run's archive at its last checkpoint; None for an algorithm
-    without one (GAOT, the steady-state EA) or a run without a checkpoint (an archived one);
-    (None, why) for a checkpoint that cannot be read: the rest of the report stands."""
+    """(figure, caption) of the run's archive at its last checkpoint (or, archived, its
+    :data:`ELITES`); None for an algorithm without one (GAOT, the steady-state EA) or a run
+    with neither; (None, why) for one that cannot be read: the rest of the report stands."""
     try:
         got = _elites(rd, config, problem)
     except (CheckpointError, ConfigError) as e:  # ConfigError: pyribs not installed here

@@ -39,7 +39,7 @@ from ..archive import merged_rows, read_rows
 from ..claims import nanmean
 from .certificates import certificates_for, lrnn_certificate, tune_gains
 from .pose_memory import DISTIL_EPISODES
-from .row_cache import digest, reusable
+from .row_cache import digest, reused
 
 __all__ = [
     "measure_levels",
@@ -307,7 +307,6 @@ def layout_ceilings(
     how far above it each layout's hand-built controller gets. Deterministic per seed;
     ``iterations`` of the tuning (about 240 tuning episodes each). ``cached``: rows of an
     earlier build, reused when their key (these settings, the untuned certificate) matches."""
-    old = {(r.get("arm"), r.get("seed")): r for r in cached or []}
     out = []
     for r in sorted(remeasured, key=lambda r: (r["arm"], r["seed"])):
         env, _, brain = r["arm"].partition("-")
@@ -318,8 +317,9 @@ def layout_ceilings(
         n_in = pr.world.n_inputs
         key = {"iterations": iterations, "tuning_episodes": TUNING_EPISODES,
                "episodes": episodes, "start_digest": digest(lrnn_certificate(n_in))}  # fmt: skip
-        if reusable(old.get((r["arm"], s)), key):
-            out.append(old[(r["arm"], s)])
+        prev = reused(cached, r["arm"], s, key)
+        if prev is not None:
+            out.append(prev)
             continue
         score = _mean_fitness(pr, tuning_seeds(s, TUNING_EPISODES))
         gains, tuned = tune_gains(score, generator(s, TUNING), iterations=iterations,

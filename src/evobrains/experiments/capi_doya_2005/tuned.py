@@ -42,7 +42,7 @@ from .levels import (
     cached_ceilings,
     env_problem,
 )
-from .row_cache import digest, reusable
+from .row_cache import digest, reused
 
 __all__ = [
     "FREE",
@@ -120,7 +120,6 @@ def tuned_certificates(seeds: list[int], envs: tuple[str, ...], episodes: int, *
     ``cached``: rows of an earlier build, reused when their settings and start match;
     ``progress``: called with each row as it comes (a reused one too)."""
     gains = {(c["arm"], int(c["seed"])): c["gains"] for c in ceilings or []}
-    old = {(r["arm"], int(r["seed"])): r for r in cached or []}
     out = []
     for ei, env in enumerate(ENVS):
         if env not in envs:
@@ -137,8 +136,8 @@ def tuned_certificates(seeds: list[int], envs: tuple[str, ...], episodes: int, *
                 key = {"start": name, "start_digest": digest(starts[name]),
                        "iterations": iterations, "population": population, "sigmas": list(sigmas),
                        "episodes": episodes}  # fmt: skip
-                prev = old.get((arm, s))
-                if reusable(prev, key):
+                prev = reused(cached, arm, s, key)
+                if prev is not None:
                     out.append(prev)
                     if progress is not None:
                         progress(prev)

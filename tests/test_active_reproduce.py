@@ -4,6 +4,7 @@ from pathlib import Path
 
 import pytest
 
+from evobrains.experiments.archive import archive
 from evobrains.experiments.claims import read_claims
 from evobrains.experiments.reproduce import reproduce
 from evobrains.experiments.zhang_arm import driver as zhang_arm
@@ -61,6 +62,10 @@ def test_reproduce_fair_test_beside_the_settings_as_read(tmp_path, tiny):
     assert (out / "figures" / "tradeoff.png").stat().st_size > 1000
     html = (out / "report.html").read_text()
     assert "as-read-active" in html and "Locality against efficiency" in html
+    arc = archive(out, tmp_path / "arc")  # arm runs have checkpoints and no map
+    assert len(arc.copied) == len(meta["methods"]) * 2 and arc.left_out == []
+    assert not list((tmp_path / "arc").rglob("elites.npz"))
+    assert not list((tmp_path / "arc").rglob("state.npz"))
     # The same runs one process at a time: the same files.
     again = tmp_path / "serial"
     reproduce("zhang-arm", again, seeds=2, quick=True, progress=False, workers=1)

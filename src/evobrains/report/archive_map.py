@@ -33,9 +33,17 @@ ELITES = "elites.npz"  # an archived run's map (the checkpoint's format: checksu
 _MAPPED = ("cell", "fitness", "descriptors", "counts")  # what a map needs of the elites
 
 
+def _map_algorithm(config: Any) -> type | None:
+    """The algorithm of a run whose search keeps a map; None for any other run (GAOT, the
+    steady-state EA, an active-learning arm run, which has no algorithm)."""
+    name = getattr(config.run, "algorithm", None)
+    cls = ALGORITHMS[name][1] if name in ALGORITHMS else None
+    return cls if getattr(cls, "wants_descriptors", False) else None
+
+
 def _elites(rd: RunDir, config: Any, problem: Any) -> tuple[dict[str, np.ndarray], int] | None:
-    cls = ALGORITHMS[config.run.algorithm][1]
-    if not getattr(cls, "wants_descriptors", False):
+    cls = _map_algorithm(config)
+    if cls is None:
         return None
     if not rd.checkpoint_path.is_file():
         if not (rd.path / ELITES).is_file():
@@ -64,6 +72,8 @@ def save_elites(run: Path, there: Path) -> bool:
     if not rd.checkpoint_path.is_file():
         return False
     config = load_run_config(rd)
+    if _map_algorithm(config) is None:
+        return False  # before the problem is built: most runs archived are not maps
     try:
         got = _elites(rd, config, build_problem(config.problem_spec()))
     except (CheckpointError, ConfigError):

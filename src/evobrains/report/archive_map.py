@@ -74,13 +74,10 @@ def save_elites(run: Path, there: Path) -> bool:
     config = load_run_config(rd)
     if _map_algorithm(config) is None:
         return False  # before the problem is built: most runs archived are not maps
-    try:
-        got = _elites(rd, config, build_problem(config.problem_spec()))
+    try:  # a map algorithm with a checkpoint: _elites gives its elites or raises
+        e, generation = _elites(rd, config, build_problem(config.problem_spec()))
     except (CheckpointError, ConfigError):
         return False
-    if got is None:
-        return False
-    e, generation = got
     save_checkpoint(Path(there) / ELITES, {k: e[k] for k in _MAPPED},
                     {"generation": generation, "algorithm": config.run.algorithm})  # fmt: skip
     return True

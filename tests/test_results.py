@@ -83,10 +83,16 @@ def test_an_archives_tuned_certificates_are_what_the_report_would_reuse(arc):
     assert rows and len({(r["arm"], r["seed"]) for r in rows}) == len(rows)
     lrnn = [{"arm": r["arm"], "seed": r["seed"]} for r in rows if r["arm"].endswith("-lrnn")]
     ceilings = levels.layout_ceilings(lrnn, 20)
-    gains = {(c["arm"], c["seed"]): c["gains"] for c in ceilings}
-    # the layout ceilings the archive keeps are these, key and numbers, where it has them
+    # the layout ceilings the archive keeps are these, key and numbers, where it has them:
+    # exactly but for the gains' last bits, which numpy's BLAS kernels make CPU-dependent
+    # (docs/guarantees.md, "Another CPU"); the report reuses the kept gains, so the tuned rows'
+    # starts are built from those
     kept = {(c["arm"], c["seed"]): c for c in read_rows(arc / "ceilings.json", "ceilings")}
-    assert all(kept.get((c["arm"], c["seed"]), c) == c for c in ceilings)
+    for c in ceilings:
+        k = kept.setdefault((c["arm"], c["seed"]), c)
+        assert {**k, "gains": None} == {**c, "gains": None}, (c["arm"], c["seed"])
+        assert k["gains"] == pytest.approx(c["gains"], rel=1e-12, abs=1e-12), (c["arm"], c["seed"])
+    gains = {key: c["gains"] for key, c in kept.items()}
     for r in rows:
         env, brain = r["arm"].split("-")
         assert (r["iterations"], r["population"], r["sigmas"], r["episodes"]) == (

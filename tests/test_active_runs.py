@@ -211,3 +211,21 @@ def test_sigkill_then_resume_equals_uninterrupted(tmp_path):
     r = _cli("resume", str(killed), "--quiet")
     assert r.returncode == 0, r.stderr
     same_run(full, killed)
+
+
+def test_a_stop_asked_from_outside_stops_after_the_round_and_resumes_the_same(tmp_path,
+                                                                               monkeypatch):  # fmt: skip
+    """What a pool process's SIGINT asks (runs.stopping): the round in progress ends, the run
+    is checkpointed and marked stopped, and its resume gives the uninterrupted run."""
+    from evobrains.runs import stopping
+
+    config = load_config("zhang-arm-passive", SMALL, seed=2)
+    run_active(config, tmp_path / "full", progress="quiet")
+    monkeypatch.setattr(stopping, "_asked", True)
+    with pytest.raises(RunStopped, match="interrupted"):
+        run_active(config, tmp_path / "cut", progress="quiet")
+    assert json.loads((tmp_path / "cut" / "run.json").read_text())["status"] == "stopped"
+    assert len((tmp_path / "cut" / "metrics.csv").read_text().splitlines()) == 2  # one round
+    monkeypatch.setattr(stopping, "_asked", False)
+    resume_active(tmp_path / "cut", progress="quiet")
+    same_run(tmp_path / "full", tmp_path / "cut")

@@ -69,6 +69,28 @@ def test_finished_jobs_are_kept_and_stopped_ones_resumed(tmp_path):
     assert results[1].best_fitness == best(done_path)["fitness"]
 
 
+def test_a_stop_asked_from_outside_stops_after_the_generation(tmp_path, monkeypatch):
+    """What a pool process's SIGINT asks (runs.stopping): the generation in progress ends,
+    the run is checkpointed and marked stopped, its resume gives the uninterrupted run; and
+    a pool process asked to stop starts no job."""
+    from evobrains.runs import jobs, stopping
+
+    config, path = job(tmp_path, 5)
+    ref = run_experiment(config, tmp_path / "ref", progress="quiet")
+    monkeypatch.setattr(stopping, "_asked", True)
+    with pytest.raises(RunStopped, match="interrupted"):
+        run_experiment(config, path, progress="quiet")
+    assert json.loads((path / "run.json").read_text())["status"] == "stopped"
+    assert len((path / "metrics.csv").read_text().splitlines()) == 2  # one generation
+    with pytest.raises(RunStopped, match="s6: not started"):
+        jobs._local_job(job(tmp_path, 6)[0].to_toml(), "gaot-demo", str(tmp_path / "s6"))
+    assert not (tmp_path / "s6").exists()
+    monkeypatch.setattr(stopping, "_asked", False)
+    results = run_jobs([(config, path)], backend="local", progress=False)
+    assert metrics_without_wall(results[0].run_dir) == metrics_without_wall(ref.run_dir)
+    assert best(results[0].run_dir) == best(ref.run_dir)
+
+
 def test_bad_jobs_are_one_clear_error(tmp_path):
     with pytest.raises(ConfigError, match="backend: got 'dask'"):
         run_jobs([job(tmp_path, 1)], backend="dask", progress=False)
@@ -159,3 +181,64 @@ def test_workers_leave_when_the_command_is_killed(tmp_path):
     finally:
         if proc.poll() is None:
             proc.kill()
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads /proc")
+@pytest.mark.parametrize("to", ["group", "command"])
+def test_ctrl_c_stops_the_pool_and_starts_no_queued_run(tmp_path, to):
+    """A Ctrl-C (SIGINT to the process group, as a terminal sends it; or to the command
+    alone) stops the running runs at a checkpoint, and the run the pool had queued ahead
+    never starts: the command ends at once, not after that run, and no worker prints a
+    traceback or outlives it."""
+    import os
+    import signal
+    import subprocess
+    import time
+
+    script = (
+        "import sys\n"
+        "from pathlib import Path\n"
+        "from evobrains.config import load_config\n"
+        "from evobrains.runs import RunStopped, run_jobs\n"
+        f"out = Path({str(tmp_path)!r})\n"
+        "jobs = [(load_config('gaot-demo', ['generations=100000'], seed=s), out / f's{s}')\n"
+        "        for s in (1, 2, 3, 4)]\n"
+        "if __name__ == '__main__':\n"
+        "    try:\n"
+        "        run_jobs(jobs, backend='local', progress=False, workers=2)\n"
+        "    except (RunStopped, KeyboardInterrupt) as e:\n"
+        "        print('stopped:', type(e).__name__, file=sys.stderr)\n"
+        "        sys.exit(130)\n"
+    )
+    (tmp_path / "long.py").write_text(script)
+    proc = subprocess.Popen([sys.executable, str(tmp_path / "long.py")], start_new_session=True,
+                            stderr=subprocess.PIPE, text=True)  # fmt: skip
+    try:
+        deadline = time.time() + 120
+        workers = []
+        while time.time() < deadline and len(workers) < 2:
+            time.sleep(0.2)
+            workers = _children(proc.pid)
+        assert len(workers) == 2, "the pool's two workers did not start"
+        first = [tmp_path / f"s{s}" / "checkpoint" / "state.npz" for s in (1, 2)]
+        while not all(c.exists() for c in first) and time.time() < deadline:
+            time.sleep(0.2)  # both are inside their generations, past a checkpoint
+        if to == "group":
+            os.killpg(proc.pid, signal.SIGINT)
+        else:
+            os.kill(proc.pid, signal.SIGINT)
+        _, err = proc.communicate(timeout=60)
+        assert proc.returncode == 130, err
+        assert "Traceback" not in err, err
+        for s in (1, 2):  # stopped, with a checkpoint to resume from
+            info = json.loads((tmp_path / f"s{s}" / "run.json").read_text())
+            assert info["status"] == "stopped"
+        for s in (3, 4):  # the queued run and the one behind it: never started
+            assert not (tmp_path / f"s{s}" / "config.toml").exists()
+        deadline = time.time() + 20
+        while time.time() < deadline and any(_alive(w) for w in workers):
+            time.sleep(0.2)
+        assert not any(_alive(w) for w in workers), "workers outlived the stopped command"
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)

@@ -37,6 +37,7 @@ from ..active import ActiveLoop, ActiveResult
 from ..config import ArmConfig, Config
 from ..params import ConfigError
 from ..worlds.arm import Arm
+from . import stopping
 from .atomic import WriteFailed, atomic_write_json, atomic_write_text
 from .checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from .lock import DirectoryLock
@@ -190,6 +191,8 @@ def _loop(
                     checkpoint(last_state)
                 if stop_after is not None and row["round"] >= stop_after and not loop.done:
                     raise RunStopped(f"stopped after round {row['round']}")
+                if stopping.asked() and not loop.done:
+                    raise KeyboardInterrupt  # a pool process's Ctrl-C, between rounds
         except (KeyboardInterrupt, RunStopped) as e:
             if last_state is not None:
                 checkpoint(last_state)

@@ -42,11 +42,12 @@ import numpy as np
 
 from ..config import Config, config_from_dict
 from ..params import ConfigError
+from . import stopping
 from .atomic import atomic_write_bytes
 from .lock import LOCK_NAME, DirectoryLock
 from .progress import Progress
 from .rundir import RunDir
-from .runner import RunResult, load_run_config, resume_run, run_experiment
+from .runner import RunResult, RunStopped, load_run_config, resume_run, run_experiment
 
 __all__ = ["run_jobs"]
 
@@ -109,10 +110,22 @@ def _read_files(root: Path) -> dict[str, bytes]:
 
 
 def _local_worker_start(parent: int) -> None:
+    import signal
+
     import numba
 
     numba.set_num_threads(1)  # the pool's processes share the cores between them
+    signal.signal(signal.SIGINT, _stop_once)
     _exit_with_parent(parent)  # the pid from the parent: it may have died before we got here
+
+
+def _stop_once(signum: int, frame: object) -> None:
+    """A pool process's SIGINT: the run in progress stops after its generation, as at a
+    Ctrl-C (:mod:`.stopping`), and the process starts no other (the pool has one job queued
+    ahead, which would otherwise run to its end while the command waits). Later SIGINTs,
+    which the command forwards and a terminal's second Ctrl-C sends, change nothing, and an
+    idle process prints no traceback."""
+    stopping.ask()
 
 
 def _exit_with_parent(parent: int, period_s: float = 0.5) -> None:
@@ -135,6 +148,8 @@ def _exit_with_parent(parent: int, period_s: float = 0.5) -> None:
 
 def _local_job(config_toml: str, name: str, path: str) -> str:
     """One job in a pool process: the run writes its own directory, as in this process."""
+    if stopping.asked():  # a SIGINT after this check stops the run at its first generation
+        raise RunStopped(f"{Path(path).name}: not started, the command was stopped")
     config = config_from_dict(tomllib.loads(config_toml), name=name)
     _run_here(config, Path(path), progress="quiet")
     return path
@@ -166,8 +181,21 @@ def _run_in_processes(
         except BaseException:
             for fut in pending:
                 fut.cancel()
+            _forward_stop(multiprocessing.active_children())
             raise
     return [_finished(p) for _, p in jobs]
+
+
+def _forward_stop(workers: list[Any]) -> None:
+    """Stop the pool's runs at their next checkpoint when this process stops (a Ctrl-C that
+    reached only this process, a failed run): SIGINT, which :func:`_stop_once` takes once."""
+    import signal
+
+    for w in workers:
+        try:
+            os.kill(w.pid, signal.SIGINT)
+        except (OSError, TypeError):  # gone already (or never started: no pid)
+            pass
 
 
 def _job_task(

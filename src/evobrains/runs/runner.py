@@ -39,6 +39,7 @@ from ..evolution import ALGORITHMS
 from ..evolution.archive import check_restarts
 from ..params import ConfigError
 from ..tasks import TASKS, Problem, build_problem
+from . import stopping
 from .atomic import WriteFailed
 from .checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from .extend import extended
@@ -380,6 +381,8 @@ def _loop(
                     checkpoint(last_state)
                 if stop_after is not None and stats.generation >= stop_after and not algo.done:
                     raise RunStopped(f"stopped after generation {stats.generation}")
+                if stopping.asked() and not algo.done:
+                    raise KeyboardInterrupt  # a pool process's Ctrl-C, between generations
         except (KeyboardInterrupt, RunStopped, ClusterLost) as e:
             if last_state is not None:
                 checkpoint(last_state)

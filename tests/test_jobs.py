@@ -146,38 +146,57 @@ def _alive(pid):
     return state != "Z"
 
 
-@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads /proc")
-def test_workers_leave_when_the_command_is_killed(tmp_path):
+def _long_pool(tmp_path, seeds, main, **popen):
+    """A command running ``gaot-demo`` runs of ``seeds`` (long ones) in a pool of two, its
+    ``main`` the body of the ``__main__`` block; returns it and its two workers, started."""
     import subprocess
     import time
 
     script = (
+        "import sys\n"
         "from pathlib import Path\n"
         "from evobrains.config import load_config\n"
-        "from evobrains.runs import run_jobs\n"
+        "from evobrains.runs import RunStopped, run_jobs\n"
         f"out = Path({str(tmp_path)!r})\n"
         "jobs = [(load_config('gaot-demo', ['generations=100000'], seed=s), out / f's{s}')\n"
-        "        for s in (1, 2)]\n"
-        "if __name__ == '__main__':\n"
-        "    run_jobs(jobs, backend='local', progress=False, workers=2)\n"
+        f"        for s in {tuple(seeds)!r}]\n"
+        "if __name__ == '__main__':\n" + main
     )
     (tmp_path / "long.py").write_text(script)
-    proc = subprocess.Popen([sys.executable, str(tmp_path / "long.py")])
+    proc = subprocess.Popen([sys.executable, str(tmp_path / "long.py")], **popen)
+    deadline = time.time() + 120
+    workers = []
+    while time.time() < deadline and len(workers) < 2:
+        time.sleep(0.2)
+        workers = _children(proc.pid)
+    if len(workers) < 2:
+        proc.kill()
+        pytest.fail("the pool's two workers did not start")
+    return proc, workers
+
+
+def _workers_gone(workers, within_s=20.0):
+    import time
+
+    deadline = time.time() + within_s
+    while time.time() < deadline and any(_alive(w) for w in workers):
+        time.sleep(0.2)
+    return not any(_alive(w) for w in workers)
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads /proc")
+def test_workers_leave_when_the_command_is_killed(tmp_path):
+    import time
+
+    main = "    run_jobs(jobs, backend='local', progress=False, workers=2)\n"
+    proc, workers = _long_pool(tmp_path, (1, 2), main)
     try:
         deadline = time.time() + 120
-        workers = []
-        while time.time() < deadline and len(workers) < 2:
-            time.sleep(0.2)
-            workers = _children(proc.pid)
-        assert len(workers) == 2, "the pool's two workers did not start"
         while not list(tmp_path.rglob("metrics.csv")) and time.time() < deadline:
             time.sleep(0.2)  # they are running jobs now
         proc.kill()
         proc.wait()
-        deadline = time.time() + 20
-        while time.time() < deadline and any(_alive(w) for w in workers):
-            time.sleep(0.2)
-        assert not any(_alive(w) for w in workers), "workers outlived the killed command"
+        assert _workers_gone(workers), "workers outlived the killed command"
     finally:
         if proc.poll() is None:
             proc.kill()
@@ -195,31 +214,17 @@ def test_ctrl_c_stops_the_pool_and_starts_no_queued_run(tmp_path, to):
     import subprocess
     import time
 
-    script = (
-        "import sys\n"
-        "from pathlib import Path\n"
-        "from evobrains.config import load_config\n"
-        "from evobrains.runs import RunStopped, run_jobs\n"
-        f"out = Path({str(tmp_path)!r})\n"
-        "jobs = [(load_config('gaot-demo', ['generations=100000'], seed=s), out / f's{s}')\n"
-        "        for s in (1, 2, 3, 4)]\n"
-        "if __name__ == '__main__':\n"
+    main = (
         "    try:\n"
         "        run_jobs(jobs, backend='local', progress=False, workers=2)\n"
         "    except (RunStopped, KeyboardInterrupt) as e:\n"
         "        print('stopped:', type(e).__name__, file=sys.stderr)\n"
         "        sys.exit(130)\n"
     )
-    (tmp_path / "long.py").write_text(script)
-    proc = subprocess.Popen([sys.executable, str(tmp_path / "long.py")], start_new_session=True,
-                            stderr=subprocess.PIPE, text=True)  # fmt: skip
+    proc, workers = _long_pool(tmp_path, (1, 2, 3, 4), main, start_new_session=True,
+                               stderr=subprocess.PIPE, text=True)  # fmt: skip
     try:
         deadline = time.time() + 120
-        workers = []
-        while time.time() < deadline and len(workers) < 2:
-            time.sleep(0.2)
-            workers = _children(proc.pid)
-        assert len(workers) == 2, "the pool's two workers did not start"
         first = [tmp_path / f"s{s}" / "checkpoint" / "state.npz" for s in (1, 2)]
         while not all(c.exists() for c in first) and time.time() < deadline:
             time.sleep(0.2)  # both are inside their generations, past a checkpoint
@@ -235,10 +240,7 @@ def test_ctrl_c_stops_the_pool_and_starts_no_queued_run(tmp_path, to):
             assert info["status"] == "stopped"
         for s in (3, 4):  # the queued run and the one behind it: never started
             assert not (tmp_path / f"s{s}" / "config.toml").exists()
-        deadline = time.time() + 20
-        while time.time() < deadline and any(_alive(w) for w in workers):
-            time.sleep(0.2)
-        assert not any(_alive(w) for w in workers), "workers outlived the stopped command"
+        assert _workers_gone(workers), "workers outlived the stopped command"
     finally:
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)

@@ -213,8 +213,7 @@ def test_sigkill_then_resume_equals_uninterrupted(tmp_path):
     same_run(full, killed)
 
 
-def test_a_stop_asked_from_outside_stops_after_the_round_and_resumes_the_same(tmp_path,
-                                                                               monkeypatch):  # fmt: skip
+def test_a_stop_asked_from_outside_stops_after_the_round(tmp_path, monkeypatch):
     """What a pool process's SIGINT asks (runs.stopping): the round in progress ends, the run
     is checkpointed and marked stopped, and its resume gives the uninterrupted run."""
     from evobrains.runs import stopping

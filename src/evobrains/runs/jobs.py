@@ -115,11 +115,11 @@ def _local_worker_start(parent: int) -> None:
     import numba
 
     numba.set_num_threads(1)  # the pool's processes share the cores between them
-    signal.signal(signal.SIGINT, _stop_once)
+    signal.signal(signal.SIGINT, _on_sigint)
     _exit_with_parent(parent)  # the pid from the parent: it may have died before we got here
 
 
-def _stop_once(signum: int, frame: object) -> None:
+def _on_sigint(signum: int, frame: object) -> None:
     """A pool process's SIGINT: the run in progress stops after its generation, as at a
     Ctrl-C (:mod:`.stopping`), and the process starts no other (the pool has one job queued
     ahead, which would otherwise run to its end while the command waits). Later SIGINTs,
@@ -187,8 +187,9 @@ def _run_in_processes(
 
 
 def _forward_stop(workers: list[Any]) -> None:
-    """Stop the pool's runs at their next checkpoint when this process stops (a Ctrl-C that
-    reached only this process, a failed run): SIGINT, which :func:`_stop_once` takes once."""
+    """Stop the pool's runs after their generation in progress when this process stops (a
+    Ctrl-C that reached only this process, a failed run): SIGINT, which :func:`_on_sigint`
+    turns into a stop asked; a worker that had one already changes nothing."""
     import signal
 
     for w in workers:

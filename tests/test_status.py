@@ -67,9 +67,23 @@ def test_new_runs_take_the_pace_of_finished_ones_of_their_kind(tmp_path, monkeyp
     assert s["left_unknown"] == 1
     text = st.format_status(s)
     assert "1 finished, 0 running, 0 stopped, 2 not started (3 runs)" in text
-    assert "new      c: 6 generations" in text and "1 runs of no known pace yet" in text
+    assert "new      c: 6 generations" in text and ", and 1 runs of no known pace yet" in text
     assert "  finished" not in text
     assert "  finished a: 6/6 generations (100.0 %)" in st.format_status(s, all_runs=True)
+
+
+def test_a_kind_is_the_config_but_its_seed(tmp_path, monkeypatch):
+    # the same algorithm, length and brain in another world setting: not the finished
+    # run's pace (the fixed world's runs take minutes where the changing one's take half
+    # an hour)
+    run_experiment(config(1), tmp_path / "a", progress="quiet")
+    other = load_config("gaot-demo", ["generations=6", "evaluation.episodes=2"], seed=1)
+    planned = [(config(7), tmp_path / "c"), (other, tmp_path / "d")]
+    monkeypatch.setattr(st, "_planned", lambda root, args: planned)
+    r = rows(st.status(tmp_path))
+    assert r["c"]["kind"] == r["a"]["kind"] and r["d"]["kind"] != r["a"]["kind"]
+    assert r["d"]["kind"].split()[:2] == r["a"]["kind"].split()[:2] == ["gaot", "6"]
+    assert st.status(tmp_path)["left_unknown"] == 1
 
 
 def test_a_kind_without_finished_runs_takes_its_running_ones_projection(tmp_path, monkeypatch):
@@ -181,4 +195,7 @@ def test_the_wall_time_is_no_less_than_the_longest_run_left():
     s = {"dir": "d", "counts": {"finished": 0, "running": 1, "stopped": 0, "new": 0},
          "runs": [], "left_s": 1200.0, "longest_left_s": 1200.0, "left_unknown": 0,
          "workers": 16}  # fmt: skip
-    assert st.format_status(s).endswith("about 20 min on 16 workers")
+    assert st.format_status(s).endswith("run time left: about 20 min (about 20 min on 16 workers)")
+    s = {**s, "left_unknown": 3}  # the runs left out come after the estimate they are not in
+    tail = "(about 20 min on 16 workers), and 3 runs of no known pace yet"
+    assert st.format_status(s).endswith(tail)

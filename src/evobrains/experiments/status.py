@@ -16,7 +16,7 @@ run's time left follows at its own pace. A run's state:
   its runs from its recorded arguments: ``planned_runs(out_dir, arguments)``).
 
 The time left is run time, summed over runs: a new run is counted at the mean wall time of
-the finished runs of the same plan (algorithm, generations, brain), a running or stopped one
+the finished runs of the same plan (the same config but for the seed), a running or stopped one
 at its own pace (before a tenth of its way, at that mean less what it has run: its first
 generations are mostly start-up; an arm run at no less than that, its rounds growing dearer
 as it learns); divided by the recorded workers, and no less than the longest run left, it
@@ -25,6 +25,8 @@ gives an estimate of the wall time.
 
 from __future__ import annotations
 
+import hashlib
+import json
 import os
 import socket
 from dataclasses import asdict, dataclass
@@ -47,7 +49,7 @@ class RunProgress:
     total: int | None
     unit: str  # generations or examples
     wall_s: float
-    kind: str  # runs of one kind take about as long: (algorithm, total, brain)
+    kind: str  # runs of one kind take about as long: one config but for the seed (_plan)
 
     @property
     def left_s(self) -> float | None:
@@ -76,12 +78,21 @@ def _last_row(path: Path) -> dict[str, str]:
 
 
 def _plan(config: Any) -> tuple[int | None, str, str]:
-    """(total, unit, kind) of a run's config: a search's generations, an arm run's examples."""
+    """(total, unit, kind) of a run's config: a search's generations, an arm run's examples.
+
+    A kind is the whole config but its seed and description: runs of one arm of a
+    reproduction differ in their seed alone, and two arms with the same algorithm, length
+    and brain can take minutes against half an hour (the fixed world's against the
+    changing one's). Its words name it, its digest tells kinds of the same words apart."""
     run = config.run
+    plan = {k: v for k, v in config.to_dict().items() if k not in ("seed", "description")}
+    digest = hashlib.sha256(json.dumps(plan, sort_keys=True, default=str).encode()).hexdigest()
     if hasattr(config, "active"):
-        return int(config.active.budget), "examples", f"arm {run.method} {config.active.budget}"
+        words = f"arm {run.method} {config.active.budget}"
+        return int(config.active.budget), "examples", f"{words} {digest[:8]}"
     brain = getattr(config.sections.get("brain"), "name", "")
-    return int(run.generations), "generations", f"{run.algorithm} {run.generations} {brain}"
+    words = f"{run.algorithm} {run.generations} {brain}"
+    return int(run.generations), "generations", f"{words} {digest[:8]}"
 
 
 def _running(path: Path) -> bool:
@@ -234,9 +245,9 @@ def _time_left(st: dict[str, Any]) -> str:
     if st["left_s"] == 0 and st["left_unknown"]:
         return f"run time left: not known yet (no pace for {st['left_unknown']} runs)"
     text = f"run time left: about {_hours(st['left_s'])}"
-    if st["left_unknown"]:
-        text += f" and {st['left_unknown']} runs of no known pace yet"
     if st["workers"] > 1:  # no sooner than the longest run left can end
         wall = max(st["left_s"] / st["workers"], st["longest_left_s"])
-        text += f"; about {_hours(wall)} on {st['workers']} workers"
+        text += f" (about {_hours(wall)} on {st['workers']} workers)"
+    if st["left_unknown"]:  # what the estimate leaves out, after it: not read as the total
+        text += f", and {st['left_unknown']} runs of no known pace yet"
     return text

@@ -1,3 +1,7 @@
+import signal
+import time
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -58,3 +62,21 @@ def certificate_and_random(layout, rng, n: int) -> np.ndarray:
     g = rng.uniform(layout.low, layout.high, size=(n, layout.size))
     g[0] = lrnn_certificate()
     return g
+
+
+def kill_after_rows(proc, root, rows):
+    """SIGKILL once ``rows`` metrics rows (over all run directories below ``root``) exist."""
+    deadline = time.time() + 300
+    while time.time() < deadline and proc.poll() is None:
+        n = 0
+        for m in Path(root).rglob("metrics.csv"):
+            try:
+                n += len(m.read_text().splitlines()) - 1
+            except OSError:
+                pass
+        if n >= rows:
+            proc.kill()
+            break
+        time.sleep(0.005)
+    proc.wait()
+    return proc.returncode == -signal.SIGKILL

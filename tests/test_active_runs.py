@@ -1,17 +1,15 @@
 """Arm runs (``task = "arm"``) as run directories: presets, exact resume, the CLI."""
 
 import json
-import os
 import re
-import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from conftest import kill_after_rows
 from evobrains.active import ActiveLoop, ActiveParams, run_method
 from evobrains.config import ArmConfig, load_config, preset_names
 from evobrains.experiments.zhang_arm import driver
@@ -198,15 +196,7 @@ def test_sigkill_then_resume_equals_uninterrupted(tmp_path):
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
     )
-    metrics = killed / "metrics.csv"
-    deadline = time.time() + 120
-    while time.time() < deadline and proc.poll() is None:
-        if metrics.is_file() and len(metrics.read_text().splitlines()) > kill_at:
-            os.kill(proc.pid, signal.SIGKILL)
-            break
-        time.sleep(0.002)
-    proc.wait()
-    assert proc.returncode == -signal.SIGKILL, "the run finished before it could be killed"
+    assert kill_after_rows(proc, killed, kill_at), "the run finished before it could be killed"
     assert not (killed / "result.json").exists()
     r = _cli("resume", str(killed), "--quiet")
     assert r.returncode == 0, r.stderr

@@ -8,7 +8,6 @@ every resume must give the result of the uninterrupted run or reproduction.
 import errno
 import json
 import os
-import signal
 import subprocess
 import sys
 import time
@@ -17,6 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from conftest import kill_after_rows
 from evobrains.cli import main
 from evobrains.config import load_config
 from evobrains.experiments import reproduce as repro
@@ -91,24 +91,6 @@ def kill_when_paused(proc):
     proc.kill()
     proc.wait()
     return True
-
-
-def kill_after_rows(proc, root, rows):
-    """SIGKILL once ``rows`` metrics rows (over all run directories below ``root``) exist."""
-    deadline = time.time() + 300
-    while time.time() < deadline and proc.poll() is None:
-        n = 0
-        for m in Path(root).rglob("metrics.csv"):
-            try:
-                n += len(m.read_text().splitlines()) - 1
-            except OSError:
-                pass
-        if n >= rows:
-            proc.kill()
-            break
-        time.sleep(0.005)
-    proc.wait()
-    return proc.returncode == -signal.SIGKILL
 
 
 POINTS = ["rename:state.npz:{k}", "append:{k}", "rename:best.json:1", "time"]

@@ -171,6 +171,7 @@ VARIANTS: dict[str, tuple[str, ...]] = {
 }
 # MAP-Elites variants (per-brain maps, ceilings, confirmations), the portfolios of them last
 STRONG_VARIANTS = (*STRONG_BRAIN_OVERRIDES, *PORTFOLIOS)
+# the budgets against the paper variant's: 2,638 evaluations of one episode a run (seed 0)
 VARIANT_NOTES = {
     "paper": "the paper's configuration (GAOT lazy evaluation, 1 episode per evaluation)",
     "robust": (
@@ -184,46 +185,46 @@ VARIANT_NOTES = {
     "strong-base": (
         "beyond the paper: MAP-Elites over what the memory units hold (FFNN: in-order "
         "visits) x nest alternation, sparse mutations, re-scored elites, the reported genome "
-        "chosen on 20 held-out selection episodes; 1.5 M episodes per run (about 280x the "
+        "chosen on 20 held-out selection episodes; 1.5 M episodes per run (about 570x the "
         "paper)"
     ),
     "strong-focus": (
         "beyond the paper: the strong search with half the children bred from elites that "
         "alternate at the nest (focus), the reported genome gated on alternation >= 0.9 on "
-        "the selection episodes, and 3 M episodes per run (about 560x the paper)"
+        "the selection episodes, and 3 M episodes per run (about 1,100x the paper)"
     ),
     "strong-stage": (
         "beyond the paper: strong-focus, then 500 generations more whose training episodes "
         "swap food and water three times (the archive re-scored in that world at generation "
-        "2001); 3.75 M episodes per run (about 700x the paper)"
+        "2001); 3.75 M episodes per run (about 1,400x the paper)"
     ),
     "strong-exchange": (
         "beyond the paper: strong-focus whose training episodes (changing worlds) have food "
         "and water in each other's place in half of them, from the first generation; 3 M "
-        "episodes per run (about 560x the paper)"
+        "episodes per run (about 1,100x the paper)"
     ),
     "strong-pool": (
         "beyond the paper: strong-stage keeping the archive from before the change as a "
         "candidate pool, the reported genome chosen among both archives on the paper world's "
-        "selection episodes; 3.75 M episodes per run (about 700x the paper)"
+        "selection episodes; 3.75 M episodes per run (about 1,400x the paper)"
     ),
     "strong-sparse": (
         "beyond the paper: strong-focus whose mutations set three in ten of the genes they "
-        "touch to 0 (connection removal); 3 M episodes per run (about 560x the paper)"
+        "touch to 0 (connection removal); 3 M episodes per run (about 1,100x the paper)"
     ),
     "strong-sparse-long": (
         "beyond the paper: strong-sparse with twice the generations; 6 M episodes per run "
-        "(about 1,100x the paper)"
+        "(about 2,300x the paper)"
     ),
     "strong-portfolio": (
         "beyond the paper: strong-sparse and strong-pool on every arm and seed, the "
         "reported genome the one of the two with the higher fitness on the seed's selection "
         "episodes (among those that passed the alternation gate); 6.75 M episodes per run "
-        "(about 1,250x the paper)"
+        "(about 2,600x the paper)"
     ),
     "strong-portfolio-long": (
         "beyond the paper: strong-portfolio with strong-sparse-long in place of strong-sparse; "
-        "9.75 M episodes per run (about 1,800x the paper)"
+        "9.75 M episodes per run (about 3,700x the paper)"
     ),
 }
 DEFAULT_VARIANT = "paper"

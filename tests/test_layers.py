@@ -1,4 +1,4 @@
-"""Imports point down the layers (DESIGN.md, docs/architecture.md), checked from the AST.
+"""Imports point down the layers (docs/architecture.md), checked from the AST.
 
 Every module of ``src/evobrains`` is parsed; each import (at module level or inside a
 function: a lazy import is still a dependency) and each string naming a module of the package

@@ -3,7 +3,7 @@
 Every draw in evobrains comes from a stream named here. A stream is a
 ``numpy.random.SeedSequence`` built from the run seed, a stream tag and counters, so a value
 depends only on *what* it is for (generation, individual, episode), never on the order in
-which threads, chunks or backends happen to compute it (DESIGN.md, invariant 2).
+which threads, chunks or backends happen to compute it (docs/architecture.md, invariant 2).
 
 Compiled kernels cannot take a ``Generator``; they take one ``uint64`` seed per (individual,
 episode) from :func:`episode_seeds` and run their own small counter-free generator

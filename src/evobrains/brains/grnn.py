@@ -10,7 +10,7 @@ Genome (76 genes for 7 inputs, 2 outputs, at most 5 hidden units)::
     n_hidden  1          structural: ceil -> 1..H hidden units       (gene 75)
 
 The context is the previous step's hidden activations; at t = 0 it is ``h0``
-(shared/notes/fidelity.md: 76 = 35 + 10 + 25 + 5 + 1).
+(docs/fidelity.md: 76 = 35 + 10 + 25 + 5 + 1).
 """
 
 from __future__ import annotations

@@ -17,7 +17,7 @@ Genome (147 genes for 7 inputs, 2 outputs, at most 5 hidden and 5 memory units):
     n_memory     1          structural: ceil -> 1..M                     (146)
 
 The paper's "25 memory-to-output" weights cannot be 25 with 2 outputs; 25 = 5 x 5 fits
-memory -> hidden, so memory feeds the hidden layer (shared/notes/fidelity.md). A lateral
+memory -> hidden, so memory feeds the hidden layer (docs/fidelity.md). A lateral
 link j -> i exists when both units are connected ("one unit was not interconnected",
 sec. 4.2). Memory updates before the hidden layer, which reads the new memory.
 """

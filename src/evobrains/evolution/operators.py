@@ -1,8 +1,8 @@
 """GAOT's real-valued operators (Houck, Joines & Kay 1995), as pure functions.
 
 Each takes parent rows, the bounds and an explicit ``numpy.random.Generator``, returns new
-rows, and never leaves the bounds. Semantics follow GAOT's MATLAB source as recorded in
-``shared/notes/gaot.md``; two deliberate differences are in ``docs/fidelity.md``: genes and
+rows, and never leaves the bounds. Semantics follow GAOT's MATLAB source (``ga.m`` and its operator
+files); two deliberate differences are in ``docs/fidelity.md``: genes and
 rows are chosen uniformly (GAOT's ``round(rand*(n-1))+1`` gives the two end indices half the
 weight of the others), and mutations accept a mask of functional genes (Capi & Doya, sec. 2.2).
 

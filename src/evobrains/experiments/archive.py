@@ -8,7 +8,7 @@ archive's map, ``elites.npz``, read from the checkpoint by
 the run is archived again). ``evobrains archive SRC DEST`` copies those files of every
 finished run under SRC (one run directory, or a reproduction with all of its runs) to the
 same place under DEST, and merges them with what DEST holds, so that the runs of one
-reproduction made in several places (machines, sessions, shards of arms) come together in
+reproduction made in several places (machines, days, shards of arms) come together in
 one folder that is small enough to keep or send:
 
 - ``evobrains report DEST`` rebuilds its claims, figures and report from the runs there;

@@ -93,7 +93,7 @@ def evaluate_genomes(
 
     Returns:
         (N,) float64: the same values for a row whatever the batch, the threads or the
-        machine (DESIGN.md, invariant 3).
+        machine (docs/architecture.md, invariant 3).
     """
     problem = problem_for(preset_or_config, seed=seed)
     g = np.asarray(genomes, dtype=np.float64)

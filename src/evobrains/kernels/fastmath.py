@@ -1,7 +1,7 @@
 """Branch-free exp, log, sin/cos and atan2 for the compiled kernels and their references.
 
 Why not ``math.exp``: pip's llvmlite has no vector math library, so a loop that calls libm
-cannot be vectorised across agents (shared/notes/performance.md). These functions use only
+cannot be vectorised across agents (docs/performance.md). These functions use only
 IEEE-exact operations (+, -, *, /, sqrt, floor, min/max, selects and bit casts), so a call
 gives the same bits in a scalar call, in an LLVM-vectorised loop and in the pure-Python
 reference, on any machine: numba emits no fused multiply-adds without ``fastmath``.

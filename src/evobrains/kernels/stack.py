@@ -7,8 +7,8 @@ began with a runtime overlap check of its store against every source row (24-25 
 pairs for an LRNN hidden or memory unit, about 100 instructions, per unit and step: the
 optimised IR of ``foraging_kernel._rollout``). An ``alloca`` whose address never leaves the
 function cannot alias heap memory, so with the brain's state and scratch rows here LLVM drops
-those checks: the paper GA's blocks of 8-24 agents run 5-9 % faster (docs/performance.md,
-session 16); large blocks are unchanged. Keep such arrays small: they live on the thread's
+those checks: the paper GA's blocks of 8-24 agents run 5-9 % faster (docs/performance.md);
+large blocks are unchanged. Keep such arrays small: they live on the thread's
 stack until the function returns (``foraging_kernel.STACK_BYTES`` bounds them).
 """
 

@@ -1,7 +1,7 @@
 """Run an experiment into a run directory, and resume it exactly.
 
-The loop is the data flow of DESIGN.md: ``algorithm.ask()`` -> genomes -> episode seeds from
-(run seed, generation, phase, row, episode) -> ``evaluator`` -> mean over episodes ->
+The loop is the data flow of docs/architecture.md: ``algorithm.ask()`` -> genomes -> episode
+seeds from (run seed, generation, phase, row, episode) -> ``evaluator`` -> mean over episodes ->
 ``algorithm.tell`` -> a metrics row per generation and a checkpoint every
 ``checkpoint_every`` generations. Everything that decides a result is in the checkpoint
 (population, stored fitness, generator state, counters) or derived from the config, so a

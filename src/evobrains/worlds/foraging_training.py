@@ -9,11 +9,11 @@ layout with the two landmarks' positions exchanged in every layout phase, a swap
 an ordinary rollout with the training world's constants, so the kernel and its reference
 twin are untouched.
 
-Why exchange: the searched controllers that miss issue 11's bar pick the food or the water by
-where it lies, not by its colour (docs/capi-doya-2005.md, sessions 4 and 7), a strategy that
-is right in the run's layout and wrong after each swap. In an exchanged episode it is wrong
-from the start, so a share of such episodes in every generation presses on it without
-changing the world all at once, as a late change of world does (``from_generation``).
+Why exchange: the searched controllers that miss the strong search's bar pick the food or the
+water by where it lies, not by its colour (docs/capi-doya-2005.md, ``swap_first_visit``), a
+strategy that is right in the run's layout and wrong after each swap. In an exchanged episode
+it is wrong from the start, so a share of such episodes in every generation presses on it
+without changing the world all at once, as a late change of world does (``from_generation``).
 ``swap_share`` does the same for the swaps: a share of every generation's episodes has more
 of them, so no archive meets the harder world all at once.
 """

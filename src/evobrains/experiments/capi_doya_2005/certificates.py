@@ -1,9 +1,9 @@
 """Capacity certificates: built genomes that show what each Capi & Doya brain can do.
 
-A negative verdict ("the GA's LRNN does not follow F-N-W-N") means something only next to
-what the brain can represent (DESIGN.md, invariant 8). The LRNN's and GRNN's builders write,
-gene by gene in the paper's layouts (Fig. 2), controllers whose logic can be read off their
-weights; the FFNN's is readable rules fitted into its weights (below). Every gene stays
+A negative verdict ("the GA's LRNN does not follow F-N-W-N") means something only next to what
+the brain can represent (docs/architecture.md, invariant 8). The LRNN's and GRNN's builders
+write, gene by gene in the paper's layouts (Fig. 2), controllers whose logic can be read off
+their weights; the FFNN's is readable rules fitted into its weights (below). Every gene stays
 inside its bounds, so any search over the same layout could find them.
 
 The inputs are ``angle, R, G, B, T_food, T_water, T_nest`` (``ForagingProblem``); the

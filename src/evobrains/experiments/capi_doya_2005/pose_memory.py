@@ -39,8 +39,8 @@ How the rules were found: a grid over their discrete choices (which way to pivot
 landmark, what to do on the nest with and without it in view, how far off centre to hold
 the nest), 216 combinations on 5 test episodes of layout 0, checked on 5 more test episodes
 of every layout. Test episodes chose them, so the confirmation episodes, which nothing has
-seen, are the reading to trust (docs/capi-doya-2005.md, session 19). The constants are for
-the paper's world (a 90 deg view, the default ``ForagingParams``).
+seen, are the reading to trust (docs/capi-doya-2005.md, "What each brain can represent").
+The constants are for the paper's world (a 90 deg view, the default ``ForagingParams``).
 
 :func:`distil` puts the rules into the FFNN's 46 genes (7 inputs, 5 sigmoid hidden units, no
 biases, weights in [-10, 10]): behavioural cloning with DAgger (Ross et al. 2011): the rules'

@@ -196,7 +196,7 @@ def _run_job(job: tuple[str, int, ArmConfig, str]) -> str:
 
 # -- running -----------------------------------------------------------------------------------
 def _legacy(path: Path) -> bool:
-    """A method run of a reproduction made before runs were run directories (issue 12): its
+    """A method run of a reproduction made before runs were run directories: its
     own run.json with rounds and examples, no config.toml. Kept and read as it is."""
     if (path / "config.toml").exists() or not (path / "run.json").is_file():
         return False

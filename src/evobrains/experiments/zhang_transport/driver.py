@@ -32,7 +32,7 @@ QUICK_SEEDS = 2
 PRESET = "transport-paper"
 QUICK = ["population=30", "generations=40", "evaluation.episodes=2"]
 # named readings (``--variant``): "saturating-s" caps eq. 8's S at half the steps, so the
-# fitness stops paying for movement past 25 of 50 steps (herding's fair test, issue 13)
+# fitness stops paying for movement past 25 of 50 steps (herding's fair test)
 VARIANTS = {"paper": [], "saturating-s": ["world.s_saturation=0.5"]}
 
 

@@ -9,7 +9,7 @@ from evobrains.experiments.capi_doya_2005 import levels
 from evobrains.seeding import held_out_seeds
 root = Path("results/capi-doya-2005-fairness/runs")  # run from the repository root
 out = {}
-rows = []
+records = []
 for d in sorted(root.glob("*-seed*")):
     if not (d / "best.json").is_file():
         continue
@@ -22,7 +22,7 @@ for d in sorted(root.glob("*-seed*")):
     alt = levels._alternation(c)
     info = json.loads((d / "run.json").read_text())
     out.setdefault(name, []).append((seed, float(f.mean()), alt, b["fitness"], info.get("wall_s", 0) / 60))
-    rows.append({"brain": "ffnn" if name.startswith("ff") else "grnn", "setting": name,
+    records.append({"brain": "ffnn" if name.startswith("ff") else "grnn", "setting": name,
                  "seed": seed, "test_fitness": round(float(f.mean()), 4),
                  "nest_alternation": round(float(alt), 4), "selection_fitness": b["fitness"],
                  "wall_s": info.get("wall_s", 0)})
@@ -30,4 +30,4 @@ for name, rows in out.items():
     fs = [r[1] for r in rows]
     print(f"{name:8s} test mean {np.mean(fs):6.2f} | " + " ; ".join(
         f"s{s}: test {f:.2f} alt {a:.2f} sel {sf:.2f} ({w:.1f} min)" for s, f, a, sf, w in rows))
-(root.parent / "scores.json").write_text(json.dumps(rows, indent=1) + "\n")
+(root.parent / "scores.json").write_text(json.dumps(records, indent=1) + "\n")

@@ -141,9 +141,16 @@ def test_quick_reproduction_writes_everything(tmp_path):
         "memory-encodes-goal",
         "two-tactile",
         "hardware-90ms",
+        "sequence-evolved",
     }
     data = json.loads((out / "claims.json").read_text())
-    assert all(set(d) >= {"id", "claim", "measured", "passed"} for d in data)
+    keys = {"id", "claim", "measured", "passed", "rule", "source", "registry_sha256"}
+    assert all(set(d) >= keys for d in data)
+    # every claim judged by the study's registry; each has at least one threshold of ours
+    from evobrains.experiments.capi_doya_2005.registry import REGISTRY
+
+    assert {d["registry_sha256"] for d in data} == {REGISTRY.sha256}
+    assert {d["id"]: d["source"] for d in data if d["source"] != "ours"} == {}
     for name in (
         "fig4_5_fixed_trajectories",
         "fig6_fitness_changing",
@@ -182,7 +189,9 @@ def test_quick_reproduction_writes_everything(tmp_path):
     assert left == {"fixed-environment", "two-tactile"}
     md = (out / "report.md").read_text()
     assert "or not all of their seeds have finished): changing-order, convergence" in md
-    assert "memory-encodes-goal, hardware-90ms" in md and "So far 17 of its 18 runs" in md
+    assert "memory-encodes-goal, hardware-90ms, sequence-evolved" in md
+    assert "So far 17 of its 18 runs" in md
+    assert "[ours]" in md and "Judged by the claims registry with sha256" in md
 
 
 def test_nest_alternation():
@@ -198,23 +207,24 @@ def test_variants_default_is_the_paper():
     from evobrains.experiments.capi_doya_2005 import driver as capi_doya
     from evobrains.experiments.reproduce import driver, variants
 
-    assert capi_doya.VARIANTS["paper"] == ()
+    assert capi_doya.resolve_variant("paper").overrides == ()
     assert capi_doya.DEFAULT_VARIANT == "paper"
-    assert set(variants(driver("capi-doya-2005"))) >= {"paper", "robust"}
+    assert variants(driver("capi-doya-2005")) == ("paper", "strong")
     assert variants(driver("zhang-arm")) == ("fair", "as-read")
     assert variants(driver("zhang-transport")) == ("paper", "saturating-s")
     # every robust override is a valid key of every arm's config
     from evobrains.config import load_config
 
     for arm in capi_doya.ARMS:
-        cfg = load_config(arm.preset, [*arm.overrides, *capi_doya.VARIANTS["robust"]])
+        robust = capi_doya.resolve_variant("robust").overrides
+        cfg = load_config(arm.preset, [*arm.overrides, *robust])
         assert cfg.to_dict()["gaot"]["reevaluate"] is True
 
 
 @pytest.mark.parametrize(
     "paper, variant, message",
     [
-        ("capi-doya-2005", "robustt", "did you mean 'robust'"),
+        ("capi-doya-2005", "strnog", "did you mean 'strong'"),
         ("zhang-arm", "robust", "allowed: fair, as-read"),
     ],
 )
@@ -239,10 +249,14 @@ def test_cli_variant_is_passed_through(tmp_path, monkeypatch, capsys):
 
     monkeypatch.setattr(cd, "reproduce", fake)
     assert (
-        main(["reproduce", "capi-doya-2005", "--variant", "robust", "--out", str(tmp_path / "o")])
+        main(["reproduce", "capi-doya-2005", "--variant", "strong", "--out", str(tmp_path / "o")])
         == 0
     )
-    assert seen["variant"] == "robust"
+    assert seen["variant"] == "strong-portfolio-long"  # the variant file it names
+    seen.clear()
+    out = str(tmp_path / "f")
+    assert main(["reproduce", "capi-doya-2005", "--variant-file", "robust", "--out", out]) == 0
+    assert seen["variant"] == "robust" and "variant_file" not in seen  # the study's own file
     seen.clear()
     assert main(["reproduce", "capi-doya-2005", "--out", str(tmp_path / "p")]) == 0
     assert seen["variant"] == "paper"  # the driver's default

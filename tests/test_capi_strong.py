@@ -379,9 +379,12 @@ def test_quick_strong_subset(tmp_path):
     out = tmp_path / "q"
     claims = driver.reproduce(out, seeds=2, seed_base=0, quick=True, variant="strong-base",
                               arms=("changing-lrnn",), progress=False)  # fmt: skip
-    assert [c.id for c in claims] == ["memory-encodes-goal"]  # the others need other arms
-    assert claims[0].deciding and set(claims[0].deciding) == {"median accuracy",
-                                                              "median baseline"}  # fmt: skip
+    # the claims that read the changing LRNN alone; the others need other arms
+    assert [c.id for c in claims] == ["memory-encodes-goal", "hardware-90ms", "sequence-evolved"]
+    assert set(claims[0].deciding) == {
+        "median(changing.memory_accuracy.lrnn) >= 0.8",
+        "median(changing.memory_gain.lrnn) >= 0.2",
+    }
     rows = json.loads((out / "remeasured.json").read_text())
     keys = {"arm", "seed", "fitness", "in_order_visits", "wrong_visits", "in_order_fraction",
             "in_order_fraction_pooled", "nest_alternation", "swap_first_visit", "cycles",
@@ -396,7 +399,8 @@ def test_quick_strong_subset(tmp_path):
     page = (out / "report.html").read_text()
     assert "What each brain can represent" in page and "<details>" in page
     assert "Not measured" in page and "changing-order" in page
-    assert "of the 1 claims measured hold; the other 5 of the 6 wait for their arms" in page
+    assert "of the 3 claims measured hold; the other 4 of the 7 wait for their arms" in page
+    assert "Seeds at the bar" in page and "95 % interval of the share over layouts" in page
     assert "Per seed: the level each search reached" in page and "of 2 seeds at the bar" in page
     assert all({"hidden_goal_accuracy", "memory_goal_accuracy", "goal_baseline"} <= set(r)
                for r in rows)  # fmt: skip

@@ -1,9 +1,10 @@
 """Claims, measured: each paper claim becomes a check that computes its numbers and can fail.
 
 ``claims.json`` is a list of objects with keys ``id``, ``claim``, ``measured``, ``passed``
-(and ``note``). Statistics: a one-sided Mann-Whitney U test for "A > B" across seeds, and a
-bootstrap interval for a mean or a difference of means. ``ALPHA`` is every study's one-sided
-significance level.
+(and ``note``); a claim judged by a claims registry (:mod:`.verdicts`) also has ``rule``,
+``source`` and ``registry_sha256``. Statistics: a one-sided Mann-Whitney U test for "A > B"
+across seeds, and a bootstrap interval for a mean or a difference of means. ``ALPHA`` is every
+study's one-sided significance level.
 """
 
 from __future__ import annotations
@@ -40,12 +41,18 @@ class Claim:
     note: str = ""
     #: the one or two numbers that decide the verdict (shown first in reports)
     deciding: dict[str, Any] = field(default_factory=dict)
+    #: the rule in words, with its numbers; whose thresholds it uses ("paper" or "ours"); the
+    #: sha256 of the claims registry that judged it (:mod:`.verdicts`)
+    rule: str = ""
+    source: str = ""
+    registry_sha256: str = ""
 
     def to_dict(self) -> dict[str, Any]:
         d = asdict(self)
         d["passed"] = bool(d["passed"])
-        if not d["deciding"]:
-            del d["deciding"]  # claims.json of studies that name none stays as it was
+        for key in ("deciding", "rule", "source", "registry_sha256"):
+            if not d[key]:
+                del d[key]  # a claim judged outside a registry names none of them
         return d
 
 
@@ -63,7 +70,10 @@ def read_claims(path: str | Path) -> list[Claim]:
             bool(d["passed"]),
             d.get("note", ""),
             d.get("deciding", {}),
-        )  # fmt: skip
+            d.get("rule", ""),
+            d.get("source", ""),
+            d.get("registry_sha256", ""),
+        )
         for d in data
     ]
 

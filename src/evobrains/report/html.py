@@ -22,6 +22,7 @@ from typing import Any
 
 from .cells import cell as _cell
 from .cells import compact, config_text, render_blocks, short
+from .claim_rules import condition_rows, registry_line
 
 __all__ = ["write_html_report", "environment", "short", "compact"]
 
@@ -39,6 +40,8 @@ pre{background:#f7f7f7;padding:.8em;overflow-x:auto;font-size:.85em}
 .meta{font-size:.85em;color:#555}
 td pre{white-space:pre-wrap;word-break:break-word;max-width:480px;margin:0}
 .wide{overflow-x:auto}td.short,.pass,.fail{white-space:nowrap}
+.rule{margin:0;padding-left:1.1em}.rule li.ok{color:#17701c}.rule li.miss{color:#b00}
+.src-ours{background:#fff3cd;color:#6b4e00;font-weight:bold}.src-paper{background:#e0f0ff}
 .claims td:nth-child(2){min-width:22em}
 """
 
@@ -118,15 +121,31 @@ def _claims(claims: Iterable[Any]) -> str:
         numbers = (f"<pre>{key}</pre>" if key else "") + (
             f"<details><summary>all measurements</summary><pre>{full}</pre></details>"
         )
-        rule = html.escape(getattr(c, "note", "") or "")
+        conds = condition_rows(c)
+        rule = (
+            "<ul class=rule>"
+            + "".join(
+                f"<li class={'ok' if r['held'] == 'yes' else 'miss'}>{html.escape(r['rule'])} "
+                f'<span class=src-{r["source"]} title="{html.escape(r["why"])}">'
+                f"[{r['source']}]</span>: {html.escape(r['measured'])}</li>"
+                for r in conds
+            )
+            + "</ul>"
+            if conds
+            else html.escape(getattr(c, "note", "") or "")
+        )
         rows.append(
             f"<tr><td><b>{html.escape(c.id)}</b><br>{html.escape(c.claim)}</td>"
             f"<td>{numbers}</td><td><small>{rule}</small></td>"
             f"<td class={cls}>{'holds' if c.passed else 'does not hold'}</td></tr>"
         )
+    sha = registry_line(list(claims))
     return (
         "<table class=claims><tr><th>the paper says</th><th>deciding numbers</th>"
-        "<th>rule</th><th>verdict</th></tr>" + "".join(rows) + "</table>"
+        "<th>rule (source of each threshold)</th><th>verdict</th></tr>"
+        + "".join(rows)
+        + "</table>"
+        + (f"<p><small>{html.escape(sha)}</small></p>" if sha else "")
     )
 
 

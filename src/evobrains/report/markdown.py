@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from .cells import cell, compact, config_text, render_blocks
+from .claim_rules import condition_rows, registry_line
 
 __all__ = ["markdown_report", "markdown_table"]
 
@@ -56,18 +57,22 @@ def markdown_table(rows: list[Mapping[str, Any]]) -> str:
 
 
 def _claims(claims: Iterable[Any]) -> str:
+    claims = list(claims)
     rows = []
     for c in claims:
         deciding = getattr(c, "deciding", {}) or {}
+        conds = condition_rows(c)
+        rule = "; ".join(f"{r['rule']} [{r['source']}]: {r['measured']}" for r in conds)
         rows.append(
             {
                 "claim": f"**{c.id}**: {c.claim}",
                 "deciding numbers": compact(deciding) if deciding else compact(c.measured),
-                "rule": getattr(c, "note", "") or "",
+                "rule": rule or getattr(c, "note", "") or "",
                 "verdict": "**holds**" if c.passed else "**does not hold**",
             }
         )
-    return markdown_table(rows)
+    sha = registry_line(claims)
+    return markdown_table(rows) + (f"\n\n*{sha}*" if sha else "")
 
 
 def _figure(path: Path, caption: str, here: Path) -> str:

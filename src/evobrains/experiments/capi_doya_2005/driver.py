@@ -52,6 +52,7 @@ QUICK_OVERRIDES = ("population=60", "generations=12")
 QUICK_STAGE = ("training.from_generation=7",)  # a late training world within the quick budget
 EVAL_EPISODES = 20
 QUICK_EVAL_EPISODES = 4
+QUICK_CONFIRM_EPISODES = 8  # --quick: the confirmation episodes (bars.CONFIRM_EPISODES)
 STRONG_PRESET = "foraging-lrnn-changing-strong"
 # the strong preset's search settings (tests/test_capi_doya.py checks they agree)
 STRONG_OVERRIDES = (
@@ -427,6 +428,7 @@ def build_report(
         select_arms(tuple(info.get("arms", [a.id for a in ARMS]))),
         info["seeds"],
         episodes=QUICK_EVAL_EPISODES if info["quick"] else EVAL_EPISODES,
+        confirm_episodes=QUICK_CONFIRM_EPISODES if info["quick"] else levels.CONFIRM_EPISODES,
     )
     data["portfolio"] = chosen
     claims = measure.check_claims(data)
@@ -449,9 +451,8 @@ def build_report(
         )
         tuned.add_level(out_dir, info, data, progress)
     atomic_write_json(out_dir / "levels.json", data["levels"])
-    if info.get("variant") in STRONG_VARIANTS:
-        data["confirmed"] = levels.confirmations(data, 8 if info["quick"] else 200)
-        atomic_write_json(out_dir / "confirmed.json", data["confirmed"])
+    data["confirmed"] = levels.confirmations(data)
+    atomic_write_json(out_dir / "confirmed.json", data["confirmed"])
     why = explain.explain(claims, data)
     atomic_write_json(out_dir / "explanations.json", why)
     figs = figures.draw_all(out_dir, data)

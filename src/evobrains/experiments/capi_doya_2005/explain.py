@@ -1,8 +1,9 @@
 """For every failing Capi & Doya claim: what was measured and what may explain it.
 
-The issue asks that where a claim fails the report says what was measured and what may
-explain it. Each paragraph is computed from the claim's numbers and from three diagnostics
-of the re-measured best controllers (:func:`.claims.collect`):
+Where a claim fails the report says what was measured, which of its registry's conditions
+failed, and what may explain it. Each paragraph is computed from the claim's named
+measurements and condition outcomes (``claims.json``) and from three diagnostics of the
+re-measured best controllers (:func:`.claims.collect`):
 
 - luck kept by lazy evaluation: the best fitness stored by evolution (one episode, never
   re-sampled) against the same controller's mean over fresh episodes, and the
@@ -19,8 +20,11 @@ from typing import Any
 import numpy as np
 
 from .archive_claims import archive_search
-from .claims import BRAINS, MEMORY_ACCURACY_MIN
+from .claims import BRAINS, REGISTRY
 from .levels import ENVS, LEVELS
+
+#: memory-encodes-goal's accuracy threshold, as its registry states it
+MEMORY_ACCURACY_MIN = REGISTRY.claim("memory-encodes-goal").conditions[0].spec["threshold"]
 
 __all__ = ["explain", "arm_diagnostics"]
 
@@ -120,25 +124,55 @@ def _verdict(d: dict[str, dict[str, float]]) -> str:
     return text + ": its memory gives it no edge in what evolution found. "
 
 
-def _archive_convergence(m: dict[str, Any]) -> str:
-    med = m["t90_median"]
-    flat = [b.upper() for b in BRAINS if not np.isfinite(med[b])]
-    why = [text for bad, text in (
-        (bool(flat), f"no {' or '.join(flat)} run's archive best rose above its start"),
-        (med["ffnn"] > 0.2, "FFNN's median t90 is later than 20 % of the run"),
-        (med["lrnn"] <= med["ffnn"], "LRNN's archive best does not rise later than FFNN's"),
-        (not m["lrnn_ends_best"], "LRNN does not end highest (see changing-order)"),
-        (m["share_of_rise_after_80pct_of_run"] >= 0.15,
-         "the archive's best still rises in the last 20 % of the run"),
-    ) if bad]  # fmt: skip
-    return (
-        "Measured under the archive search: median share of the run by which the archive's "
-        f"best covered 90 % of its rise: FFNN {_pct(med['ffnn'])}, GRNN {_pct(med['grnn'])}, "
-        f"LRNN {_pct(med['lrnn'])}; share of the rise in the last 20 % of the run "
-        f"{_pct(m['share_of_rise_after_80pct_of_run'])}. It fails because "
-        + ("; ".join(why) or "of the conditions above")
-        + ". A search that keeps finding better elites late is what its long budget is for; "
+def _by_brain(m: dict[str, Any], name: str, reduce: Any = _mean) -> dict[str, float]:
+    """``name`` with ``{b}`` for each brain: each brain's value (arrays reduced)."""
+    out = {}
+    for b in BRAINS:
+        v = m.get(name.format(b=b))
+        out[b] = float("nan") if v is None else float(reduce(np.atleast_1d(v)))
+    return out
+
+
+def _failed(c: Any) -> str:
+    """The conditions that failed, as the registry states them, with what was measured."""
+    bad = [o for o in c.measured.get("conditions", []) if not o["passed"]]
+    if not bad:
+        return "of the conditions above"
+    return "; ".join(f"{o['rule']} is not met ({_decisive_words(o)})" for o in bad)
+
+
+def _decisive_words(o: dict[str, Any]) -> str:
+    if "p" in o:
+        return f"p = {_f(o['p'], 3)}"
+    if "count" in o:
+        return f"{o['count']} of {o['units']}"
+    if "threshold" in o:
+        return f"measured {_f(o['value'], 2)}"
+    return f"{_f(o['a'], 2)} against {_f(o['b'], 2)}"
+
+
+def _convergence(c: Any) -> str:
+    m = c.measured
+    med = _by_brain(m, "changing.t90_share_median.{b}")
+    archive = m.get("reading") == "archive"
+    curve = "archive's best" if archive else "population mean"
+    flat = [b.upper() for b in BRAINS if archive and not np.isfinite(med[b])]
+    why = _failed(c) + (
+        f"; no {' or '.join(flat)} run's archive best rose above its start" if flat else ""
+    )
+    tail = (
+        " A search that keeps finding better elites late is what its long budget is for; "
         "the paper's GA converged in 100 generations."
+        if archive
+        else " The rise times may follow genome length (46, 76 and 147 genes searched with "
+        "about 20 new evaluations per generation); LRNN's final rank is the changing-order "
+        "claim."
+    )
+    return (
+        f"Measured{' under the archive search' if archive else ''}: median share of the run "
+        f"by which the {curve} covered 90 % of its rise: FFNN {_pct(med['ffnn'])}, GRNN "
+        f"{_pct(med['grnn'])}, LRNN {_pct(med['lrnn'])}; share of the rise in the last 20 % "
+        f"of the run {_pct(m['changing.late_rise_share_median'])}. It fails because {why}." + tail
     )
 
 
@@ -157,152 +191,165 @@ def _where_the_phase_is(remeasured: list[dict[str, Any]]) -> str:
     """The end of the memory claim's paragraph: a controller that does not pursue the
     sequence has no reason to hold its target; of those that do (nest alternation >= 0.9),
     which name it in their memory units' on/off pattern and which do not."""
-    rows = [r for r in remeasured if r["arm"] == "changing-lrnn"
-            and r.get("memory_goal_accuracy") is not None]  # fmt: skip
+    rows = [
+        r
+        for r in remeasured
+        if r["arm"] == "changing-lrnn" and r.get("memory_goal_accuracy") is not None
+    ]
     alternates = LEVELS[0][2]  # the bar's nest alternation: the sequence followed
     follow = [r for r in rows if r["nest_alternation"] >= alternates]
     if len(follow) * 2 <= len(rows):
-        return (": a controller that does not pursue the sequence's target has no reason to "
-                "hold it in memory.")  # fmt: skip
+        return (
+            ": a controller that does not pursue the sequence's target has no reason to "
+            "hold it in memory."
+        )
     held = [r for r in follow if r["memory_goal_accuracy"] >= MEMORY_ACCURACY_MIN]
-    other = ", ".join(f"seed {r['seed']} {_pct(r['memory_goal_accuracy'])} (hidden units "
-                      f"{_pct(r['hidden_goal_accuracy'])})"
-                      for r in follow
-                      if r["memory_goal_accuracy"] < MEMORY_ACCURACY_MIN)  # fmt: skip
+    other = ", ".join(
+        f"seed {r['seed']} {_pct(r['memory_goal_accuracy'])} (hidden units "
+        f"{_pct(r['hidden_goal_accuracy'])})"
+        for r in follow
+        if r["memory_goal_accuracy"] < MEMORY_ACCURACY_MIN
+    )
     return (
         f". Of the {len(follow)} seeds whose LRNN alternates at the nest >= "
         f"{_pct(alternates)} of the time, {len(held)} name the next target in their memory "
         f"units' on/off pattern (accuracy >= {_pct(MEMORY_ACCURACY_MIN)})"
-        + (f"; the others follow the sequence while their memory pattern names it less well "
-           f"({other}). Binary memory units are an LRNN's only state, so what their pattern "
-           "does not name the robot keeps in its pose and what it sees, as the FFNN's "
-           "construction does (the hidden units read the memory with the present inputs). "
-           "The claim reads how evolution stored the phase, not whether it is held."
-           if other else ".")
-    )  # fmt: skip
+        + (
+            f"; the others follow the sequence while their memory pattern names it less well "
+            f"({other}). Binary memory units are an LRNN's only state, so what their pattern "
+            "does not name the robot keeps in its pose and what it sees, as the FFNN's "
+            "construction does (the hidden units read the memory with the present inputs). "
+            "The claim reads how evolution stored the phase, not whether it is held."
+            if other
+            else "."
+        )
+    )
+
+
+def _order(c: Any, diag: dict, chosen: dict) -> str:
+    m = c.measured
+    fin = _by_brain(m, "changing.order_fitness.{b}")
+    p = [o["p"] for o in m["conditions"]]
+    what = (
+        "the reported genomes' fitness on their confirmation episodes"
+        if m.get("reading") == "archive"
+        else "final population-mean fitness"
+    )
+    return (
+        f"Measured: {what} FFNN {_f(fin['ffnn'])}, GRNN {_f(fin['grnn'])}, LRNN "
+        f"{_f(fin['lrnn'])} (mean over seeds; one-sided p LRNN > GRNN {_f(p[0], 2)}, GRNN > "
+        f"FFNN {_f(p[1], 2)}). "
+        + _behaviour(diag["changing"], "changing-environment")
+        + _verdict(diag["changing"])
+        + _luck(diag["changing"], "changing-environment", chosen["changing"])
+    )
+
+
+def _fixed(c: Any, diag: dict, chosen: dict) -> str:
+    m = c.measured
+    fit = _by_brain(m, "fixed.test_fitness.{b}")
+    io = {b: np.atleast_1d(m.get(f"fixed.in_order_fraction.{b}", [np.nan])) for b in BRAINS}
+    return (
+        "Measured on fresh episodes of each seed's fixed layout: "
+        + ", ".join(
+            f"{LABEL[b]} fitness {_f(fit[b])}, {_pct(_mean(io[b]))} in order "
+            f"({int(np.sum(io[b] >= 0.8))} seeds >= 80 %)"
+            for b in BRAINS
+        )
+        + f". It fails because {_failed(c)}. "
+        + _behaviour(diag["fixed"], "fixed-environment")
+        + " In a fixed layout a loop already earns a positive score, and under lazy "
+        "evaluation a lucky loop is hard to beat. The sequence itself needs no memory "
+        "unit here: a memoryless FFNN follows it by the side it holds the nest on (its "
+        "certificate), so what this claim measures is the search. "
+        + _luck(diag["fixed"], "fixed-environment", chosen["fixed"])
+    )
+
+
+def _memory(c: Any, diag: dict, data: dict) -> str:
+    m = c.measured
+    acc = np.atleast_1d(m["changing.memory_accuracy.lrnn"])
+    base = acc - np.atleast_1d(m["changing.memory_gain.lrnn"])
+    lr = diag["changing"]["lrnn"]
+    return (
+        f"Measured: the memory pattern predicts the next target with median accuracy "
+        f"{_pct(float(np.median(acc)))} against {_pct(float(np.median(base)))} for always "
+        f"guessing the commonest target. The evolved LRNNs make "
+        f"{_pct(lr.get('in_order', np.nan))} of their visits in order (nest alternation "
+        f"{_pct(lr.get('alternation', np.nan))})"
+        + _where_the_phase_is(data.get("remeasured") or [])
+    )
+
+
+def _two_tactile(c: Any, diag: dict, chosen: dict, data: dict) -> str:
+    m = c.measured
+    cyc = _by_brain(m, "2tactile.cycles.{b}", np.median)
+    io = _by_brain(m, "2tactile.in_order_fraction.{b}")
+    fit = _by_brain(m, "2tactile.reported_fitness.{b}")
+    beats_ffnn = m["conditions"][2]["passed"]
+    return (
+        "Measured: median completed F-N-W-N cycles per episode "
+        + ", ".join(f"{LABEL[b]} {_f(cyc[b])}" for b in BRAINS)
+        + "; in order "
+        + ", ".join(f"{LABEL[b]} {_pct(io[b])}" for b in BRAINS)
+        + "; fitness on the confirmation episodes (food and water visits only) "
+        + ", ".join(f"{LABEL[b]} {_f(fit[b])}" for b in BRAINS)
+        + f". It fails because {_failed(c)}. Without the nest reward and the nest's tactile "
+        "unit only the nest's sight tells the agent it has been there (it leaves the view as "
+        "the robot crosses it)"
+        + _two_tactile_certificate(data.get("levels", {}))
+        + ", and "
+        + (
+            "the LRNN beats the FFNN but does not follow the sequence. "
+            if beats_ffnn
+            else "the LRNN does no better than the memoryless FFNN. "
+        )
+        + _luck(diag["2tactile"], "2-tactile", chosen["2tactile"])
+    )
+
+
+def _hardware(c: Any) -> str:
+    m = c.measured
+    v50, v90 = (
+        _mean(m["changing.in_order_visits.lrnn"]),
+        _mean(m["changing.in_order_visits_90ms.lrnn"]),
+    )
+    io50 = _mean(m["changing.in_order_fraction.lrnn"])
+    io90 = _mean(m["changing.in_order_fraction_90ms.lrnn"])
+    kept = float(m["changing.visits_kept_90ms.lrnn"])
+    return (
+        f"Measured: at 90 ms the LRNNs make {_f(v90)} in-order visits per episode "
+        f"({_pct(io90)} in order) against {_f(v50)} ({_pct(io50)}) at 50 ms: they keep "
+        f"{_pct(kept)} of their in-order visits"
+        + (", so the slower control period itself costs little. " if kept >= 0.8 else ". ")
+        + f"It fails because {_failed(c)}"
+        + (
+            "; the controllers do not follow the sequence at 50 ms either (see changing-order)."
+            if io50 < 0.7
+            else "; the 90 ms numbers themselves miss."
+        )
+    )
 
 
 def explain(claims: list, data: dict[str, Any]) -> dict[str, str]:
     """Claim id -> one paragraph, for the claims that fail."""
     R = data["runs"]
     diag = {env: {b: arm_diagnostics(R.get(f"{env}-{b}", [])) for b in BRAINS} for env in ENVS}
-    chosen = {env: archive_search(R, tuple(f"{env}-{b}" for b in BRAINS))
-              for env in ENVS}  # fmt: skip
+    chosen = {env: archive_search(R, tuple(f"{env}-{b}" for b in BRAINS)) for env in ENVS}
+    paragraphs = {
+        "changing-order": lambda c: _order(c, diag, chosen),
+        "convergence": _convergence,
+        "fixed-environment": lambda c: _fixed(c, diag, chosen),
+        "memory-encodes-goal": lambda c: _memory(c, diag, data),
+        "two-tactile": lambda c: _two_tactile(c, diag, chosen, data),
+        "hardware-90ms": _hardware,
+    }
     out: dict[str, str] = {}
     for c in claims:
         if c.passed:
             continue
-        m = c.measured
-        if c.id == "changing-order":
-            archive = "remeasured_fitness" in m  # a quality-diversity search's reading
-            fin = {b: _mean(m["remeasured_fitness" if archive else "final_mean_fitness"][b])
-                   for b in BRAINS}  # fmt: skip
-            what = ("the reported genomes' fitness on the test episodes" if archive
-                    else "final population-mean fitness")  # fmt: skip
-            text = (
-                f"Measured: {what} FFNN {_f(fin['ffnn'])}, GRNN "
-                f"{_f(fin['grnn'])}, LRNN {_f(fin['lrnn'])} (mean over seeds; one-sided p "
-                f"LRNN > GRNN {_f(m['lrnn_gt_grnn']['p_greater'], 2)}, GRNN > FFNN "
-                f"{_f(m['grnn_gt_ffnn']['p_greater'], 2)}). "
-                + _behaviour(diag["changing"], "changing-environment")
-                + _verdict(diag["changing"])
-                + _luck(diag["changing"], "changing-environment", chosen["changing"])
-            )
-        elif c.id == "convergence" and "t90_share_of_run" in m:  # an archive search
-            text = _archive_convergence(m)
-        elif c.id == "convergence":
-            med = m["t90_median"]
-            why = []
-            if med["ffnn"] > 20:
-                why.append("FFNN's median t90 is above 20 generations")
-            if med["lrnn"] <= med["ffnn"]:
-                why.append("LRNN does not rise later than FFNN")
-            if not m["lrnn_ends_best"]:
-                why.append("LRNN does not end highest (see changing-order)")
-            if m["share_of_rise_after_80pct_of_run"] >= 0.15:
-                why.append("the population mean still rises in the last 20 % of the run")
-            text = (
-                f"Measured: median generation by which the population mean covered 90 % of "
-                f"its rise: FFNN {_f(med['ffnn'], 0)}, GRNN {_f(med['grnn'], 0)}, LRNN "
-                f"{_f(med['lrnn'], 0)}; share of the rise in the last 20 % of the run "
-                f"{_pct(m['share_of_rise_after_80pct_of_run'])}. It fails because "
-                + ("; ".join(why) or "of the conditions above")
-                + ". The rise times may follow genome length (46, 76 and 147 genes searched "
-                "with about 20 new evaluations per generation); LRNN's final rank is the "
-                "changing-order claim."
-            )
-        elif c.id == "fixed-environment":
-            text = (
-                "Measured on fresh episodes of each seed's fixed layout: "
-                + ", ".join(
-                    f"{LABEL[b]} fitness {_f(m[b]['fitness'])}, "
-                    f"{_pct(m[b]['in_order_fraction'])} in order "
-                    f"({m[b]['seeds_in_order_ge_0.8']} seeds >= 80 %)"
-                    for b in BRAINS
-                )
-                + ". "
-                + (
-                    "FFNN's part holds (fitness > 0, >= 4 in-order visits); "
-                    if m["ffnn"]["fitness"] > 0 and m["ffnn"]["correct_visits"] >= 4
-                    else "FFNN's part fails too; "
-                )
-                + "GRNN and LRNN would need >= 80 % of >= 4 in-order visits. "
-                + _behaviour(diag["fixed"], "fixed-environment")
-                + " In a fixed layout a loop already earns a positive score, and under lazy "
-                "evaluation a lucky loop is hard to beat. The sequence itself needs no memory "
-                "unit here: a memoryless FFNN follows it by the side it holds the nest on (its "
-                "certificate), so what this claim measures is the search. "
-                + _luck(diag["fixed"], "fixed-environment", chosen["fixed"])
-            )
-        elif c.id == "memory-encodes-goal":
-            lr = diag["changing"]["lrnn"]
-            text = (
-                f"Measured: the memory pattern predicts the next target with median accuracy "
-                f"{_pct(m['median_accuracy'])} against {_pct(m['median_baseline'])} for "
-                f"always guessing the commonest target. The evolved LRNNs make "
-                f"{_pct(lr.get('in_order', np.nan))} of their visits in order (nest "
-                f"alternation {_pct(lr.get('alternation', np.nan))})"
-                + _where_the_phase_is(data.get("remeasured") or [])
-            )
-        elif c.id == "two-tactile":
-            cyc, io = m["median_cycles_per_episode"], m["in_order_fraction"]
-            fit = {b: _mean(m["remeasured_fitness"][b]) for b in BRAINS}
-            text = (
-                "Measured: median completed F-N-W-N cycles per episode "
-                + ", ".join(f"{LABEL[b]} {_f(cyc[b])}" for b in BRAINS)
-                + "; in order "
-                + ", ".join(f"{LABEL[b]} {_pct(io[b])}" for b in BRAINS)
-                + "; re-measured fitness (food and water visits only) "
-                + ", ".join(f"{LABEL[b]} {_f(fit[b])}" for b in BRAINS)
-                + ". Without the nest reward and the nest's tactile unit only the nest's "
-                "sight tells the agent it has been there (it leaves the view as the robot "
-                "crosses it)"
-                + _two_tactile_certificate(data.get("levels", {}))
-                + ", and "
-                + (
-                    "the LRNN does no better than the memoryless FFNN. "
-                    if m["lrnn_gt_ffnn"]["p_greater"] >= 0.05
-                    else "the LRNN beats the FFNN but does not follow the sequence. "
-                )
-                + _luck(diag["2tactile"], "2-tactile", chosen["2tactile"])
-            )
-        elif c.id == "hardware-90ms":
-            lr = m["lrnn"]
-            kept = lr["correct_visits_90ms"] / max(lr["correct_visits_50ms"], 1e-9)
-            text = (
-                f"Measured: at 90 ms the LRNNs make {_f(lr['correct_visits_90ms'])} in-order "
-                f"visits per episode ({_pct(lr['in_order_90ms'])} in order) against "
-                f"{_f(lr['correct_visits_50ms'])} ({_pct(lr['in_order_50ms'])}) at 50 ms: "
-                f"they keep {_pct(kept)} of their in-order visits"
-                + (", so the slower control period itself costs little. " if kept >= 0.8 else ". ")
-                + (
-                    "The claim fails because the controllers do not follow the sequence at "
-                    "50 ms either (see changing-order)."
-                    if lr["in_order_50ms"] < 0.7
-                    else "The claim fails on the 90 ms numbers themselves."
-                )
-            )
-        else:
-            continue
-        out[c.id] = text
+        # a claim without a paragraph of its own still says which conditions failed
+        out[c.id] = (
+            paragraphs[c.id](c) if c.id in paragraphs else (f"It fails because {_failed(c)}.")
+        )
     return out

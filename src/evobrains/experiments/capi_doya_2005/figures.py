@@ -284,6 +284,48 @@ def _held_sentence(held: int, claims: list, data: dict[str, Any]) -> str:
     )
 
 
+def _seed_set_sentence(seeds: list[int]) -> str:
+    """Which of the registry's seed sets these seeds are, and what that set may be used for."""
+    from .registry import REGISTRY
+
+    name = REGISTRY.seed_set_of(list(seeds))
+    if name == "other":
+        return "Seeds: outside the registry's development, tuning and evaluation sets."
+    return f"Seeds: the registry's {name} set ({REGISTRY.seed_sets[name].role})."
+
+
+def _bar_blocks(confirmed: list[dict[str, Any]]) -> list[tuple]:
+    """Per arm: the seeds at the bar on their confirmation episodes, with the count's range
+    over episode noise and the share's interval over layouts (:func:`.bars.bar_count`)."""
+    from .bars import CONFIRM_EPISODES, bar_count
+
+    arms = list(dict.fromkeys(c["arm"] for c in confirmed))
+    rows = []
+    for arm in arms:
+        b = bar_count(confirmed, arm)
+        rows.append(
+            {
+                "arm": arm,
+                "seeds at the bar": f"{b['at_bar']} of {b['seeds']}",
+                "expected over episode noise": f"{b['expected']:.1f}",
+                "95 % range over episodes": f"{b['episodes_low']}-{b['episodes_high']}",
+                "95 % interval of the share over layouts": (
+                    f"{b['layouts_low']:.2f}-{b['layouts_high']:.2f}"
+                ),
+            }
+        )
+    text = (
+        "Seeds at the bar (the registry's sequence-evolved: fitness and nest alternation of "
+        f"the reported genome on {confirmed[0]['episodes']} confirmation episodes of its "
+        "layout, never used to choose or tune anything; "
+        f"{CONFIRM_EPISODES} in a full run). Each seed's level is "
+        "also bootstrapped over its episodes: the expected count and its 95 % range say how "
+        "much of the count is episode noise; the exact binomial interval says what share of "
+        "new layouts the search would bring to the bar."
+    )
+    return [("heading", "Seeds at the bar"), ("text", text), ("table", rows)]
+
+
 def write_report(
     out_dir: Path,
     data: dict[str, Any],
@@ -320,7 +362,10 @@ def write_report(
             "and generations in the configuration below). Its claims are a smoke test, "
             "not evidence."
         )
+    intro += "\n\n" + _seed_set_sentence(info["seeds"])
     blocks: list[tuple] = [("text", intro)]
+    if data.get("confirmed"):
+        blocks += _bar_blocks(data["confirmed"])
     if "levels" in data:
         from .levels import (
             STATE_GOAL,

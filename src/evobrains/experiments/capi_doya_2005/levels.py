@@ -33,12 +33,14 @@ import numpy as np
 from ...config import load_config
 from ...report.html import short
 from ...runs.atomic import atomic_write_json
-from ...seeding import TUNING, confirmation_seeds, generator, held_out_seeds, tuning_seeds
+from ...seeding import TUNING, generator, held_out_seeds, tuning_seeds
 from ...tasks import build_problem
 from ..archive import merged_rows, read_rows
 from ..claims import nanmean
+from .bars import CONFIRM_EPISODES, LEVELS, _level, confirmations, levels_for
 from .certificates import certificates_for, lrnn_certificate, tune_gains
 from .pose_memory import DISTIL_EPISODES
+from .readings import BRAINS, ENVS
 from .row_cache import digest, reused
 
 __all__ = [
@@ -55,10 +57,11 @@ __all__ = [
     "levels_for",
 ]
 
-ENVS = ("fixed", "changing", "2tactile")
-BRAINS = ("ffnn", "grnn", "lrnn")
-ENV_NAMES = {"fixed": "Fixed environment", "changing": "Changing environment",
-             "2tactile": "2 tactile units, no nest reward (changing)"}  # fmt: skip
+ENV_NAMES = {
+    "fixed": "Fixed environment",
+    "changing": "Changing environment",
+    "2tactile": "2 tactile units, no nest reward (changing)",
+}
 
 
 def problem_for(preset: str, *, seed: int, overrides: tuple[str, ...] = ()) -> Any:
@@ -70,8 +73,9 @@ def env_problem(env: str, brain: str, *, seed: int) -> Any:
     reproduction's arm builds it: the 2-tactile arms are the LRNN's 2-tactile preset with
     the brain set over it."""
     if env == "2tactile":
-        return problem_for("foraging-lrnn-changing-2tactile", seed=seed,
-                           overrides=(f'brain.name="{brain}"',))  # fmt: skip
+        return problem_for(
+            "foraging-lrnn-changing-2tactile", seed=seed, overrides=(f'brain.name="{brain}"',)
+        )
     return problem_for(f"foraging-{brain}-{env}", seed=seed)
 
 
@@ -88,8 +92,9 @@ def _choice_seeds(seed: int, episodes: int | None = None) -> np.ndarray:
     return tuning_seeds(seed, DISTIL_EPISODES + n)[DISTIL_EPISODES:]
 
 
-def _best_construction(pr: Any, constructions: dict[str, np.ndarray],
-                       seeds: np.ndarray) -> tuple[str, np.ndarray]:  # fmt: skip
+def _best_construction(
+    pr: Any, constructions: dict[str, np.ndarray], seeds: np.ndarray
+) -> tuple[str, np.ndarray]:
     """The construction with the highest mean fitness on ``seeds`` (the first on a tie)."""
     if len(constructions) == 1:
         return next(iter(constructions.items()))
@@ -99,8 +104,12 @@ def _best_construction(pr: Any, constructions: dict[str, np.ndarray],
     return names[best], constructions[names[best]]
 
 
-def measure_levels(seeds: list[int], episodes: int, remeasured: list[dict[str, Any]],
-                   compare: list[dict[str, Any]] | None = None) -> dict[str, Any]:  # fmt: skip
+def measure_levels(
+    seeds: list[int],
+    episodes: int,
+    remeasured: list[dict[str, Any]],
+    compare: list[dict[str, Any]] | None = None,
+) -> dict[str, Any]:
     """{"<env>-<brain>": {level: {"fitness", "nest_alternation"}}} over ``seeds``.
 
     A brain's certificate on a layout is the best of its constructions
@@ -124,9 +133,11 @@ def measure_levels(seeds: list[int], episodes: int, remeasured: list[dict[str, A
                 cert.append(float(f.mean()))
                 alt.append(_alternation(c))
             if cert:
-                row["certificate"] = {"fitness": float(np.mean(cert)),
-                                      "nest_alternation": nanmean(alt),
-                                      "constructions": chosen}  # fmt: skip
+                row["certificate"] = {
+                    "fitness": float(np.mean(cert)),
+                    "nest_alternation": nanmean(alt),
+                    "constructions": chosen,
+                }
             for level, rows in (("search", remeasured), ("compare", compare or [])):
                 mine = [r for r in rows if r["arm"] == arm]
                 if mine:
@@ -150,8 +161,9 @@ def read_remeasured(out_dir: str | Path | None) -> list[dict[str, Any]] | None:
 def levels_table(levels: dict[str, Any], names: dict[str, str]) -> list[dict[str, Any]]:
     """One row per environment and brain: fitness (nest alternation) at each level; a level
     measured on fewer seeds than the most any arm has there says how many."""
-    most = {lv: max([r[lv].get("seeds", 0) for r in levels.values() if lv in r] or [0])
-            for lv in names}  # fmt: skip
+    most = {
+        lv: max([r[lv].get("seeds", 0) for r in levels.values() if lv in r] or [0]) for lv in names
+    }
     rows = []
     for arm, row in levels.items():
         out = {"arm": arm}
@@ -180,14 +192,14 @@ def levels_figure(levels: dict[str, Any], names: dict[str, str]) -> tuple[Any, s
     width = 0.8 / len(names)
     for k, (level, label) in enumerate(names.items()):
         vals = [levels[a].get(level, {}).get("fitness", np.nan) for a in arms]
-        ax.bar(np.arange(len(arms)) + (k - (len(names) - 1) / 2) * width, vals, width,
-               label=label)  # fmt: skip
+        ax.bar(np.arange(len(arms)) + (k - (len(names) - 1) / 2) * width, vals, width, label=label)
     ax.set_xticks(np.arange(len(arms)), arms, fontsize=9)
     ax.set_ylabel("fitness on held-out episodes")
     ax.axhline(0, color="k", lw=0.5)
     # above the axes: inside, the scripted ceiling's bars (about 24) ran under it
-    ax.legend(fontsize=8, ncol=len(names), loc="lower center", bbox_to_anchor=(0.5, 1.0),
-              frameon=False)  # fmt: skip
+    ax.legend(
+        fontsize=8, ncol=len(names), loc="lower center", bbox_to_anchor=(0.5, 1.0), frameon=False
+    )
     fig.tight_layout()
     caption = (
         "What each brain can represent (certificate: a built controller in the paper's "
@@ -226,48 +238,26 @@ def order_summary(levels: dict[str, Any], names: dict[str, str]) -> str:
             n = {b: levels[f"{env}-{b}"][level].get("seeds") for b in BRAINS}
             if len(set(n.values())) > 1:  # a reproduction in progress: unlike sets of layouts
                 seeds = ", ".join(f"{b} {n[b]}" for b in BRAINS)
-                parts.append(f"{label}: not compared until every brain has as many seeds "
-                             f"(seeds: {seeds})")  # fmt: skip
+                parts.append(
+                    f"{label}: not compared until every brain has as many seeds (seeds: {seeds})"
+                )
                 continue
             holds = f["lrnn"] > f["grnn"] > f["ffnn"]
             vals = ", ".join(f"{b} {f[b]:.1f}" for b in BRAINS)
-            parts.append(f"{label}: LRNN > GRNN > FFNN {'holds' if holds else 'does not hold'} "
-                         f"in the means ({vals})")  # fmt: skip
+            parts.append(
+                f"{label}: LRNN > GRNN > FFNN {'holds' if holds else 'does not hold'} "
+                f"in the means ({vals})"
+            )
         lines.append(f"{ENV_NAMES[env]}. " + "; ".join(parts) + ".")
     if lines:  # a difference of means over ten layouts can be noise: the claims test it
-        lines.append("Means over the seeds' layouts; whether a search's order is more than "
-                     "noise is the changing-order claim's test (below).")  # fmt: skip
+        lines.append(
+            "Means over the seeds' layouts; whether a search's order is more than "
+            "noise is the changing-order claim's test (below)."
+        )
     return "\n\n".join(lines)
 
 
-# issue 11's levels of one run's best on the test episodes: (name, least fitness, least
-# nest alternation), highest first; "bar" is the sequence followed, "intermediate" progress
-LEVELS = (("bar", 15.0, 0.9), ("intermediate", 12.0, 0.7))
-# LEVELS are set where an F-N-W-N cycle earns 4 (3 tactile units); with 2 tactile units the
-# nest earns nothing and the same cycle 2 (scripted 11.9 against 23.6), so the same
-# behaviour scores half and the fitness thresholds halve (docs/fidelity.md)
-REWARD_SHARE = {"fixed": 1.0, "changing": 1.0, "2tactile": 0.5}
-
-
-def levels_for(arm: str) -> tuple[tuple[str, float, float], ...]:
-    """:data:`LEVELS` for ``arm`` (``<environment>-<brain>``), the fitness thresholds
-    scaled by what a cycle of the sequence earns in its environment."""
-    env = arm.split("-", 1)[0]
-    if env not in REWARD_SHARE:
-        raise ValueError(f"arm: got {arm!r}; allowed: <environment>-<brain> with an "
-                         f"environment of {sorted(REWARD_SHARE)}")  # fmt: skip
-    return tuple((name, f_min * REWARD_SHARE[env], a_min) for name, f_min, a_min in LEVELS)
-
-
-def _level(fitness: float, alternation: float | None, arm: str) -> str:
-    for name, f_min, a_min in levels_for(arm):
-        if alternation is not None and fitness >= f_min and alternation >= a_min:
-            return name
-    return "below"
-
-
 TUNING_EPISODES = 20
-CONFIRM_EPISODES = 200
 CEILING = "ceiling (tuned certificate)"
 SWAP = "first visit after a swap right"  # swap_first_visit of remeasured.json
 STATE_GOAL = "next target from hidden / memory / baseline"  # remeasured.json's *_goal_*
@@ -315,29 +305,38 @@ def layout_ceilings(
         s = int(r["seed"])
         pr = env_problem(env, "lrnn", seed=s)
         n_in = pr.world.n_inputs
-        key = {"iterations": iterations, "tuning_episodes": TUNING_EPISODES,
-               "episodes": episodes, "start_digest": digest(lrnn_certificate(n_in))}  # fmt: skip
+        key = {
+            "iterations": iterations,
+            "tuning_episodes": TUNING_EPISODES,
+            "episodes": episodes,
+            "start_digest": digest(lrnn_certificate(n_in)),
+        }
         prev = reused(cached, r["arm"], s, key)
         if prev is not None:
             out.append(prev)
             continue
         score = _mean_fitness(pr, tuning_seeds(s, TUNING_EPISODES))
-        gains, tuned = tune_gains(score, generator(s, TUNING), iterations=iterations,
-                                  n_inputs=n_in)  # fmt: skip
+        gains, tuned = tune_gains(score, generator(s, TUNING), iterations=iterations, n_inputs=n_in)
         test = held_out_seeds(s, episodes)
         g = np.repeat(lrnn_certificate(n_in, gains)[None], episodes, axis=0)
         f, c = pr.evaluate_visits(g, test[:, None])
-        out.append({
-            "arm": r["arm"], "seed": s, "fitness": float(f.mean()),
-            "nest_alternation": _alternation(c), "tuning_fitness": tuned,
-            "gains": list(astuple(gains)),  # MotorGains' field order
-            **key,
-        })  # fmt: skip
+        out.append(
+            {
+                "arm": r["arm"],
+                "seed": s,
+                "fitness": float(f.mean()),
+                "nest_alternation": _alternation(c),
+                "tuning_fitness": tuned,
+                "gains": list(astuple(gains)),  # MotorGains' field order
+                **key,
+            }
+        )
     return out
 
 
-def cached_ceilings(out_dir: str | Path, runs: list[dict[str, Any]], episodes: int, *,
-                    iterations: int = 25) -> list[dict[str, Any]]:  # fmt: skip
+def cached_ceilings(
+    out_dir: str | Path, runs: list[dict[str, Any]], episodes: int, *, iterations: int = 25
+) -> list[dict[str, Any]]:
     """:func:`layout_ceilings` of ``runs`` through ``out_dir/ceilings.json``: its rows reused
     where their key matches, the file rewritten with these rows and its rows of other runs."""
     path = Path(out_dir) / "ceilings.json"
@@ -347,31 +346,12 @@ def cached_ceilings(out_dir: str | Path, runs: list[dict[str, Any]], episodes: i
     return rows
 
 
-def confirmations(data: dict[str, Any], episodes: int = CONFIRM_EPISODES) -> list[dict[str, Any]]:
-    """Each run's reported genome (``claims.collect``'s ``data``) on ``episodes``
-    confirmation episodes of its seed (:func:`~evobrains.seeding.confirmation_seeds`: never
-    the test episodes, nor those it was chosen or tuned on): mean fitness, its standard
-    error, the nest alternation over all departures, and the level (:data:`LEVELS`). A
-    second reading of what the 20 test episodes say, ten times larger."""
-    out = []
-    for arm, runs in data["runs"].items():
-        for r in runs:
-            seeds = confirmation_seeds(int(r["seed"]), episodes)
-            f, c = r["problem"].evaluate_visits(r["genome"][None], seeds[None])
-            alt = _alternation(c)
-            out.append({
-                "arm": arm, "seed": int(r["seed"]), "episodes": episodes,
-                "fitness": float(f.mean()), "fitness_se": float(f.std() / np.sqrt(f.size)),
-                "nest_alternation": alt,
-                "level": _level(float(f.mean()), None if np.isnan(alt) else alt, arm),
-            })  # fmt: skip
-    return out
-
-
-def seed_levels(remeasured: list[dict[str, Any]],
-                ceilings: list[dict[str, Any]] | None = None,
-                confirmed: list[dict[str, Any]] | None = None,
-                tuned: list[dict[str, Any]] | None = None) -> list[dict[str, Any]]:  # fmt: skip
+def seed_levels(
+    remeasured: list[dict[str, Any]],
+    ceilings: list[dict[str, Any]] | None = None,
+    confirmed: list[dict[str, Any]] | None = None,
+    tuned: list[dict[str, Any]] | None = None,
+) -> list[dict[str, Any]]:
     """One row per run of ``remeasured.json``: its best's test fitness and nest alternation,
     the level they reach (:data:`LEVELS`) and the episodes its search spent; with ``tuned``
     (:func:`.tuned.tuned_certificates`, every brain) or else ``ceilings``
@@ -387,20 +367,24 @@ def seed_levels(remeasured: list[dict[str, Any]],
         alt = r.get("nest_alternation")
         alt = None if alt is None or not np.isfinite(alt) else float(alt)
         row = {
-            "arm": r["arm"], "seed": r["seed"], "fitness": round(float(r["fitness"]), 2),
+            "arm": r["arm"],
+            "seed": r["seed"],
+            "fitness": round(float(r["fitness"]), 2),
             "nest alternation": "-" if alt is None else round(alt, 2),
             "level": _level(float(r["fitness"]), alt, r["arm"]),
             "episodes": int(r["episodes"]),
-        }  # fmt: skip
+        }
         if "search" in r:  # a portfolio's: the member search whose genome is reported
             row["search"] = r["search"]
         swap = r.get("swap_first_visit")  # what the near misses get wrong (session 7)
         row[SWAP] = "-" if swap is None or not np.isfinite(swap) else round(float(swap), 2)
         if "hidden_goal_accuracy" in r:  # where the brain keeps the phase, if anywhere
             mem = r.get("memory_goal_accuracy")
-            row[STATE_GOAL] = (f"{r['hidden_goal_accuracy']:.2f} / "
-                               f"{'-' if mem is None else format(mem, '.2f')} / "
-                               f"{r['goal_baseline']:.2f}")  # fmt: skip
+            row[STATE_GOAL] = (
+                f"{r['hidden_goal_accuracy']:.2f} / "
+                f"{'-' if mem is None else format(mem, '.2f')} / "
+                f"{r['goal_baseline']:.2f}"
+            )
         if ceilings is not None:
             c = top.get((r["arm"], r["seed"]))
             row[CEILING] = "-" if c is None else round(c["fitness"], 2)
@@ -417,8 +401,11 @@ def seed_levels(remeasured: list[dict[str, Any]],
 def seed_levels_summary(rows: list[dict[str, Any]], *, tuned: bool = False) -> str:
     """Per arm: how many seeds reach each level, in one line each; ``tuned``: the ceiling
     column holds :mod:`.tuned`'s certificates (else the LRNN's gain-tuned ones)."""
-    how = ("the best construction with every weight tuned for the layout" if tuned
-           else "the certificate's motor gains tuned per layout")  # fmt: skip
+    how = (
+        "the best construction with every weight tuned for the layout"
+        if tuned
+        else "the certificate's motor gains tuned per layout"
+    )
     lines = []
     for arm in dict.fromkeys(r["arm"] for r in rows):
         mine = [r for r in rows if r["arm"] == arm]
@@ -450,8 +437,9 @@ def seed_levels_summary(rows: list[dict[str, Any]], *, tuned: bool = False) -> s
     return "\n\n".join(lines)
 
 
-def claims_side_by_side(claims: list, compare: str | None, variant: str,
-                        compare_variant: str) -> list[dict[str, str]]:  # fmt: skip
+def claims_side_by_side(
+    claims: list, compare: str | None, variant: str, compare_variant: str
+) -> list[dict[str, str]]:
     """One row per claim of this reproduction or the compared one: each one's verdict and
     deciding numbers, "not measured" where its arms were not run (the compared directory's
     claims.json; [] without one)."""
@@ -468,5 +456,11 @@ def claims_side_by_side(claims: list, compare: str | None, variant: str,
         return ("holds" if c["passed"] else "does not hold") + (f" ({nums})" if nums else "")
 
     ids = [*there, *(i for i in here if i not in there)]
-    return [{"claim": i, f"{variant} (this run)": cell(here.get(i)),
-             f"{compare_variant} (compared)": cell(there.get(i))} for i in ids]  # fmt: skip
+    return [
+        {
+            "claim": i,
+            f"{variant} (this run)": cell(here.get(i)),
+            f"{compare_variant} (compared)": cell(there.get(i)),
+        }
+        for i in ids
+    ]

@@ -6,9 +6,10 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["BRAINS", "t_rise"]
+__all__ = ["BRAINS", "ENVS", "t_rise"]
 
 BRAINS = ("ffnn", "grnn", "lrnn")  # the paper's three brains, in its order
+ENVS = ("fixed", "changing", "2tactile")  # the paper's three worlds (2tactile: sec. 4.2, end)
 
 
 def t_rise(curve: np.ndarray, generations: np.ndarray, share: float = 0.9) -> int:

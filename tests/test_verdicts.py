@@ -228,3 +228,39 @@ def test_an_unreadable_registry_says_so(tmp_path):
     path.write_text("[[claim]\nid = ")
     with pytest.raises(ConfigError, match="not a readable TOML file"):
         load_registry(path)
+
+
+def test_the_batched_mann_whitney_p_is_scipys():
+    from scipy import stats
+
+    from evobrains.experiments.verdicts import _mw_p_greater
+
+    rng = np.random.default_rng(7)
+    for _ in range(20):
+        a = rng.integers(0, 6, rng.integers(3, 15)).astype(float)
+        b = rng.integers(0, 6, rng.integers(3, 15)).astype(float)
+        values = np.unique(np.concatenate([a, b]))
+        ca = np.bincount(np.searchsorted(values, a), minlength=values.size)[None]
+        cb = np.bincount(np.searchsorted(values, b), minlength=values.size)[None]
+        want = stats.mannwhitneyu(a, b, alternative="greater", method="asymptotic").pvalue
+        assert np.isclose(_mw_p_greater(ca, cb)[0], want, rtol=1e-9, atol=1e-12)
+
+
+def test_seeds_for_power_by_construction():
+    from evobrains.experiments.verdicts import seeds_for_power
+
+    apart = seeds_for_power(np.arange(10.0) + 100, np.arange(10.0), alpha=0.05)
+    assert apart == 5  # every draw of A above every draw of B
+    assert seeds_for_power(np.arange(10.0), np.arange(10.0), alpha=0.05) is None
+    close = seeds_for_power(np.arange(10.0) + 2, np.arange(10.0), alpha=0.05)
+    closer = seeds_for_power(np.arange(10.0) + 1, np.arange(10.0), alpha=0.05)
+    assert 5 < close < closer  # a smaller difference needs more seeds
+
+
+def test_a_failed_comparison_says_how_many_seeds_would_decide_it(toy):
+    reg = load_registry(toy)
+    a, b = [5, 7, 6, 9, 8], [4, 6, 7, 5, 8]
+    beats = by_id(judge(reg, {"x.a": a, "x.b": b}, reading="only")[0])["a-beats-b"]
+    cond = beats.measured["conditions"][0]
+    assert not beats.passed and cond["units_for_80pct_power"] in (20, 30, 40, 60)
+    assert "80 % power at" in beats.note

@@ -52,6 +52,7 @@ __all__ = [
     "judge",
     "clopper_pearson",
     "effect_size",
+    "seeds_for_power",
 ]
 
 OPS: dict[str, Callable[[float, float], bool]] = {
@@ -280,6 +281,54 @@ def effect_size(a: np.ndarray, b: np.ndarray, *, n_boot: int = 4000) -> dict[str
     return {"a12": a12, "diff": ci["estimate"], "low": ci["low"], "high": ci["high"]}
 
 
+POWER_GRID = (5, 10, 15, 20, 30, 40, 60, 80, 100, 150, 200)
+
+
+def _mw_p_greater(ca: np.ndarray, cb: np.ndarray) -> np.ndarray:
+    """One-sided Mann-Whitney p (A > B) per row, from each row's counts of each distinct
+    value ((rows, K), values in ascending order): the normal approximation with the tie
+    correction and a continuity correction, as scipy's 'asymptotic' method computes it."""
+    from scipy import stats
+
+    na, nb = ca.sum(axis=1), cb.sum(axis=1)
+    c = ca + cb
+    below = np.cumsum(c, axis=1) - c  # values smaller than each distinct value
+    rank_sum = (ca * (below + (c + 1) / 2)).sum(axis=1)
+    u = rank_sum - na * (na + 1) / 2
+    n = na + nb
+    ties = (c**3 - c).sum(axis=1)
+    sd = np.sqrt(na * nb / 12 * ((n + 1) - ties / (n * (n - 1))))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        z = (u - na * nb / 2 - 0.5) / sd
+    return np.where(sd > 0, stats.norm.sf(z), 1.0)
+
+
+def seeds_for_power(
+    a: np.ndarray, b: np.ndarray, *, alpha: float, power: float = 0.8, sims: int = 2000
+) -> int | None:
+    """The fewest units per side (of :data:`POWER_GRID`) at which a one-sided Mann-Whitney
+    test at ``alpha`` would show A > B with probability ``power``, if A and B were drawn
+    from the values measured (a bootstrap of each side; the test's normal approximation with
+    the tie correction). None when even the largest would not: the difference measured, if
+    real, is too small to decide with that many units. Seeded by the values themselves."""
+    a, b = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
+    if a.size < 2 or b.size < 2 or np.ptp(np.concatenate([a, b])) == 0:
+        return None
+    values = np.unique(np.concatenate([a, b]))
+    ia, ib = np.searchsorted(values, a), np.searchsorted(values, b)
+    words = np.frombuffer(np.concatenate([a, b]).tobytes(), dtype=np.uint32)
+    rng = np.random.default_rng(np.random.SeedSequence([*words.tolist(), 0x50]))
+    for n in POWER_GRID:
+        # a draw's counts of each distinct value, for both sides at once
+        da = ia[rng.integers(0, a.size, (sims, n))]
+        db = ib[rng.integers(0, b.size, (sims, n))]
+        ca = np.stack([np.bincount(r, minlength=values.size) for r in da])
+        cb = np.stack([np.bincount(r, minlength=values.size) for r in db])
+        if np.mean(_mw_p_greater(ca, cb) < alpha) >= power:
+            return n
+    return None
+
+
 def _array(m: Mapping[str, Any], name: str) -> np.ndarray:
     return np.asarray(m[name], dtype=np.float64).reshape(-1)
 
@@ -324,6 +373,9 @@ def _evaluate(cond: Condition, m: Mapping[str, Any]) -> dict[str, Any]:
         )
         out.update(p=float(p), alpha=s["alpha"], n_a=int(a.size), n_b=int(b.size))
         out.update(effect_size(a, b), passed=bool(p < s["alpha"]))
+        if not out["passed"] and s["test"] == "mann_whitney_greater":
+            # how many seeds would decide it: an answer in place of "not shown"
+            out["units_for_80pct_power"] = seeds_for_power(a, b, alpha=s["alpha"])
         kind = "Mann-Whitney U" if s["test"] == "mann_whitney_greater" else "Wilcoxon signed-rank"
         out["rule"] = f"{s['a']} > {s['b']} ({kind}, one-sided p < {s['alpha']})"
     else:  # count
@@ -360,9 +412,17 @@ def _decisive(o: dict[str, Any]) -> Any:
 
 def _outcome_words(o: dict[str, Any]) -> str:
     if "p" in o:
+        power = ""
+        if "units_for_80pct_power" in o:
+            n = o["units_for_80pct_power"]
+            power = (
+                f", 80 % power at {n} units a side"
+                if n
+                else f", not at 80 % power even with {POWER_GRID[-1]} units a side"
+            )
         return (
             f"p {_fmt(o['p'])}, A12 {_fmt(o['a12'])}, difference of means {_fmt(o['diff'])} "
-            f"[{_fmt(o['low'])}, {_fmt(o['high'])}]"
+            f"[{_fmt(o['low'])}, {_fmt(o['high'])}]{power}"
         )
     if "count" in o:
         return f"{o['count']} of {o['units']}, share interval [{_fmt(o['low'])}, {_fmt(o['high'])}]"

@@ -17,10 +17,18 @@ def _num(x: Any) -> str:
 
 def _measured(o: dict[str, Any]) -> str:
     if "p" in o:
-        return (
+        text = (
             f"p = {_num(o['p'])}; A12 = {_num(o['a12'])}; difference of means "
             f"{_num(o['diff'])} [{_num(o['low'])}, {_num(o['high'])}]"
         )
+        if "units_for_80pct_power" in o:
+            n = o["units_for_80pct_power"]
+            text += (
+                f"; 80 % power would need {n} seeds a side"
+                if n
+                else "; not decidable at 80 % power with 200 seeds a side"
+            )
+        return text
     if "count" in o:
         return (
             f"{o['count']} of {o['units']}; share's 95 % interval "

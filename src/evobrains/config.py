@@ -358,6 +358,7 @@ def config_from_dict(data: Mapping[str, Any], *, name: str = "") -> Config | Arm
                 f"allowed tables for task {run.task!r}: {', '.join(allowed)}"
             )
     built = {k: cls.from_dict(tables.get(k), prefix=f"{k}.") for k, cls in allowed.items()}
+    built[run.algorithm].check_derived(**run.to_dict())  # what reads the run's population
     sections = {k: built[k] for k in task.sections}
     config = Config(run, built[run.algorithm], built["evaluation"], sections, name)
     task.check(config)
@@ -401,7 +402,10 @@ def reference_markdown() -> str:
         ]
         for name, default, allowed, help_ in cls.help_table():
             rows.append(f"| `{name}` | `{default}` | {allowed} | {help_} |")
-        return [*rows, ""]
+        rows.append("")
+        for d in cls.derived:
+            rows.append(f"- derived: {d.what}, `{d.formula}`: {d.constraint.describe()}")
+        return [*rows, ""] if cls.derived else rows
 
     out = [
         "# Config reference",

@@ -14,8 +14,19 @@ Building it (``ForagingParams(arena_size=-1)``) or loading it from a TOML table
 
     world.arena_size: got -1; allowed: a number > 0
 
-Unknown keys are an error with a close-match suggestion. Cross-field rules go in
-``_check_fields``, which calls ``self._fail(field, value, allowed)``.
+Unknown keys are an error with a close-match suggestion. A quantity computed from several
+fields that must stay in bounds of its own (steps per episode = lifetime / control_period)
+is declared in the class's ``derived`` tuple (:class:`Derived`), and its message is made the
+same way, naming every field it reads::
+
+    world.lifetime, world.control_period: got lifetime = 1e+308, control_period = 0.05, so
+    steps per episode (lifetime / control_period) = inf; allowed: values whose steps per
+    episode is an integer in [1, 10000000]
+
+A derived quantity may read a key outside its table (the run's ``population``): it is then
+checked by ``check_derived(population=...)``, which the config loader calls. Other
+cross-field rules go in ``_check_fields``, which calls ``self._fail(field, value, allowed)``;
+it runs before the derived checks, so it must not assume that they hold.
 """
 
 from __future__ import annotations
@@ -23,7 +34,7 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, ClassVar, Self
 
@@ -35,6 +46,8 @@ __all__ = [
     "Boolean",
     "Text",
     "ListOf",
+    "Derived",
+    "whole",
     "Params",
     "param",
     "suggest",
@@ -53,6 +66,16 @@ def _fmt(value: object) -> str:
     if isinstance(value, float) and value.is_integer() and abs(value) < 1e16:
         return repr(value)
     return repr(value) if not isinstance(value, (list, tuple)) else str(list(value))
+
+
+def _fmt_big(value: object) -> str:
+    """``_fmt``, with a huge integer (a derived count) written as the nearest float."""
+    if isinstance(value, int) and not isinstance(value, bool) and abs(value) >= 10**16:
+        try:
+            return repr(float(value))
+        except OverflowError:
+            return f"about {'-' if value < 0 else ''}1e+{len(str(abs(value))) - 1}"
+    return _fmt(value)
 
 
 class Constraint:
@@ -178,6 +201,47 @@ class ListOf(Constraint):
         return f"a list of {n}items, each {self.item.describe()}"
 
 
+class _Undefined:
+    """The value of a derived quantity whose computation fails (a division by zero)."""
+
+    def __init__(self, why: str) -> None:
+        self.why = why
+
+    def __repr__(self) -> str:
+        return f"undefined ({self.why})"
+
+
+def whole(x: float) -> float | int:
+    """``x`` rounded to the nearest integer when finite (as ``int(round(x))``), else ``x``
+    itself (inf, nan): a derived count whose constraint then rejects it by name."""
+    return int(round(x)) if math.isfinite(x) else x
+
+
+@dataclass(frozen=True)
+class Derived:
+    """A quantity computed from fields (and keys outside the table, see ``uses``) that must
+    satisfy a constraint of its own; declared in a Params class's ``derived`` tuple.
+
+    ``what`` names it ("steps per episode"), ``formula`` shows how it is computed
+    ("lifetime / control_period"), ``uses`` lists what it reads, in the order the message
+    names them: the table's fields, or top-level keys given to ``check_derived``.
+    ``compute`` gets those values in that order; an arithmetic error it raises (a
+    division by zero, an overflow) makes the quantity undefined, which no constraint allows.
+    """
+
+    what: str
+    formula: str
+    uses: tuple[str, ...]
+    compute: Callable[..., object]
+    constraint: Constraint
+
+    def value(self, values: Mapping[str, object]) -> object:
+        try:
+            return self.compute(*(values[name] for name in self.uses))
+        except (ArithmeticError, ValueError) as e:  # ZeroDivisionError, OverflowError
+            return _Undefined(str(e) or type(e).__name__)
+
+
 def param(default: Any, constraint: Constraint, help: str = "") -> Any:
     """A dataclass field carrying its constraint and a one-line help (with units)."""
     if isinstance(default, (list, dict)):
@@ -196,6 +260,7 @@ class Params:
     """Base of every params dataclass: fields are checked on construction."""
 
     _prefix: ClassVar[str] = ""
+    derived: ClassVar[tuple[Derived, ...]] = ()
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
@@ -207,6 +272,29 @@ class Params:
                 self._fail(f.name, value, constraint.describe())
             object.__setattr__(self, f.name, constraint.coerce(value))
         self._check_fields()
+        self._check_derived({}, outside=False)
+
+    def check_derived(self, **outside: object) -> None:
+        """Check the derived quantities that read keys outside the table, given here by
+        their top-level names (``population=500``)."""
+        self._check_derived(outside, outside=True)
+
+    def _check_derived(self, given: Mapping[str, object], *, outside: bool) -> None:
+        names = set(self.field_names())
+        for d in self.derived:
+            reads_outside = not all(u in names for u in d.uses)
+            if reads_outside != outside:
+                continue  # checked on construction, or by check_derived
+            values = {u: getattr(self, u) if u in names else given[u] for u in d.uses}
+            value = d.value(values)
+            if not d.constraint.is_valid(value):
+                prefix = getattr(self, "_error_prefix", "")
+                keys = ", ".join(f"{prefix}{u}" if u in names else u for u in d.uses)
+                got = ", ".join(f"{u} = {_fmt(values[u])}" for u in d.uses)
+                raise ConfigError(
+                    f"{keys}: got {got}, so {d.what} ({d.formula}) = {_fmt_big(value)}; allowed: "
+                    f"values whose {d.what} is {d.constraint.describe()}"
+                )
 
     def _check_fields(self) -> None:
         """Cross-field rules; override and call ``self._fail``."""

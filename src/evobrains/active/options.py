@@ -11,6 +11,8 @@ from .generate import CROSSOVERS, MUTATIONS
 
 __all__ = ["METHODS", "CRITICAL", "VARIANTS", "ActiveParams"]
 
+MAX_COUNT = 1_000_000  # the most of every count below (2**63 would overflow numpy's int64 draws)
+
 # A method is a (source, criterion) pair: where examples come from, how they are chosen.
 METHODS: dict[str, tuple[str, str]] = {
     "active": ("ga", "error"),
@@ -44,15 +46,15 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
 class ActiveParams(Params):
     """Schedule, example creation and selection of the Fig. 4 loop."""
 
-    budget: int = param(250, Interval(int, 1, None), "training examples at the end of a run")
-    given: int = param(1, Interval(int, 1, None), "given examples (start first, then random)")
+    budget: int = param(250, Interval(int, 1, MAX_COUNT), "training examples at the end of a run")
+    given: int = param(1, Interval(int, 1, MAX_COUNT), "given examples (start first, then random)")
     start: tuple = param(
         (0, 0, 0),
-        ListOf(Interval(int, 0, None), length=3),
+        ListOf(Interval(int, 0, MAX_COUNT), length=3),
         "grid cell (ix, iy, iz) of the first example; (0, 0, 0) = x, y, z minimal",
     )
-    batch: int = param(5, Interval(int, 1, None), "examples added per round (GA generation)")
-    max_epochs: int = param(300, Interval(int, 0, None), "epoch cap per round")
+    batch: int = param(5, Interval(int, 1, MAX_COUNT), "examples added per round (GA generation)")
+    max_epochs: int = param(300, Interval(int, 0, MAX_COUNT), "epoch cap per round")
     tolerance: float = param(
         0.4,
         Interval(float, 0, 1, closed="right"),
@@ -64,7 +66,7 @@ class ActiveParams(Params):
         Options(("max_error", "bit_rate")),
         "Fig. 4's acceptance test of a round's training (see tolerance)",
     )
-    candidates: int = param(20, Interval(int, 1, None), "GA children per generation")
+    candidates: int = param(20, Interval(int, 1, MAX_COUNT), "GA children per generation")
     crossover: str = param("one_point", Options(tuple(CROSSOVERS)), "crossover of input codes")
     crossover_rate: float = param(0.7, Interval(float, 0, 1), "probability a child is crossed")
     mutation_rate: float = param(
@@ -100,13 +102,15 @@ class ActiveParams(Params):
     )
     generations: int = param(
         1,
-        Interval(int, 1, None),
+        Interval(int, 1, MAX_COUNT),
         "GA generations per round: the population (seeded from the training inputs) evolves "
         "under the 'critical' measure as fitness, keeping the 'candidates' fittest; only the "
         "final population is a candidate set (1 = one generation of children); active only",
     )
     mutation_step: int = param(
-        1, Interval(int, 1, None), "largest mutation step, grid cells (size uniform in 1..this)"
+        1,
+        Interval(int, 1, MAX_COUNT),
+        "largest mutation step, grid cells (size uniform in 1..this)",
     )
 
     def _check_fields(self) -> None:

@@ -43,7 +43,7 @@ from typing import Any
 import numpy as np
 
 from ..genome import GenomeLayout
-from ..params import Boolean, Interval, ListOf, Params, param
+from ..params import Boolean, Derived, Interval, ListOf, Params, param
 from . import operators as ops
 from .base import (
     EvalRequest,
@@ -58,7 +58,18 @@ from .selection import norm_geom_select
 
 __all__ = ["GaotParams", "GaotGA"]
 
-_count = Interval(int, 0, None)
+MAX_CALLS = 1_000_000  # operator calls (and heuristic retries) per generation
+_count = Interval(int, 0, MAX_CALLS)
+
+
+def _calls(pair: tuple) -> object:
+    """The calls of a [calls, b] mutation as the integer the operators loop over (a
+    fractional count stays as it is, and is refused)."""
+    return int(pair[0]) if float(pair[0]).is_integer() else pair[0]
+
+
+def _normaliser(selection_q: float, population: int) -> float:
+    return 1.0 - (1.0 - selection_q) ** population
 
 
 @dataclass(frozen=True)
@@ -93,11 +104,34 @@ class GaotParams(Params):
         False, Boolean(), "beyond GAOT: re-evaluate every row (and the elite) every generation"
     )
 
-    def _check_fields(self) -> None:
-        for name in ("multi_nonunif_mutation", "nonunif_mutation"):
-            calls = getattr(self, name)[0]
-            if calls != int(calls):
-                self._fail(name, list(getattr(self, name)), "[calls, b] with whole calls")
+    # normGeomSelect's P(rank k) = q' (1 - q)^(k-1), q' = q / (1 - (1 - q)^N): a q so small
+    # that 1 - q rounds to 1 leaves no normaliser (population is the run's, check_derived)
+    derived = (
+        *(
+            Derived(
+                f"{name} calls",
+                f"{name}[0]",
+                (name,),
+                _calls,
+                _count,
+            )
+            for name in ("multi_nonunif_mutation", "nonunif_mutation")
+        ),
+        Derived(
+            "selection normaliser",
+            "1 - (1 - selection_q) ** population",
+            ("selection_q", "population"),
+            _normaliser,
+            Interval(float, 0, 1, closed="right"),
+        ),
+        Derived(
+            "best row's selection probability",
+            "selection_q / (1 - (1 - selection_q) ** population)",
+            ("selection_q", "population"),
+            lambda selection_q, population: selection_q / _normaliser(selection_q, population),
+            Interval(float, 0, None, closed="neither"),  # 1 (+ rounding) for one row
+        ),
+    )
 
 
 class GaotGA(PopulationCheckpoint):
@@ -137,6 +171,7 @@ class GaotGA(PopulationCheckpoint):
         (simple crossovers, mutations; it runs in Python where the layout's masks cannot be
         tabulated); False: all of it through the Python operators, its reference (the same
         numbers)."""
+        params.check_derived(population=population)  # the selection probabilities
         self.layout, self.params = layout, params
         self.population, self.generations, self.rng = population, generations, rng
         self.low, self.high = layout.low, layout.high

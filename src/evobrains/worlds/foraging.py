@@ -13,7 +13,7 @@ import numpy as np
 
 from ..brains import BRAINS, BrainParams, Packing
 from ..genome import check_genomes
-from ..params import Boolean, ConfigError, Interval, ListOf, Options, Params, param
+from ..params import Boolean, ConfigError, Derived, Interval, ListOf, Options, Params, param, whole
 from ..seeding import world_seed
 from . import foraging_ref
 from .foraging_kernel import FOOD, N_VISIT_STATS, NEST, POLICIES, WATER, WorldConsts, rollout
@@ -57,6 +57,15 @@ COLOURS = {"food": (1.0, 0.0, 0.0), "water": (0.0, 0.0, 1.0), "nest": (0.0, 1.0,
 
 _pos = Interval(float, 0, None, closed="neither")
 _nonneg = Interval(float, 0, None)
+MAX_STEPS = 10_000_000  # control steps per episode
+MAX_SUBSTEPS = 1_000_000  # physics substeps per control step
+
+
+def _ratio_count(what: str, num: str, den: str, most: int) -> Derived:
+    """A count that is the ratio of two durations, rounded, in [1, most]."""
+    return Derived(
+        what, f"{num} / {den}", (num, den), lambda a, b: whole(a / b), Interval(int, 1, most)
+    )
 
 
 @dataclass(frozen=True)
@@ -95,6 +104,12 @@ class ForagingParams(Params):
         """Sensor inputs: angle, R, G, B, then one tactile unit per landmark sensed."""
         return 4 + self.tactile_units
 
+    # counts the compiled kernels read, each bounded: a run of 1e308 s has no step count
+    derived = (
+        _ratio_count("steps per episode", "lifetime", "control_period", MAX_STEPS),
+        _ratio_count("substeps per control step", "control_period", "physics_dt", MAX_SUBSTEPS),
+    )
+
     @property
     def steps(self) -> int:
         return int(round(self.lifetime / self.control_period))
@@ -116,14 +131,13 @@ class ForagingParams(Params):
         if 2 * self.reach_radius >= self.min_distance:
             self._fail("reach_radius", self.reach_radius, "< min_distance / 2 (disjoint landmarks)")
         ratio = self.control_period / self.physics_dt
-        if ratio < 1 - 1e-9 or abs(ratio - round(ratio)) > 1e-6 * ratio:
+        whole_ratio = not math.isfinite(ratio) or abs(ratio - round(ratio)) <= 1e-6 * ratio
+        if ratio < 1 - 1e-9 or not whole_ratio:  # an infinite one: the substeps' bound
             self._fail(
                 "physics_dt",
                 self.physics_dt,
                 f"control_period ({self.control_period} s) / a whole number >= 1",
             )
-        if self.steps < 1 or self.steps > 10_000_000:
-            self._fail("lifetime", self.lifetime, "1 to 1e7 control periods")
 
 
 DESCRIPTORS = ("nest_alternation", "in_order_visits", "memory_information", "swap_first_visit")

@@ -18,7 +18,7 @@ from ..brains.multinet import (
     multinet_layout,
 )
 from ..genome import check_genomes
-from ..params import Boolean, Interval, Params, param
+from ..params import Boolean, Derived, Interval, Params, param
 from . import transport_kernel as K
 from . import transport_ref
 from .transport_kernel import STAT_NAMES, TransportConsts
@@ -28,6 +28,7 @@ __all__ = ["TransportParams", "TransportProblem", "STAT_NAMES"]
 
 
 _POS = Interval(float, 0, None)
+MAX_FITNESS = 1e300  # room for sums over robots and episodes
 
 
 @dataclass(frozen=True)
@@ -63,6 +64,23 @@ class TransportParams(Params):
     carry_robots: int = param(2, Interval(int, 1, 64), "carry: pushers needed to move the table")
     goal_distance: int = param(5, Interval(int, 1, 4096), "carry: goal rows beyond the table")
     k_goal: float = param(5.0, _POS, "carry: penalty per cell of table-to-goal distance")
+
+    # the team's fitness, a sum over robots and episodes, stays finite: 1e308 points per
+    # collision would make it inf or nan
+    derived = (
+        Derived(
+            "bound on the team's fitness",
+            "n_robots * ((bucket + steps * (k_coll + k_away + k_sight)) * k_s * steps "
+            "+ (k_d + k_goal) * max(width, height))",
+            tuple(
+                "n_robots bucket steps k_coll k_away k_sight k_s k_d k_goal width height".split()
+            ),
+            lambda n, bucket, steps, kc, ka, ks, k_s, k_d, k_goal, w, h: (
+                n * ((bucket + steps * (kc + ka + ks)) * k_s * steps + (k_d + k_goal) * max(w, h))
+            ),
+            Interval(float, 0, MAX_FITNESS),
+        ),
+    )
 
     def _check_fields(self) -> None:
         if self.start_width > self.width:

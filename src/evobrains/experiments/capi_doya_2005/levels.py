@@ -376,7 +376,7 @@ def seed_levels(
         }
         if "search" in r:  # a portfolio's: the member search whose genome is reported
             row["search"] = r["search"]
-        swap = r.get("swap_first_visit")  # what the near misses get wrong (session 7)
+        swap = r.get("swap_first_visit")  # what the near misses get wrong
         row[SWAP] = "-" if swap is None or not np.isfinite(swap) else round(float(swap), 2)
         if "hidden_goal_accuracy" in r:  # where the brain keeps the phase, if anywhere
             mem = r.get("memory_goal_accuracy")

@@ -10,12 +10,15 @@ import pytest
 
 from evobrains.config import load_config
 from evobrains.experiments.capi_doya_2005 import driver
+from evobrains.experiments.capi_doya_2005.variant_files import study_names, study_variant
 from evobrains.params import ConfigError
+
+STRONG_PRESET = "foraging-lrnn-changing-strong"
 
 
 def test_strong_variant_is_the_strong_preset():
-    a = load_config(driver.STRONG_PRESET, seed=3).to_dict()
-    base = list(driver.VARIANTS["strong-base"])
+    a = load_config(STRONG_PRESET, seed=3).to_dict()
+    base = list(study_variant("strong-base").overrides)
     b = load_config("foraging-lrnn-changing", base, seed=3).to_dict()
     for d in (a, b):
         d.pop("description", None)
@@ -24,7 +27,7 @@ def test_strong_variant_is_the_strong_preset():
 
 @pytest.mark.parametrize("member", ["strong-pool", "strong-sparse-long"])
 def test_each_member_of_the_strong_search_is_a_preset_of_the_changing_lrnn(member):
-    assert member in driver.PORTFOLIOS[driver.ALIASES["strong"]]
+    assert member in driver.resolve_variant("strong").members
     arm = next(a for a in driver.ARMS if a.id == "changing-lrnn")
     a = load_config(f"foraging-lrnn-changing-{member}", seed=3).to_dict()
     b = load_config(arm.preset, driver.arm_overrides(arm, member), seed=3).to_dict()
@@ -34,8 +37,10 @@ def test_each_member_of_the_strong_search_is_a_preset_of_the_changing_lrnn(membe
 
 
 def test_strong_focus_is_the_strong_search_with_focus_the_gate_and_twice_the_budget():
-    strong = load_config(driver.STRONG_PRESET, seed=3)
-    focus = load_config("foraging-lrnn-changing", list(driver.VARIANTS["strong-focus"]), seed=3)
+    strong = load_config(STRONG_PRESET, seed=3)
+    focus = load_config(
+        "foraging-lrnn-changing", list(study_variant("strong-focus").overrides), seed=3
+    )
     a, b = strong.to_dict(), focus.to_dict()
     assert (a["generations"], b["generations"]) == (1000, 2000)
     assert (a["map_elites"]["focus_share"], b["map_elites"]["focus_share"]) == (0.0, 0.5)
@@ -118,33 +123,38 @@ def test_strong_sparse_long_is_strong_sparse_with_twice_the_generations():
     assert (a["generations"], b["generations"]) == (2000, 4000)
     b["generations"] = 2000
     assert a == b  # nothing else differs
-    assert driver.PORTFOLIOS["strong-portfolio-long"] == ("strong-sparse-long", "strong-pool")
+    assert study_variant("strong-portfolio-long").members == ("strong-sparse-long", "strong-pool")
 
 
 def test_the_strong_variants_are_the_variants_named_strong():
     # the report names the search by this prefix (figures.write_report)
-    assert {v for v in driver.VARIANTS if v.startswith("strong")} == set(driver.STRONG_VARIANTS)
+    named = {v for v in study_names() if v.startswith("strong")}
+    assert named == {v for v in study_names() if study_variant(v).archive}
 
 
 def test_the_cli_help_names_every_variant(capsys):
     from evobrains.cli import main
+    from evobrains.experiments.reproduce import driver as study
+    from evobrains.experiments.reproduce import variants
 
     with pytest.raises(SystemExit):
         main(["reproduce", "--help"])
     # argparse wraps long words at their hyphens: undo that as well as the line breaks
     text = " ".join(capsys.readouterr().out.split()).replace("- ", "-")
-    listed = text.split("capi-doya-2005: ", 1)[1].split(";", 1)[0]
-    names = [v.strip().split(" (")[0] for v in listed.split(",")]
-    assert names == [*driver.VARIANTS, *driver.ALIASES]
-    assert f"strong (the best so far: {driver.ALIASES['strong']})" in listed
+    listed = text.split("--variant VARIANT ", 1)[1].split(" --variant-file", 1)[0]
+    for paper in ("capi-doya-2005", "zhang-arm", "zhang-transport"):  # only --variant's names
+        names = listed.split(f"{paper}: ", 1)[1].split(";", 1)[0]
+        assert [v.strip().split(" (")[0] for v in names.split(",")] == list(variants(study(paper)))
+    assert "strong (the strongest search measured)" in listed
+    assert list(driver.VARIANTS) == ["paper", "strong"]
 
 
 def test_strong_names_the_best_search_and_a_reproduction_records_what_it_ran(tmp_path, monkeypatch):
-    assert driver.resolve_variant("strong") == "strong-portfolio-long"
-    assert driver.resolve_variant("strong-base") == "strong-base"
+    assert driver.resolve_variant("strong").name == "strong-portfolio-long"
+    assert driver.resolve_variant("strong-base").name == "strong-base"
     with pytest.raises(ConfigError, match=r"got 'strong-bse'; allowed: paper, .*strong \(= "):
         driver.resolve_variant("strong-bse")
-    assert set(driver.ALIASES.values()) <= set(driver.STRONG_VARIANTS)
+    assert all(driver.resolve_variant(v).archive for v in driver.ALIASES.values())
     # --variant strong runs the portfolio's member searches and records the portfolio's name
     ran = []
     monkeypatch.setattr(driver, "run_jobs", lambda jobs, **kw: ran.extend(p for _, p in jobs))
@@ -164,14 +174,15 @@ def test_strong_names_the_best_search_and_a_reproduction_records_what_it_ran(tmp
     from evobrains.experiments import reproduce as registry
 
     mod = registry.driver("capi-doya-2005")
-    for name in ("strong", "strong-portfolio-long"):
-        what = registry._what(mod, "capi-doya-2005", 10, 0, False, name, ["changing-lrnn"])
-        assert what["variant"] == "strong-portfolio-long"
-    with pytest.raises(ConfigError, match=r"got 'strog'.*allowed: paper, .*, strong$"):
+    for variant, file in (("strong", None), (None, "strong-portfolio-long"), (None, "strong")):
+        arms = ["changing-lrnn"]
+        what = registry._what(mod, "capi-doya-2005", 10, 0, False, variant, arms, None, file)
+        assert what["variant"] == "strong-portfolio-long" and what["variant_file"] is None
+    with pytest.raises(ConfigError, match=r"got 'strog'.*allowed: paper, strong$"):
         registry.check_variant(mod, "capi-doya-2005", "strog")
 
 
-@pytest.mark.parametrize("variant", driver.STRONG_BRAIN_OVERRIDES)
+@pytest.mark.parametrize("variant", [v for v in study_names() if study_variant(v).brains])
 def test_strong_variant_maps_memory_where_a_brain_has_it(variant):
     from evobrains.interop import problem_for
 
@@ -438,9 +449,16 @@ def test_quick_strong_portfolio_chooses_on_selection_episodes(tmp_path):
     from evobrains.experiments.capi_doya_2005 import portfolio
 
     out = tmp_path / "p"
-    registry.reproduce("capi-doya-2005", out, seeds=1, quick=True, variant="strong-portfolio",
-                       arms=["changing-lrnn"], progress=False)  # fmt: skip
-    members = portfolio.PORTFOLIOS["strong-portfolio"]
+    registry.reproduce(
+        "capi-doya-2005",
+        out,
+        seeds=1,
+        quick=True,
+        variant_file="strong-portfolio",
+        arms=["changing-lrnn"],
+        progress=False,
+    )
+    members = study_variant("strong-portfolio").members
     readings = {}
     for m in members:
         best = json.loads((portfolio.member_dir(out, m, "changing-lrnn", 0) / "best.json")

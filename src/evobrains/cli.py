@@ -61,7 +61,6 @@ def _parser() -> argparse.ArgumentParser:
     res.add_argument(
         "--generations",
         type=int,
-        default=None,
         metavar="N",
         help="continue the run, finished or not, to N generations in all: the run a config "
         "with generations = N makes (only algorithms that never read their total)",
@@ -70,12 +69,9 @@ def _parser() -> argparse.ArgumentParser:
 
     rep = sub.add_parser("report", help="(re)build figures and DIR/report.html")
     rep.add_argument("dir")
-    rep.add_argument(
-        "--quiet", action="store_true", help="no progress on the steps that take minutes"
-    )
+    rep.add_argument("--quiet", action="store_true", help="no progress on the long steps")
     rep.add_argument(
         "--compare",
-        default=None,
         help="capi-doya-2005: another reproduction directory whose searches the report shows "
         "beside this one's from now on (recorded in DIR/reproduce.json)",
     )
@@ -112,26 +108,31 @@ def _parser() -> argparse.ArgumentParser:
     rp.add_argument("--quick", action="store_true", help="a small budget for smoke tests")
     rp.add_argument(
         "--variant",
-        default=None,
-        help="a named variant of the driver (capi-doya-2005: paper (default), robust, solve, "
-        "strong-base, strong-focus, strong-stage, strong-exchange, strong-pool, strong-sparse, "
-        "strong-sparse-long, strong-portfolio, strong-portfolio-long, strong (the best so "
-        "far: strong-portfolio-long); zhang-arm: fair (default), as-read)",
+        help="capi-doya-2005: paper (default), strong (the strongest search measured); "
+        "zhang-arm: fair (default), as-read; zhang-transport: paper (default), saturating-s",
+    )
+    rp.add_argument(
+        "--variant-file",
+        metavar="NAME_OR_PATH",
+        help="capi-doya-2005: another of its variants, by name (`evobrains variants "
+        "capi-doya-2005` lists them), or a variant file of your own (TOML: note, overrides, "
+        "[brains], [environments], or members)",
     )
     rp.add_argument(
         "--arms",
-        default=None,
         help="capi-doya-2005: a comma-separated subset of the arms "
         "(changing-lrnn, fixed-ffnn, ...)",
     )
     rp.add_argument(
         "--compare",
-        default=None,
         help="capi-doya-2005: another reproduction directory whose searches the report "
         "shows beside this one's (e.g. the paper variant beside --variant strong)",
     )
     _backend_args(rp)
     rp.add_argument("--quiet", action="store_true")
+
+    var = sub.add_parser("variants", help="list a paper's variants: name, episodes a run, note")
+    var.add_argument("paper", help="capi-doya-2005, zhang-arm or zhang-transport")
 
     b = sub.add_parser("bench", help="throughput of the kernels and of whole searches")
     b.add_argument("--json", action="store_true", help="print one JSON object")
@@ -146,25 +147,20 @@ def _backend_args(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--workers",
         type=int,
-        default=None,
         help="ray: number of workers; reproduce on the local backend: runs side by side "
         "(default: one per core; 1: one after another)",
     )
 
 
 def _evaluation_overrides(args: argparse.Namespace) -> list[str]:
-    out = []
-    if args.backend:
-        out.append(f"evaluation.backend={json.dumps(args.backend)}")
-    if args.address:
-        out.append(f"evaluation.address={json.dumps(args.address)}")
-    if args.workers is not None:
-        out.append(f"evaluation.workers={args.workers}")
-    return out
+    given = {"backend": args.backend or None, "address": args.address or None}
+    given["workers"] = args.workers
+    return [f"evaluation.{k}={json.dumps(v)}" for k, v in given.items() if v is not None]
 
 
-def _default_out(name: str, seed: int) -> Path:
-    base = Path("runs") / f"{Path(name).stem}-seed{seed}"
+def _default_out(name: str) -> Path:
+    """runs/NAME, or the first of runs/NAME-2, runs/NAME-3, ... that does not exist."""
+    base = Path("runs") / name
     path, k = base, 2
     while path.exists():
         path = base.with_name(f"{base.name}-{k}")
@@ -209,10 +205,10 @@ def cmd_run(args: argparse.Namespace) -> int:
     from .config import ArmConfig, load_config
     from .runs import run_active, run_experiment
 
-    config = load_config(
-        args.config, [*args.overrides, *_evaluation_overrides(args)], seed=args.seed
-    )
-    out = Path(args.out) if args.out else _default_out(args.config, config.run.seed)
+    overrides = [*args.overrides, *_evaluation_overrides(args)]
+    config = load_config(args.config, overrides, seed=args.seed)
+    name = f"{Path(args.config).stem}-seed{config.run.seed}"
+    out = Path(args.out) if args.out else _default_out(name)
     if isinstance(config, ArmConfig):  # an active-learning run: rounds, not generations
         active = run_active(config, out, progress="quiet" if args.quiet else "auto")
         if not args.no_report:
@@ -331,12 +327,7 @@ def cmd_status(args: argparse.Namespace) -> int:
 def cmd_reproduce(args: argparse.Namespace) -> int:
     from .experiments.reproduce import reproduce
 
-    out = Path(args.out) if args.out else Path("runs") / f"{args.paper}"
-    if not args.out and out.exists():
-        k = 2
-        while out.with_name(f"{out.name}-{k}").exists():
-            k += 1
-        out = out.with_name(f"{out.name}-{k}")
+    out = Path(args.out) if args.out else _default_out(args.paper)
     claims = reproduce(
         args.paper,
         out,
@@ -346,12 +337,20 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         backend=args.backend or "local",
         progress=not args.quiet,
         variant=args.variant,
+        variant_file=args.variant_file,
         arms=None if args.arms is None else tuple(a.strip() for a in args.arms.split(",")),
         compare=args.compare,
         address=args.address or "",
         workers=_workers(args),
     )
     _print_claims(claims, out)
+    return 0
+
+
+def cmd_variants(args: argparse.Namespace) -> int:
+    from .experiments.reproduce import format_variants
+
+    print(format_variants(args.paper))
     return 0
 
 
@@ -436,6 +435,7 @@ COMMANDS = {
     "archive": cmd_archive,
     "status": cmd_status,
     "reproduce": cmd_reproduce,
+    "variants": cmd_variants,
     "bench": cmd_bench,
 }
 

@@ -17,10 +17,15 @@ others; the zhang-arm driver keeps each method run whose ``run.json`` is written
 
 A driver may list the runs it makes from its recorded arguments, ``planned_runs(out_dir,
 arguments) -> [(config, run_dir)]``, so that ``evobrains status`` counts the runs not started
-yet. A driver may also offer named variants: a ``VARIANTS`` mapping (name -> overrides) and a
-``variant`` keyword on its ``reproduce``, and ``ALIASES`` (alias -> variant name), recorded
-as the variant they name. ``variant`` is passed on only to such drivers; for any other it is
-an error, as is a name the driver does not know.
+yet. A driver may also offer named variants: a ``VARIANTS`` mapping (the names ``--variant``
+takes) and a ``variant`` keyword on its ``reproduce``, and ``ALIASES`` (alias -> variant name),
+recorded as the variant they name. ``variant`` is passed on only to such drivers; for any other
+it is an error, as is a name the driver does not know. A driver with variant files (capi-doya-2005)
+offers ``read_variant_file(arg) -> (name, record)`` (``--variant-file``: a name of its own files,
+record None, or a user's file, whose record, recorded as ``variant_file`` in ``arguments.json``,
+is passed on as ``variant_file``, so a resumed reproduction needs the file no more),
+``variant_names()`` (every name a recorded reproduction may hold) and ``variant_table()``
+(``evobrains variants``).
 """
 
 from __future__ import annotations
@@ -42,17 +47,19 @@ __all__ = [
     "ARGUMENTS",
     "REPRODUCERS",
     "build_report",
+    "format_variants",
     "is_reproduction",
     "read_arguments",
     "reproduce",
     "resume",
+    "variant_rows",
     "variants",
 ]
 
 ARGUMENTS = "arguments.json"
 ARGUMENTS_FORMAT = "evobrains-reproduction"
 # these decide the results (compare: the other reproduction the report shows beside this one)
-WHAT = ("paper", "seeds", "seed_base", "quick", "variant", "arms", "compare")
+WHAT = ("paper", "seeds", "seed_base", "quick", "variant", "variant_file", "arms", "compare")
 
 REPRODUCERS = {
     "capi-doya-2005": "evobrains.experiments.capi_doya_2005",
@@ -89,6 +96,7 @@ def reproduce(
     compare: str | None = None,
     address: str = "",
     workers: int = 0,
+    variant_file: str | None = None,
 ) -> list:
     """Reproduce ``paper`` into ``out_dir``; its claims.
 
@@ -96,10 +104,11 @@ def reproduce(
     paper, seeds, seed base, quick, variant and arms), which is then continued as
     :func:`resume` would. ``backend``: 'local' or 'ray' (whole runs side by side on the Ray
     cluster at ``address``, 'auto' or HOST:PORT, '' = a local Ray instance with ``workers``
-    CPUs, 0 = all).
+    CPUs, 0 = all). ``variant_file``: instead of ``variant``, a variant file, by name or path
+    (a driver with variant files).
     """
     mod = driver(paper)
-    what = _what(mod, paper, seeds, seed_base, quick, variant, arms, compare)
+    what = _what(mod, paper, seeds, seed_base, quick, variant, arms, compare, variant_file)
     out = Path(out_dir)
     if not vacant(out) and read_arguments(out) is None:  # checked before the lock writes
         raise ConfigError(
@@ -195,6 +204,7 @@ def _what(
     variant: str | None,
     arms: list[str] | None,
     compare: str | None = None,
+    variant_file: str | None = None,
 ) -> dict[str, Any]:
     """The arguments that decide a reproduction's results, checked and made explicit."""
     if seeds is None:
@@ -203,7 +213,20 @@ def _what(
         raise ConfigError(f"--seeds: got {seeds}; allowed: an integer >= 1")
     if seed_base < 0:
         raise ConfigError(f"--seed-base: got {seed_base}; allowed: an integer >= 0")
-    if variant is not None:
+    record = None
+    if variant_file is not None:
+        if variant is not None:
+            raise ConfigError(
+                f"--variant-file: got {variant_file!r} with --variant {variant!r}; "
+                "allowed: one of the two"
+            )
+        if not hasattr(mod, "read_variant_file"):
+            raise ConfigError(
+                f"--variant-file: got {variant_file!r}; allowed: none ({paper} "
+                "has no variant files)"
+            )
+        variant, record = mod.read_variant_file(variant_file)
+    elif variant is not None:
         # an alias is recorded as the variant it names, so a reproduction reads (and
         # continues) the same whichever name started it
         variant = getattr(mod, "ALIASES", {}).get(check_variant(mod, paper, variant), variant)
@@ -223,13 +246,15 @@ def _what(
         "seed_base": int(seed_base),
         "quick": bool(quick),
         "variant": variant,
+        "variant_file": record,
         "arms": arms,
         "compare": compare,
     }
 
 
 def _describe(what: dict[str, Any]) -> str:
-    return ", ".join(f"{k} {what[k]}" for k in WHAT if what.get(k) is not None)
+    shown = [k for k in WHAT if what.get(k) is not None and k != "variant_file"]
+    return ", ".join(f"{k} {what[k]}" for k in shown)
 
 
 def _run(
@@ -255,7 +280,7 @@ def _run(
         extra: dict[str, Any] = {}
         if what["variant"] is not None:
             extra["variant"] = what["variant"]
-        for key in ("arms", "compare"):
+        for key in ("variant_file", "arms", "compare"):
             if what.get(key) is not None:
                 extra[key] = tuple(what[key]) if key == "arms" else what[key]
         try:
@@ -293,12 +318,41 @@ def variants(mod: Any) -> tuple[str, ...]:
 def check_variant(mod: Any, paper: str, variant: str) -> str:
     """``variant``, if the driver offers it by that name or by an alias (``ALIASES``: alias
     -> variant); else one clear error naming both."""
-    names = (*variants(mod), *getattr(mod, "ALIASES", {}))
+    names = tuple(dict.fromkeys((*variants(mod), *getattr(mod, "ALIASES", {}))))
     if not names:
         raise ConfigError(f"--variant: got {variant!r}; allowed: none ({paper} has no variants)")
-    if variant not in names:
+    if variant in names:
+        return variant
+    if variant in getattr(mod, "variant_names", tuple)():  # one of the study's other files
         raise ConfigError(
-            f"--variant: got {variant!r}{suggest(variant, list(names))}; "
-            f"allowed: {', '.join(names)}"
+            f"--variant: got {variant!r}; allowed: {', '.join(names)} (the variant {variant} "
+            f"runs by --variant-file {variant}; evobrains variants {paper} lists them all)"
         )
-    return variant
+    raise ConfigError(
+        f"--variant: got {variant!r}{suggest(variant, list(names))}; allowed: {', '.join(names)}"
+    )
+
+
+def variant_rows(paper: str) -> list[dict[str, str]]:
+    """``evobrains variants PAPER``: one row per variant (name, how to run it, episodes a
+    run where the driver tells, note)."""
+    mod = driver(paper)
+    if hasattr(mod, "variant_table"):
+        return mod.variant_table()
+    if not variants(mod):
+        raise ConfigError(f"PAPER: got {paper!r}; allowed: a paper with variants (not {paper})")
+    notes = {k: v.get("note", "") if isinstance(v, dict) else "" for k, v in mod.VARIANTS.items()}
+    return [
+        {"name": k, "run": f"--variant {k}", "episodes": "", "note": n} for k, n in notes.items()
+    ]
+
+
+def format_variants(paper: str) -> str:
+    """:func:`variant_rows` as lines: name, episodes a run, how to run it, note."""
+    rows = variant_rows(paper)
+    width = {k: max(len(r[k]) for r in rows) for k in ("name", "episodes", "run")}
+    return "\n".join(
+        f"{r['name']:<{width['name']}}  {r['episodes']:<{width['episodes']}}  "
+        f"{r['run']:<{width['run']}}  {r['note']}".rstrip()
+        for r in rows
+    )

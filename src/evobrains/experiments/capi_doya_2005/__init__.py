@@ -1,8 +1,9 @@
 """Capi & Doya (2005): evolution of neural architecture fitting environmental dynamics.
 
-``driver`` (the arms, the variants, evolve and build the report), ``claims`` (re-measured
-controllers and the six claims), ``figures`` (Figs. 4-10, the animation, the report page),
-``explain`` (what may explain a failing claim).
+``driver`` (the arms, the variants, evolve and build the report), ``variant_files`` (the
+search variants as files, ``variants/*.toml``), ``claims`` (re-measured controllers and the
+six claims), ``figures`` (Figs. 4-10, the animation, the report page), ``explain`` (what may
+explain a failing claim).
 """
 
 from .driver import (
@@ -13,7 +14,10 @@ from .driver import (
     VARIANTS,
     build_report,
     planned_runs,
+    read_variant_file,
     reproduce,
+    variant_names,
+    variant_table,
 )
 
 __all__ = [
@@ -25,4 +29,7 @@ __all__ = [
     "reproduce",
     "build_report",
     "planned_runs",
+    "read_variant_file",
+    "variant_names",
+    "variant_table",
 ]

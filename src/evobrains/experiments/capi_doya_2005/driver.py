@@ -9,15 +9,18 @@ Method, as the paper's sections 3-5 lay it out:
    for the nest (sec. 4.2, end).
 3. Re-measure every evolved best controller on fresh episodes, and run the ones evolved at
    50 ms at the hardware's 90 ms control period (sec. 5).
-4. Draw Figs. 4-10 and an animation; check the six claims of ``shared/notes/fidelity.md``
+4. Draw Figs. 4-10 and an animation; check the six claims of docs/fidelity.md
    with statistics over seeds; write ``claims.json`` and ``report.html``.
 
 ``build_report(out_dir)`` redoes steps 3-4 from the run directories alone.
 
-``variant`` picks a named set of overrides applied to every arm (``VARIANTS``): ``"paper"``
-(the default) is the paper's configuration, unchanged; ``"robust"`` goes beyond the paper
-against the noisy fitness that GAOT's lazy evaluation keeps (docs/capi-doya-2005.md). The
-variant is recorded in ``reproduce.json`` and in the report.
+``variant`` names a variant file (``variants/<name>.toml``, :mod:`.variant_files`): overrides
+for every arm, per brain and per environment, or a portfolio's member searches. ``--variant``
+offers two (``VARIANTS``): ``"paper"`` (the default), the paper's configuration unchanged, and
+``"strong"``, the strongest search measured (the file ``strong-portfolio-long``, recorded by
+that name). The study's other variants run by ``--variant-file NAME``, a user's own file by
+``--variant-file PATH`` (its contents recorded in ``arguments.json``). The variant is
+recorded in ``reproduce.json`` and in the report; docs/forks.md lists the variants' records.
 """
 
 from __future__ import annotations
@@ -28,11 +31,12 @@ from pathlib import Path
 from typing import Any
 
 from ...config import Config, load_config
-from ...params import ConfigError
+from ...params import ConfigError, suggest
 from ...runs import run_jobs
 from ...runs.atomic import atomic_write_json
 from ..claims import Claim, write_claims
-from .portfolio import PORTFOLIOS, choose, member_dir
+from .portfolio import choose, member_dir
+from .variant_files import FOLDER, Variant, parse_variant, read_variant, study_names, study_variant
 
 __all__ = [
     "ARMS",
@@ -43,6 +47,9 @@ __all__ = [
     "reproduce",
     "build_report",
     "planned_runs",
+    "read_variant_file",
+    "variant_names",
+    "variant_table",
 ]
 
 DEFAULT_SEEDS = 10
@@ -53,196 +60,118 @@ QUICK_STAGE = ("training.from_generation=7",)  # a late training world within th
 EVAL_EPISODES = 20
 QUICK_EVAL_EPISODES = 4
 QUICK_CONFIRM_EPISODES = 8  # --quick: the confirmation episodes (bars.CONFIRM_EPISODES)
-STRONG_PRESET = "foraging-lrnn-changing-strong"
-# the strong preset's search settings (tests/test_capi_doya.py checks they agree)
-STRONG_OVERRIDES = (
-    'algorithm="map_elites"',
-    "population=500",
-    "generations=1000",
-    "map_elites.bins=20",
-    "map_elites.initial=1000",
-    "map_elites.iso_sigma=0.1",
-    "map_elites.gene_rate=0.05",
-    "map_elites.line_sigma=0.0",
-    "map_elites.reevaluate=0.1",
-    'behaviour.descriptors=["memory_information", "nest_alternation"]',
-    "evaluation.episodes=3",
-    "evaluation.select_top=30",
-    "evaluation.select_episodes=20",
-)
-# strong-focus (session 6): the strong search, with half the children bred from the elites
-# that alternate, the reported genome gated on alternation, and twice the episodes; more
-# seeds at the intermediate level, fewer at the bar (docs/capi-doya-2005.md, "Session 6")
-FOCUS_OVERRIDES = (
-    "generations=2000",
-    "map_elites.focus_share=0.5",
-    "map_elites.focus_axis=1",
-    "map_elites.focus_min=0.8",
-    'evaluation.select_gate="nest_alternation"',
-    "evaluation.select_gate_min=0.9",
-)
-# strong-stage (session 8): strong-focus, then 500 generations more in a world whose training
-# episodes swap food and water three times (incremental evolution: the archive re-scored there
-# at generation 2001); 3.75 M episodes per run (docs/capi-doya-2005.md, "Session 8"). The
-# fixed world has no swaps to add: its arms get the 500 generations in the same world.
-STAGE_OVERRIDES = ("generations=2500",)
-STAGE_CHANGING_OVERRIDES = ("training.swaps=3", "training.from_generation=2001")
-# strong-exchange (session 9): strong-focus whose training episodes have food and water in each
-# other's place in half of them, from the first generation (foraging_training.py): a controller
-# that picks them by position errs there, one that goes by the colour does not. The fixed world
-# keeps its layout: there the position is the paper's legitimate cue.
-EXCHANGE_CHANGING_OVERRIDES = ("training.exchange=0.5",)
-# strong-pool (session 9): strong-stage keeping the archive from before the change as a
-# candidate pool, the reported genome chosen among both on the paper world's selection
-# episodes (never the test episodes): the better of strong-focus and strong-stage per seed,
-# if the selection chooses right. The fixed arms have no change: they run as strong-stage.
-POOL_CHANGING_OVERRIDES = (
-    *STAGE_CHANGING_OVERRIDES,
-    "map_elites.keep_old_archive=true",
-    'evaluation.select_world="test"',
-)
-# strong-sparse (session 11): strong-focus with connection removal: three in ten of the genes
-# a child's mutation touches are set to 0 instead of stepped, so a network can get sparser
-# (the certificate's always-on memory units have every input at 0); measured on four hard
-# layouts only (docs/capi-doya-2005.md, "Session 11")
-SPARSE_OVERRIDES = ("map_elites.zero_rate=0.3",)
-# strong-sparse-long (session 12): strong-sparse with twice the generations, 6 M episodes (the
-# archives' best were still rising at 3 M; docs/capi-doya-2005.md, "Session 12")
-LONG_OVERRIDES = ("generations=4000",)
-# per variant, the overrides of the arms whose food and water swap (changing, 2tactile)
-CHANGING_OVERRIDES = {
-    "strong-stage": STAGE_CHANGING_OVERRIDES,
-    "strong-exchange": EXCHANGE_CHANGING_OVERRIDES,
-    "strong-pool": POOL_CHANGING_OVERRIDES,
-}
-# a feed-forward brain has no memory to map (its memory_information is always 0, which would
-# leave its archive a single row of cells): it maps its in-order visits instead
-_FFNN_MAP = ('behaviour.descriptors=["in_order_visits", "nest_alternation"]',)
-STRONG_BRAIN_OVERRIDES = {
-    v: {"ffnn": _FFNN_MAP}
-    for v in (
-        "strong-base",
-        "strong-focus",
-        "strong-stage",
-        "strong-exchange",
-        "strong-pool",
-        "strong-sparse",
-        "strong-sparse-long",
-    )
-}
-# named variants: overrides for every arm; "paper" is the faithful configuration
-VARIANTS: dict[str, tuple[str, ...]] = {
-    "paper": (),
-    "robust": ("gaot.reevaluate=true", "evaluation.episodes=3"),
-    # beyond the paper, the best configuration found for evolving the F-N-W-N sequence, though it
-    # does not reliably solve it: LRNN 78-80 % of visits in order, 3.2-3.8 cycles, fitness 11.0
-    # on fresh episodes, 3 seeds (docs/capi-doya-2005.md, "Beyond the paper").
-    # Robust, plus 10x Table 1's operator calls per generation (about 300
-    # of the 500 rows are new children each generation instead of about 30; under re-evaluation
-    # every row is scored anyway, so the extra children cost nothing) and 1000 generations.
-    # Cost: about 540k evaluations x 3 episodes per run, about 10x robust and 600x the paper;
-    # 200-290 s per arm and seed on one core of this project's 2-core machine.
-    "solve": (
-        "gaot.reevaluate=true",
-        "evaluation.episodes=3",
-        "generations=1000",
-        "gaot.arith_xover=20",
-        "gaot.heuristic_xover=[20, 3]",
-        "gaot.simple_xover=20",
-        "gaot.boundary_mutation=40",
-        "gaot.multi_nonunif_mutation=[60, 3.0]",
-        "gaot.nonunif_mutation=[40, 3.0]",
-        "gaot.unif_mutation=40",
-    ),
-    # beyond the paper: the strong search (preset foraging-lrnn-changing-strong): MAP-Elites
-    # over what the memory holds x nest alternation with sparse mutations, elites re-scored,
-    # the reported genome chosen on held-out selection episodes; 1.5 M episodes per run
-    # (named "strong" until session 14, when that name went to the best search: ALIASES)
-    "strong-base": STRONG_OVERRIDES,
-    "strong-focus": (*STRONG_OVERRIDES, *FOCUS_OVERRIDES),
-    "strong-stage": (*STRONG_OVERRIDES, *FOCUS_OVERRIDES, *STAGE_OVERRIDES),
-    "strong-exchange": (*STRONG_OVERRIDES, *FOCUS_OVERRIDES),
-    "strong-pool": (*STRONG_OVERRIDES, *FOCUS_OVERRIDES, *STAGE_OVERRIDES),
-    "strong-sparse": (*STRONG_OVERRIDES, *FOCUS_OVERRIDES, *SPARSE_OVERRIDES),
-    "strong-sparse-long": (*STRONG_OVERRIDES, *FOCUS_OVERRIDES, *SPARSE_OVERRIDES, *LONG_OVERRIDES),
-    # two searches per arm and seed, chosen between on selection episodes (portfolio.py):
-    # the members' own overrides, none of its own
-    "strong-portfolio": (),
-    "strong-portfolio-long": (),
-}
-# MAP-Elites variants (per-brain maps, ceilings, confirmations), the portfolios of them last
-STRONG_VARIANTS = (*STRONG_BRAIN_OVERRIDES, *PORTFOLIOS)
-# the budgets against the paper variant's: 2,638 evaluations of one episode a run (seed 0)
-VARIANT_NOTES = {
-    "paper": "the paper's configuration (GAOT lazy evaluation, 1 episode per evaluation)",
-    "robust": (
-        "beyond the paper: every row and the elite re-evaluated each generation, "
-        "on the mean of 3 episodes"
-    ),
-    "solve": (
-        "beyond the paper: robust, plus 10x the operator calls per generation and 1000 "
-        "generations (about 10x robust's compute)"
-    ),
-    "strong-base": (
-        "beyond the paper: MAP-Elites over what the memory units hold (FFNN: in-order "
-        "visits) x nest alternation, sparse mutations, re-scored elites, the reported genome "
-        "chosen on 20 held-out selection episodes; 1.5 M episodes per run (about 570x the "
-        "paper)"
-    ),
-    "strong-focus": (
-        "beyond the paper: the strong search with half the children bred from elites that "
-        "alternate at the nest (focus), the reported genome gated on alternation >= 0.9 on "
-        "the selection episodes, and 3 M episodes per run (about 1,100x the paper)"
-    ),
-    "strong-stage": (
-        "beyond the paper: strong-focus, then 500 generations more whose training episodes "
-        "swap food and water three times (the archive re-scored in that world at generation "
-        "2001); 3.75 M episodes per run (about 1,400x the paper)"
-    ),
-    "strong-exchange": (
-        "beyond the paper: strong-focus whose training episodes (changing worlds) have food "
-        "and water in each other's place in half of them, from the first generation; 3 M "
-        "episodes per run (about 1,100x the paper)"
-    ),
-    "strong-pool": (
-        "beyond the paper: strong-stage keeping the archive from before the change as a "
-        "candidate pool, the reported genome chosen among both archives on the paper world's "
-        "selection episodes; 3.75 M episodes per run (about 1,400x the paper)"
-    ),
-    "strong-sparse": (
-        "beyond the paper: strong-focus whose mutations set three in ten of the genes they "
-        "touch to 0 (connection removal); 3 M episodes per run (about 1,100x the paper)"
-    ),
-    "strong-sparse-long": (
-        "beyond the paper: strong-sparse with twice the generations; 6 M episodes per run "
-        "(about 2,300x the paper)"
-    ),
-    "strong-portfolio": (
-        "beyond the paper: strong-sparse and strong-pool on every arm and seed, the "
-        "reported genome the one of the two with the higher fitness on the seed's selection "
-        "episodes (among those that passed the alternation gate); 6.75 M episodes per run "
-        "(about 2,600x the paper)"
-    ),
-    "strong-portfolio-long": (
-        "beyond the paper: strong-portfolio with strong-sparse-long in place of strong-sparse; "
-        "9.75 M episodes per run (about 3,700x the paper)"
-    ),
-}
 DEFAULT_VARIANT = "paper"
-# the strong search of issue 11 by the name it is asked for: the best record on the changing
-# LRNN (docs/capi-doya-2005.md, "Session 14"); a reproduction runs and records the variant
-# named here, so its directory reads the same whichever name started it
-ALIASES = {"strong": "strong-portfolio-long"}
+# the variants --variant offers, by the name asked for -> the variant file it runs and records
+VARIANTS = {"paper": "paper", "strong": "strong-portfolio-long"}
+# a name that runs another file is recorded as that file's, so that a reproduction's directory
+# reads (and continues) the same whichever name started it
+ALIASES = {name: file for name, file in VARIANTS.items() if name != file}
 
 
-def resolve_variant(variant: str) -> str:
-    """The variant ``variant`` names (itself, or the one an alias points to); one clear
-    error for a name that is neither."""
+def variant_names() -> tuple[str, ...]:
+    """Every name a reproduction may record or be asked for: the study's files, the aliases."""
+    return (*study_names(), *ALIASES)
+
+
+def resolve_variant(variant: str, record: dict[str, Any] | None = None) -> Variant:
+    """The variant ``variant`` names (a file of the study's, or the one an alias points to),
+    or, given its ``record`` (a user's file, as ``arguments.json`` holds it), that one; one
+    clear error for a name that is none of the study's."""
+    if record is not None:
+        return parse_variant(record, variant, f"{variant} (as recorded)")
     name = ALIASES.get(variant, variant)
-    if name not in VARIANTS:
-        allowed = ", ".join([*VARIANTS, *(f"{a} (= {v})" for a, v in ALIASES.items())])
+    if name not in study_names():
+        allowed = ", ".join([*study_names(), *(f"{a} (= {v})" for a, v in ALIASES.items())])
         raise ConfigError(f"--variant: got {variant!r}; allowed: {allowed}")
-    return name
+    return study_variant(name)
+
+
+def read_variant_file(arg: str) -> tuple[str, dict[str, Any] | None]:
+    """``--variant-file``: the name of one of the study's variants, or a path to a TOML file
+    of a user's own (checked: every arm's config loads with it); the variant's name and, for a
+    user's file, its record (None: the study's file defines it)."""
+    name = ALIASES.get(arg, arg)
+    if name in study_names():
+        return name, None
+    path = Path(arg)
+    if path.suffix != ".toml" and not path.exists():
+        names = list(variant_names())
+        allowed = f"a variant of capi-doya-2005 ({', '.join(names)}) or a path to a .toml file"
+        raise ConfigError(f"--variant-file: got {arg!r}{suggest(arg, names)}; allowed: {allowed}")
+    variant = read_variant(path, arg)
+    if path.resolve() == (FOLDER / path.name).resolve():  # the study's own file, by its path
+        return variant.name, None
+    if variant.name in variant_names():
+        raise ConfigError(
+            f"--variant-file: got {arg!r}, whose name {variant.name!r} is one of the study's "
+            "variants; allowed: a file of another name (a reproduction records the name)"
+        )
+    _check_configs(variant, arg)
+    return variant.name, variant.record()
+
+
+def _check_configs(variant: Variant, where: str) -> None:
+    """Every arm's config loads with the variant's overrides; an error names the list."""
+    for arm in ARMS:
+        given = list(arm.overrides)
+        for key, more in (
+            ("overrides", variant.overrides),
+            (f"brains.{arm.brain}", variant.brains.get(arm.brain, ())),
+            (f"environments.{arm.environment}", variant.environments.get(arm.environment, ())),
+        ):
+            given += more
+            try:
+                load_config(arm.preset, given)
+            except ConfigError as e:
+                raise ConfigError(f"variant file {where}: {key} (arm {arm.id}): {e}") from None
+
+
+def archive_search(info: dict[str, Any]) -> bool:
+    """Whether a reproduction (its reproduce.json) searched with an archive (MAP-Elites): its
+    report reads each seed's level, its layout's ceiling and its confirmation episodes."""
+    return resolve_variant(info.get("variant") or DEFAULT_VARIANT, info.get("variant_file")).archive
+
+
+def episodes_per_run(variant: Variant) -> str:
+    """Episodes a run of the changing LRNN spends: as counted (the file's ``episodes``), or
+    from its config (an archive search's budget; at least, for GAOT re-evaluating every row);
+    a portfolio's, its members' sum."""
+    if variant.episodes is not None:
+        return f"{variant.episodes:,} (counted, seed 0)"
+    if variant.members:
+        budgets = [_budget(study_variant(m)) for m in variant.members]
+        if any(b is None for b in budgets):
+            return "depends on the run"
+        word = "at least" if any(b[1] == "at least" for b in budgets) else "about"  # type: ignore[index]
+        return f"{word} {sum(b[0] for b in budgets):,}"  # type: ignore[index]
+    budget = _budget(variant)
+    return "depends on the run" if budget is None else f"{budget[1]} {budget[0]:,}"
+
+
+def _budget(variant: Variant) -> tuple[int, str] | None:
+    arm = next(a for a in ARMS if a.id == "changing-lrnn")
+    c = load_config(arm.preset, arm_overrides(arm, variant)).to_dict()
+    ev, table = c["evaluation"], c.get(c["algorithm"], {})
+    chosen = ev["select_top"] * ev["select_episodes"]  # the held-out selection's episodes
+    if variant.archive:
+        rows = table.get("initial", 0) + c["generations"] * c["population"]
+        return rows * ev["episodes"] + chosen, "about"
+    if table.get("reevaluate"):  # every row and the elite, each generation
+        rows = c["population"] + (c["population"] + 1) * c["generations"]
+        return rows * ev["episodes"] + chosen, "at least"
+    return None
+
+
+def variant_table() -> list[dict[str, str]]:
+    """``evobrains variants capi-doya-2005``: each of the study's variants, one row."""
+    offered = {file: name for name, file in VARIANTS.items()}
+    rows = []
+    for name in study_names():
+        v = study_variant(name)
+        cli = offered.get(name)
+        how = f"--variant {cli}" if cli else f"--variant-file {name}"
+        rows.append({"name": name, "run": how, "episodes": episodes_per_run(v), "note": v.note})
+    return rows
 
 
 @dataclass(frozen=True)
@@ -291,18 +220,20 @@ def _compare_info(compare: str | None) -> dict[str, Any]:
     return {"compare": str(path.resolve()), "compare_variant": other.get("variant", "paper")}
 
 
-def arm_overrides(arm: Arm, variant: str, quick: bool = False) -> list[str]:
-    """The overrides of one arm's runs: the arm's own, the variant's (with the strong
-    variant's per-brain descriptors), then the quick budget, which wins over the variant's."""
-    if variant in PORTFOLIOS:
-        members = ", ".join(PORTFOLIOS[variant])
-        raise ConfigError(f"variant: got {variant!r}, a portfolio; allowed: one of its member "
-                          f"variants ({members}), each run apart")  # fmt: skip
-    per_brain = STRONG_BRAIN_OVERRIDES.get(variant, {}).get(arm.brain, ())
-    swapping = CHANGING_OVERRIDES.get(variant, ()) if arm.environment != "fixed" else ()
-    late = any(o.startswith("training.from_generation") for o in swapping)
+def arm_overrides(arm: Arm, variant: str | Variant, quick: bool = False) -> list[str]:
+    """The overrides of one arm's runs: the arm's own, the variant's (every arm's, its
+    brain's, its environment's), then the quick budget, which wins over the variant's."""
+    v = resolve_variant(variant) if isinstance(variant, str) else variant
+    if v.members:
+        members = ", ".join(v.members)
+        raise ConfigError(
+            f"variant: got {v.name!r}, a portfolio; allowed: one of its member variants "
+            f"({members}), each run apart"
+        )
+    own = v.arm_overrides(arm.brain, arm.environment)
+    late = any(o.startswith("training.from_generation") for o in own)
     quick_budget = (*QUICK_OVERRIDES, *(QUICK_STAGE if late else ())) if quick else ()
-    return [*arm.overrides, *VARIANTS[variant], *per_brain, *swapping, *quick_budget]
+    return [*arm.overrides, *own, *quick_budget]
 
 
 def select_arms(names: tuple[str, ...] | None) -> tuple[Arm, ...]:
@@ -329,18 +260,21 @@ def arm_seeds(out_dir: Path) -> dict[str, Any]:
     return json.loads((out_dir / "reproduce.json").read_text(encoding="utf-8"))
 
 
-def _jobs(out_dir: Path, variant: str, chosen: tuple[Arm, ...], seed_list: list[int],
-          quick: bool) -> list[tuple[Config, Path]]:  # fmt: skip
+def _jobs(
+    out_dir: Path, variant: Variant, chosen: tuple[Arm, ...], seed_list: list[int], quick: bool
+) -> list[tuple[Config, Path]]:
     """Every run of the reproduction: (config, run directory), a portfolio's member runs
     under ``searches/``."""
-    members = PORTFOLIOS.get(variant)
+    members = [study_variant(m) for m in variant.members]
     jobs = []
     for arm in chosen:
         for s in seed_list:
-            for m in members or (variant,):
+            for m in members or [variant]:
                 config = load_config(arm.preset, arm_overrides(arm, m, quick), seed=s)
-                jobs.append((config, member_dir(out_dir, m, arm.id, s) if members
-                             else run_dir_of(out_dir, arm, s)))  # fmt: skip
+                if members:
+                    jobs.append((config, member_dir(out_dir, m.name, arm.id, s)))
+                else:
+                    jobs.append((config, run_dir_of(out_dir, arm, s)))
     return jobs
 
 
@@ -349,9 +283,12 @@ def planned_runs(out_dir: Path, arguments: dict[str, Any]) -> list[tuple[Config,
     arms = arguments.get("arms")
     seeds = arguments.get("seeds") or (QUICK_SEEDS if arguments.get("quick") else DEFAULT_SEEDS)
     base = int(arguments.get("seed_base") or 0)
-    return _jobs(Path(out_dir), resolve_variant(arguments.get("variant") or DEFAULT_VARIANT),
-                 select_arms(tuple(arms) if arms else None), [base + k for k in range(seeds)],
-                 bool(arguments.get("quick")))  # fmt: skip
+    variant = resolve_variant(
+        arguments.get("variant") or DEFAULT_VARIANT, arguments.get("variant_file")
+    )
+    chosen = select_arms(tuple(arms) if arms else None)
+    seed_list = [base + k for k in range(seeds)]
+    return _jobs(Path(out_dir), variant, chosen, seed_list, bool(arguments.get("quick")))
 
 
 def reproduce(
@@ -363,6 +300,7 @@ def reproduce(
     backend: str = "local",
     progress: bool = True,
     variant: str = DEFAULT_VARIANT,
+    variant_file: dict[str, Any] | None = None,
     arms: tuple[str, ...] | None = None,
     compare: str | None = None,
     address: str = "",
@@ -370,15 +308,15 @@ def reproduce(
 ) -> list[Claim]:
     """Evolve every arm (or the ``arms`` named) for every seed (``backend`` 'ray': side by
     side on the cluster at ``address`` with ``workers`` CPUs), then measure and report
-    (:func:`build_report`)."""
-    variant = resolve_variant(variant)
+    (:func:`build_report`). ``variant``: a name of the study's variants (``variant_names``);
+    ``variant_file``: a user's variant of that name, as :func:`read_variant_file` gives it."""
+    v = resolve_variant(variant, variant_file)
     chosen = select_arms(arms)
     t0 = time.perf_counter()
     # the quick budget comes last, so that it wins over a variant's budget
-    overrides = (*VARIANTS[variant], *(QUICK_OVERRIDES if quick else ()))
+    overrides = (*v.overrides, *(QUICK_OVERRIDES if quick else ()))
     seed_list = [seed_base + k for k in range(seeds)]
-    members = PORTFOLIOS.get(variant)
-    jobs = _jobs(out_dir, variant, chosen, seed_list, quick)
+    jobs = _jobs(out_dir, v, chosen, seed_list, quick)
     atomic_write_json(
         out_dir / "reproduce.json",
         {
@@ -387,12 +325,13 @@ def reproduce(
             "quick": quick,
             "backend": backend,
             "arms": [a.id for a in chosen],
-            "variant": variant,
-            "variant_note": VARIANT_NOTES[variant],
+            "variant": v.name,
+            "variant_note": v.note,
             "overrides": list(overrides),
             # the arms whose food and water swap get these too (strong-stage's stage)
-            "changing_overrides": list(CHANGING_OVERRIDES.get(variant, ())),
-            **({"members": list(members)} if members else {}),
+            "changing_overrides": list(v.environments.get("changing", ())),
+            **({"members": list(v.members)} if v.members else {}),
+            **({"variant_file": variant_file} if variant_file is not None else {}),
             **_compare_info(compare),
         },
     )
@@ -421,7 +360,7 @@ def build_report(
     info = arm_seeds(out_dir)
     chosen = []  # each seed whose member searches have all finished
     if info.get("members"):
-        chosen = choose(out_dir, info["variant"], info["arms"], info["seeds"])
+        chosen = choose(out_dir, info["members"], info["arms"], info["seeds"])
     t0 = time.perf_counter()
     data = measure.collect(
         out_dir,
@@ -445,7 +384,7 @@ def build_report(
            if other else {}),
         "scripted": "scripted policy",
     }  # fmt: skip
-    if info.get("variant") in STRONG_VARIANTS:  # the bar is per seed: read each by its layout
+    if archive_search(info):  # the bar is per seed: read each by its layout
         data["ceilings"] = levels.cached_ceilings(
             out_dir, again, data["episodes"], iterations=4 if info["quick"] else 25
         )

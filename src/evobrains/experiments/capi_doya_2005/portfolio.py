@@ -1,17 +1,19 @@
 """Portfolio variants: several searches per arm and seed, the reported genome chosen between
 their reported genomes on the seed's selection episodes.
 
-``--variant strong-portfolio`` runs strong-sparse and strong-pool on every arm and seed
-(6.75 M episodes a run of the changing LRNN, inside issue 11's 10 M). Each member search
-is an ordinary run directory under ``searches/<member>/``; each chooses its own genome on
-the seed's 20 selection episodes (``seeding.selection_seeds``), the same episodes for every
-member, so their best.json ``fitness`` values compare like with like. The portfolio reports
-the member whose genome passed its alternation gate (when any did) with the higher of them,
-never reading the test or confirmation episodes; ``runs/<arm>-seed<s>`` is a copy of that
-member's run directory, with the choice and the episodes of every member in its best.json
-(``portfolio``), so the report reads it like any other run. ``portfolio.json`` lists every
-choice. The report makes the choices (:func:`choose`), for the seeds whose member searches have
-all finished: a reproduction in progress, or an archive of one, reports those seeds.
+A portfolio's variant file names its members (``members``, variant_files.py): the variant
+``strong-portfolio`` runs strong-sparse and strong-pool on every arm and seed (6.75 M episodes
+a run of the changing LRNN), ``strong-portfolio-long`` (``--variant strong``)
+strong-sparse-long and strong-pool (9.75 M). Each member search is an ordinary run directory
+under ``searches/<member>/``; each chooses its own genome on the seed's 20 selection episodes
+(``seeding.selection_seeds``), the same episodes for every member, so their best.json
+``fitness`` values compare like with like. The portfolio reports the member whose genome passed
+its alternation gate (when any did) with the higher of them, never reading the test or
+confirmation episodes; ``runs/<arm>-seed<s>`` is a copy of that member's run directory, with
+the choice and the episodes of every member in its best.json (``portfolio``), so the report
+reads it like any other run. ``portfolio.json`` lists every choice. The report makes the
+choices (:func:`choose`), for the seeds whose member searches have all finished: a reproduction
+in progress, or an archive of one, reports those seeds.
 """
 
 from __future__ import annotations
@@ -26,13 +28,7 @@ from ...runs.lock import LOCK_NAME
 from ...runs.rundir import RunDir
 from ...runs.runner import load_run_config
 
-__all__ = ["PORTFOLIOS", "member_dir", "choose", "choice_table"]
-
-# variant -> member variants, in the order a tie goes to
-PORTFOLIOS: dict[str, tuple[str, ...]] = {
-    "strong-portfolio": ("strong-sparse", "strong-pool"),
-    "strong-portfolio-long": ("strong-sparse-long", "strong-pool"),  # 9.75 M episodes
-}
+__all__ = ["member_dir", "choose", "choice_table"]
 
 
 def member_dir(out_dir: Path, member: str, arm_id: str, seed: int) -> Path:
@@ -54,10 +50,10 @@ def _reading(run: Path) -> dict[str, Any]:
     }
 
 
-def choose(out_dir: Path, variant: str, arm_ids: list[str], seeds: list[int]) -> list[dict]:
-    """Copy each (arm, seed)'s chosen member run to ``runs/``; write portfolio.json."""
+def choose(out_dir: Path, members: list[str], arm_ids: list[str], seeds: list[int]) -> list[dict]:
+    """Copy each (arm, seed)'s chosen member run to ``runs/``; write portfolio.json.
+    ``members``: the portfolio's member variants, in the order a tie goes to."""
     out_dir = Path(out_dir)
-    members = PORTFOLIOS[variant]
     rows = []
     for arm_id in arm_ids:
         for seed in seeds:
@@ -69,11 +65,10 @@ def choose(out_dir: Path, variant: str, arm_ids: list[str], seeds: list[int]) ->
             pool = gated or list(members)
             chosen = max(pool, key=lambda m: readings[m]["fitness"])  # first of a tie
             total = sum(r["episodes"] for r in readings.values())
-            _publish(member_dir(out_dir, chosen, arm_id, seed),
-                     out_dir / "runs" / f"{arm_id}-seed{seed}",
-                     {"chosen": chosen, "members": readings, "episodes": total})  # fmt: skip
-            rows.append({"arm": arm_id, "seed": seed, "chosen": chosen, "members": readings,
-                         "episodes": total})  # fmt: skip
+            choice = {"chosen": chosen, "members": readings, "episodes": total}
+            run = out_dir / "runs" / f"{arm_id}-seed{seed}"
+            _publish(member_dir(out_dir, chosen, arm_id, seed), run, choice)
+            rows.append({"arm": arm_id, "seed": seed, **choice})
     atomic_write_json(out_dir / "portfolio.json", rows)
     return rows
 

@@ -138,25 +138,9 @@ def _no_fsync(fd: int) -> None:
     fsync would be most of an example's time."""
 
 
-# Crashes in modules whose declarations this test cannot change: each is a key whose value
-# reaches the search or the brain unchecked. They must still crash (so that a fix shows, and
-# its entry goes); any other key must not.
-KNOWN = {
-    "map_elites.iso_sigma": "1e308: the mutation's step overflows to nan genes (map_elites.py)",
-    "brain.som_sigma": "1e308: the SOM's neighbourhood overflows (brains/multinet.py)",
-    "function.noise_sd": "1e308: the noise makes the fitness inf (tasks/functions.py)",
-}
-
-
 def holds(preset: str, key: str, value: str) -> None:
-    """The property: a run or one ConfigError line with nothing written (or a known crash)."""
-    try:
-        check(preset, key, value)
-    except AssertionError:
-        raise
-    except Exception:
-        if key not in KNOWN:
-            raise
+    """The property: a run, or one ConfigError line with nothing written."""
+    check(preset, key, value)
 
 
 def _representatives() -> list[tuple[str, str]]:
@@ -215,18 +199,6 @@ def test_any_value_of_any_key_is_refused_in_one_line_or_runs(case, value):
 @settings(max_examples=4000, **_SETTINGS)
 def test_any_value_of_any_key_is_refused_in_one_line_or_runs_at_length(case, value):
     holds(*case, value)
-
-
-@pytest.mark.parametrize("key", sorted(KNOWN))
-def test_the_known_crashes_still_crash(key):
-    preset = next(p for p, k in CASES if k == key)
-    try:
-        check(preset, key, "1e308")
-    except AssertionError:
-        raise
-    except Exception:
-        return
-    pytest.fail(f"{key} = 1e308 no longer crashes: remove it from KNOWN")
 
 
 def test_every_preset_runs_on_the_small_budget():

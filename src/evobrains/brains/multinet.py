@@ -100,7 +100,7 @@ class MultinetParams(Params):
     som_rows: int = param(5, Interval(int, 1, 32), "SOM grid rows")
     som_cols: int = param(5, Interval(int, 1, 32), "SOM grid columns")
     som_sigma: float = param(
-        1.0, Interval(float, 0, None, closed="neither"), "SOM neighbourhood width, in grid units"
+        1.0, Interval(float, 0, 1e6, closed="right"), "SOM neighbourhood width, in grid units"
     )
     max_iterations: int = param(
         30, Interval(int, 1, 10_000), "cap on RNN iterations per input (an oscillation)"

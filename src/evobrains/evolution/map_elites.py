@@ -47,11 +47,13 @@ __all__ = ["MapElitesParams", "MapElites"]
 class MapElitesParams(ArchiveParams):
     """The ``[map_elites]`` table."""
 
+    # bounded far above any useful step (a child is clipped to the box anyway) so that the
+    # step times a gene's range stays finite
     iso_sigma: float = param(
-        0.01, Interval(float, 0, None), "isotropic mutation sd, as a share of each gene's range"
+        0.01, Interval(float, 0, 100), "isotropic mutation sd, as a share of each gene's range"
     )
     line_sigma: float = param(
-        0.2, Interval(float, 0, None), "sd of the step along the line to another elite"
+        0.2, Interval(float, 0, 100), "sd of the step along the line to another elite"
     )
     gene_rate: float = param(
         1.0,

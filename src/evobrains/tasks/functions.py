@@ -31,7 +31,8 @@ FUNCTIONS = {
 class FunctionParams(Params):
     name: str = param("gaot_demo", Options(tuple(FUNCTIONS)), "which test function")
     dim: int = param(0, Interval(int, 0, 10_000), "dimension; 0 = the function's default")
-    noise_sd: float = param(0.0, Interval(float, 0, None), "sd of additive Gaussian noise")
+    # bounded so that noise of a few sd stays a finite fitness
+    noise_sd: float = param(0.0, Interval(float, 0, 1e300), "sd of additive Gaussian noise")
 
     def _check_fields(self) -> None:
         if self.name == "gaot_demo" and self.dim not in (0, 1):

@@ -53,12 +53,18 @@ def test_reproduce_fair_test_beside_the_settings_as_read(tmp_path, tiny):
     assert ms["active"]["active"]["error_kind"] == "angle"
     assert ms["active-squared"]["active"]["error_kind"] == "squared"
     data = json.loads((out / "claims.json").read_text())
+    # bit, angle and hand error side by side; the verdict on hand error
     few = data[1]["measured"]
-    assert set(few["holds_on"]) == {"bit_error_rate", "angle_error_deg", "hand_error_mm"}
+    assert {k for k in few if k.startswith("reach.") and k.endswith(".active")} == {
+        f"reach.{m}.active" for m in ("bit_error_rate", "angle_error_deg", "hand_error_mm")
+    }
+    assert data[1]["rule"].startswith("reach.hand_error_mm.passive > reach.hand_error_mm.active")
     cont = data[0]["measured"]
-    assert len(cont["checkpoints"]) == 6 and cont["holds_on"] is not None
+    assert len(cont["checkpoints"]) == 6 and len(cont["conditions"]) == 5
+    assert all(len(cont[f"p_falls.{m}.active"]) == 5 for m in ("bit_error_rate", "hand_error_mm"))
     fit = data[5]["measured"]
-    assert len(fit["passive_hand_error_mm"]) == 2 and "as-read-passive" in fit["accepted_rounds"]
+    assert len(fit["final.hand_error_mm.passive"]) == 2
+    assert "accepted_share_median.as-read-passive" in fit
     assert (out / "figures" / "tradeoff.png").stat().st_size > 1000
     html = (out / "report.html").read_text()
     assert "as-read-active" in html and "Locality against efficiency" in html
@@ -101,14 +107,18 @@ def test_reproduce_writes_figures_claims_and_report(tmp_path, tiny):
             assert (run / "checkpoint" / "state.npz").is_file()
     rows = json.loads((out / "results.json").read_text())
     assert {(r["method"], r["seed"]) for r in rows} == {(m, s) for m in methods for s in (0, 1)}
-    assert set(data[1]["measured"]["mean_error_at"]) == {"16"}
-    assert set(data[1]["measured"]["mean_queries"]) == set(methods)
+    # errors at the report points past the budget are left out; at the budget, per seed
+    few = data[1]["measured"]
+    assert not [k for k in few if k.startswith("mean_error_at_")]
+    assert len(few["final.hand_error_mm.active"]) == 2
+    shown = {k for d in data for k in d["measured"] if k.startswith("mean_queries.")}
+    assert shown == {f"mean_queries.{m}" for m in methods}
     nov = data[6]["measured"]
-    assert nov["mean_queries"]["active-novelty"] == 16  # teacher-free: asks only for examples
-    assert len(nov["examples_to_reach"]["active-novelty"]) == 2
+    assert nov["mean_queries.active-novelty"] == 16  # teacher-free: asks only for examples
+    assert len(nov["reach.hand_error_mm.active-novelty"]) == 2
     assert "Extra reading" in data[6]["claim"] and "Extra reading" in data[7]["claim"]
     cov = data[2]["measured"]
-    assert cov["examples"] == 16 and len(cov["active_training_coverage"]) == 2
+    assert cov["coverage_examples"] == 16 and len(cov["coverage.active"]) == 2
 
     # The report rebuilds from the run directories alone, with the same claims; a method run
     # of a reproduction made before run directories (its own run.json) still reads.

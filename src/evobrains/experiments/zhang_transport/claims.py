@@ -5,7 +5,9 @@ largest Lyapunov exponent of the RNN before and after evolution and lifetime lea
 
 :func:`collect` re-measures (test episodes at generation ``seeding.TEST_GENERATION``, which
 no run saw; generation 0 redrawn from the run seed exactly as the EA drew it);
-:func:`check_claims` turns the measurements into claims, :func:`measurements` gives the rest.
+:func:`measurements` names every number the claims read, and :func:`check_claims` is the
+generic evaluator's verdict on them by the registry (``claims.toml``);
+:func:`lyapunov_measurement` gives the measurement that is not a claim.
 The world and brain diagnostics they use (:func:`start_out_of_sight`, :func:`winner_period`,
 :func:`rnn_period`, :func:`settle_events`) are here too.
 """
@@ -26,12 +28,15 @@ from ...runs import RunDir, load_checkpoint, load_run_config
 from ...tasks import build_problem
 from ...worlds import transport_kernel as K
 from ...worlds.transport import STAT_NAMES, TransportProblem
-from ..claims import ALPHA, Claim, bootstrap_ci, mann_whitney_greater
+from ..claims import Claim, bootstrap_ci
+from ..verdicts import judge, load_registry
 
 __all__ = [
     "collect",
     "check_claims",
     "measurements",
+    "lyapunov_measurement",
+    "REGISTRY",
     "settle_events",
     "inputs_from_trace",
     "start_out_of_sight",
@@ -247,6 +252,7 @@ def collect(out_dir: Path) -> dict[str, Any]:
     }
 
 
+REGISTRY = load_registry(Path(__file__).with_name("claims.toml"))
 LYAP_KEYS = ("generation0_frozen", "generation0_learned", "evolved_frozen", "evolved_learned")
 
 
@@ -257,149 +263,86 @@ def _per_moved(eps: np.ndarray, col: dict[str, int]) -> np.ndarray:
     return eps[keep, col["away"]] / moved[keep]
 
 
-def check_claims(data: dict[str, Any]) -> list[Claim]:
-    """The paper's four claims, measured (``collect``'s data)."""
-    n_test = data["n_test"]
-    curves_best = data["curves_best"]
-    curves_mean = data["curves_mean"]
-    runs = data["runs"]
-    col = data["col"]
-    g0_rows = data["g0_rows"]
-    fin_rows = data["fin_rows"]
-    best_eps = data["best_eps"]
-    g0_eps = data["g0_eps"]
-    traces = data["traces"]
-    oos0_eps = data["oos0_eps"]
-    oos1_eps = data["oos1_eps"]
-    rnn_periods = data["rnn_periods"]
-    config0, problem0 = runs[0][0], runs[0][1]
-    rounds = len(curves_best[0]) - 1
+def _fitness(data: dict[str, Any]) -> dict[str, Any]:
+    """Per seed the curves' first and last best and average; the final and generation-0
+    populations re-tested (each individual's mean fitness, pooled over seeds)."""
+    best, mean, col = data["curves_best"], data["curves_mean"], data["col"]
+    config0 = data["runs"][0][0]
+    rounds = len(best[0]) - 1
     per_round = max(1, int(round(config0.run.population * config0.algorithm.replace_fraction)))
+    return {
+        "rounds": rounds,
+        "offspring": rounds * per_round,
+        "best.first": best[:, 0],
+        "best.last": best[:, -1],
+        "mean.first": mean[:, 0],
+        "mean.last": mean[:, -1],
+        "rise.best": best[:, -1] - best[:, 0],
+        "rise.mean": mean[:, -1] - mean[:, 0],
+        "retest.fitness.final_population": data["fin_rows"][:, col["fitness"]],
+        "retest.fitness.generation0": data["g0_rows"][:, col["fitness"]],
+    }
 
-    claims = []
-    # 1. fitness rises over the generations (Fig. 9)
-    mw = mann_whitney_greater(fin_rows[:, col["fitness"]], g0_rows[:, col["fitness"]])
-    rises = bool(np.all(curves_best[:, -1] > curves_best[:, 0]))
-    rises_mean = bool(np.all(curves_mean[:, -1] > curves_mean[:, 0]))
-    claims.append(
-        Claim(
-            "fitness-rises",
-            "Best and average fitness rise over the generations (Fig. 9).",
-            {
-                "rounds": rounds,
-                "offspring": rounds * per_round,
-                "best_first": curves_best[:, 0].tolist(),
-                "best_last": curves_best[:, -1].tolist(),
-                "mean_first": curves_mean[:, 0].tolist(),
-                "mean_last": curves_mean[:, -1].tolist(),
-                "retest_final_population_mean_F": mw["mean_a"],
-                "retest_generation0_mean_F": mw["mean_b"],
-                "p_greater": mw["p_greater"],
-            },
-            rises and rises_mean and mw["p_greater"] < ALPHA,
-            f"per-seed curves from metrics.csv; the populations re-tested on {n_test} fresh "
-            "episodes each (one-sided Mann-Whitney, individuals pooled over seeds)",
-        )
-    )
-    # 2. evolved teams end nearer the table, with fewer collisions and out-of-sight steps
-    measured, ok = {}, True
-    for key in ("final_distance", "collisions", "out_of_sight"):
-        t = mann_whitney_greater(g0_eps[:, col[key]], best_eps[:, col[key]])
-        measured[key] = {
-            "generation0": t["mean_a"],
-            "evolved": t["mean_b"],
-            "p_generation0_greater": t["p_greater"],
-        }
-        ok &= bool(t["p_greater"] < ALPHA)
-    w = problem0.world
-    measured["out_of_sight_possible"] = {
+
+def _team(data: dict[str, Any]) -> dict[str, Any]:
+    """Per test episode, generation 0 against the evolved best: the counts of eqs. 7 and 9,
+    away steps per step moved, and what makes out-of-sight steps possible."""
+    col, g0, best = data["col"], data["g0_eps"], data["best_eps"]
+    w = data["runs"][0][1].world
+    out: dict[str, Any] = {}
+    for who, eps in (("generation0", g0), ("evolved", best)):
+        for key in ("final_distance", "collisions", "out_of_sight", "away"):
+            out[f"episodes.{key}.{who}"] = eps[:, col[key]]
+        out[f"episodes.away_per_step_moved.{who}"] = _per_moved(eps, col)
+        out[f"steps_moved.{who}"] = float(eps[:, col["steps_moved"]].mean())
+    return {
+        **out,
+        "final_population_away": float(data["fin_rows"][:, col["away"]].mean()),
+        "away_range": w.away_range,
+        "s_saturation": w.s_saturation,
         "sight_range": w.sight_range,
         "table_rows_above_robots": [w.table_gap + 1, w.table_gap + w.start_rows],
-        "robots_starting_out_of_sight": float(np.concatenate([oos0_eps, oos1_eps]).mean()),
+        "robots_starting_out_of_sight": float(
+            np.concatenate([data["oos0_eps"], data["oos1_eps"]]).mean()
+        ),
     }
-    claims.append(
-        Claim(
-            "evolved-team-better",
-            "Evolved teams end nearer the table, with fewer collisions and out-of-sight steps "
-            "than generation 0 (Fig. 8).",
-            measured,
-            ok,
-            f"per robot and episode means; best genome of each seed on {4 * n_test} test "
-            f"episodes vs every generation-0 individual on {n_test}; one-sided Mann-Whitney",
-        )
-    )
-    # 3. herding: fewer steps too far from the colleagues (sec. 4, "improvement in robots'
-    # herding behavior"); matched for movement: away steps per step moved
-    raw = mann_whitney_greater(g0_eps[:, col["away"]], best_eps[:, col["away"]])
-    r0, r1 = _per_moved(g0_eps, col), _per_moved(best_eps, col)
-    matched = mann_whitney_greater(r0, r1)
-    claims.append(
-        Claim(
-            "herding",
-            "Evolved teams herd better than generation 0: fewer steps too far from their "
-            "colleagues per robot, also per step moved (sec. 4).",
-            {
-                "away_per_robot": {
-                    "generation0": raw["mean_a"],
-                    "evolved": raw["mean_b"],
-                    "p_generation0_greater": raw["p_greater"],
-                },
-                "away_per_step_moved": {
-                    "generation0": matched["mean_a"],
-                    "evolved": matched["mean_b"],
-                    "p_generation0_greater": matched["p_greater"],
-                },
-                "steps_moved": {
-                    "generation0": float(g0_eps[:, col["steps_moved"]].mean()),
-                    "evolved": float(best_eps[:, col["steps_moved"]].mean()),
-                },
-                "final_population_away_per_robot": float(fin_rows[:, col["away"]].mean()),
-                "away_range": w.away_range,
-                "s_saturation": w.s_saturation,
-            },
-            bool(raw["p_greater"] < ALPHA and matched["p_greater"] < ALPHA),
-            f"per robot and episode; best genome of each seed on {4 * n_test} test episodes vs "
-            f"every generation-0 individual on {n_test}; one-sided Mann-Whitney on both the "
-            "count and the count per step moved (generation-0 robots that stay in the start "
-            "box are never away: the matched measure removes that advantage)",
-        )
-    )
-    # 4. the SOM winner settles after a period of oscillation (Fig. 10)
-    k_hold = problem0.brain.settle_iterations
-    e0, e1 = data["events0"], data["events1"]
-    ev = mann_whitney_greater(e1.ravel(), e0.ravel())
-    cap = problem0.brain.max_iterations
-    its = np.concatenate([tr["iterations"].ravel() for tr in traces])
-    claims.append(
-        Claim(
-            "som-settles",
-            "After a period of oscillation the SOM winner converges to one unit (Fig. 10): "
-            "such inputs occur in evolved teams, more often than in generation 0.",
-            {
-                "hold_iterations_k": k_hold,
-                "event_rate_evolved": float(e1.mean()),
-                "event_rate_generation0": float(e0.mean()),
-                "event_rate_evolved_per_seed": e1.mean(axis=1).tolist(),
-                "event_rate_generation0_per_seed": e0.mean(axis=1).tolist(),
-                "seeds_with_events_evolved": int(np.sum(e1.max(axis=1) > 0)),
-                "p_evolved_greater": ev["p_greater"],
-                "settled_fraction_evolved": float(np.mean(its < cap)),
-                "cap": cap,
-                "rnn_pattern_fixed_fraction": float(np.mean(rnn_periods == 1)),
-                "rnn_pattern_periodic_fraction": float(np.mean(rnn_periods >= 2)),
-                "rnn_pattern_aperiodic_fraction": float(np.mean(rnn_periods == 0)),
-            },
-            bool(e1.mean() > 0 and ev["p_greater"] < ALPHA),
-            f"robot 0's inputs; an event: the winner changes at least twice, then holds for "
-            f"{k_hold} iterations (the settle rule); evolved best on {n_test} test episodes per "
-            f"seed vs {n_test} generation-0 individuals on one each; one-sided Mann-Whitney on "
-            "the per-episode rates",
-        )
-    )
+
+
+def _som(data: dict[str, Any]) -> dict[str, Any]:
+    """Per episode, the share of robot 0's inputs with a Fig. 10-like event; how many inputs
+    settle before the cap; what the RNN's pattern does with frozen weights."""
+    brain, e0, e1 = data["runs"][0][1].brain, data["events0"], data["events1"]
+    its = np.concatenate([tr["iterations"].ravel() for tr in data["traces"]])
+    periods = data["rnn_periods"]
+    return {
+        "hold_iterations_k": brain.settle_iterations,
+        "event_rate.evolved": e1.ravel(),
+        "event_rate.generation0": e0.ravel(),
+        "event_rate.evolved_per_seed": e1.mean(axis=1),
+        "event_rate.generation0_per_seed": e0.mean(axis=1),
+        "seeds_with_events_evolved": int(np.sum(e1.max(axis=1) > 0)),
+        "settled_fraction_evolved": float(np.mean(its < brain.max_iterations)),
+        "cap": brain.max_iterations,
+        "rnn_pattern_fixed_fraction": float(np.mean(periods == 1)),
+        "rnn_pattern_periodic_fraction": float(np.mean(periods >= 2)),
+        "rnn_pattern_aperiodic_fraction": float(np.mean(periods == 0)),
+    }
+
+
+def measurements(data: dict[str, Any]) -> dict[str, Any]:
+    """Every named measurement the registry's claims read (``collect``'s data; names:
+    ``claims.toml``)."""
+    return {**_fitness(data), **_team(data), **_som(data)}
+
+
+def check_claims(data: dict[str, Any]) -> list[Claim]:
+    """The registry's verdicts on :func:`measurements`, read under the run's variant."""
+    reading = data["info"].get("variant") or "paper"
+    claims, _ = judge(REGISTRY, measurements(data), reading=reading)
     return claims
 
 
-def measurements(data: dict[str, Any]) -> list[dict[str, Any]]:
+def lyapunov_measurement(data: dict[str, Any]) -> list[dict[str, Any]]:
     """What is measured but not claimed by the paper: the largest Lyapunov exponent of the
     recurrent layer (per RNN iteration) before and after evolution, with the genome's
     initial (frozen) weights and with the weights after one episode of eq. 3 (learned)."""

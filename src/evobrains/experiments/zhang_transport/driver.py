@@ -77,7 +77,7 @@ def build_report(out_dir: Path) -> list[Claim]:
     data = measure.collect(out_dir)
     claims = measure.check_claims(data)
     write_claims(out_dir / "claims.json", claims)
-    extra = measure.measurements(data)
+    extra = measure.lyapunov_measurement(data)
     atomic_write_json(out_dir / "measurements.json", extra)
     figs = figures.draw_all(out_dir, data)
     figures.write_report(

@@ -314,11 +314,13 @@ def _bar_blocks(confirmed: list[dict[str, Any]]) -> list[tuple]:
                 ),
             }
         )
+    n = confirmed[0]["episodes"]
     text = (
         "Seeds at the bar (the registry's sequence-evolved: fitness and nest alternation of "
-        f"the reported genome on {confirmed[0]['episodes']} confirmation episodes of its "
-        "layout, never used to choose or tune anything; "
-        f"{CONFIRM_EPISODES} in a full run). Each seed's level is "
+        f"the reported genome on {n} confirmation episodes of its layout, never used to "
+        "choose or tune anything"
+        + ("" if n == CONFIRM_EPISODES else f"; {CONFIRM_EPISODES} in a full run")
+        + "). Each seed's level is "
         "also bootstrapped over its episodes: the expected count and its 95 % range say how "
         "much of the count is episode noise; the exact binomial interval says what share of "
         "new layouts the search would bring to the bar."

@@ -5,7 +5,7 @@ optimization: a Matlab implementation (GAOT). Used with the Table 1 settings by 
 Doya, K. (2005), Evolution of neural architecture fitting environmental dynamics, Adaptive
 Behavior 13(1).
 
-One reproduction cycle, as GAOT's ``ga.m`` runs it (``shared/notes/gaot.md``):
+One reproduction cycle, as GAOT's ``ga.m`` runs it (docs/fidelity.md, the GAOT section):
 
 1. remember the best row; 2. normalized geometric selection builds a full mating population;
 3. crossovers in list order (arithmetic, heuristic, simple), each call on two rows drawn with

@@ -70,7 +70,7 @@ def _ratio_count(what: str, num: str, den: str, most: int) -> Derived:
 
 @dataclass(frozen=True)
 class ForagingParams(Params):
-    """The ``[world]`` table; defaults are the paper's reading (shared/notes/fidelity.md)."""
+    """The ``[world]`` table; defaults are the paper's reading (docs/fidelity.md)."""
 
     arena_size: float = param(5.0, _pos, "side of the square arena, m")
     landmark_size: float = param(0.05, _pos, "side of each square landmark, m (drawn only)")

@@ -339,8 +339,12 @@ def write_report(
 ) -> Path:
     held = sum(c.passed for c in claims)
     variant = info.get("variant", "paper")
-    # driver.STRONG_VARIANTS, by their prefix (tested): the driver imports this module
-    searcher = "the strong search (MAP-Elites)" if variant.startswith("strong") else "GAOT's GA"
+    from .archive_claims import archive_search
+
+    R = data["runs"]
+    # what the runs ran, not what the variant is called (a user's own file may name anything)
+    qd = archive_search(R, tuple(a for a in R if R[a]))
+    searcher = "a quality-diversity search (MAP-Elites)" if qd else "GAOT's GA"
     verdict = _held_sentence(held, claims, data)
     intro = (
         "This page reproduces Capi, G. & Doya, K. (2005), Evolution of neural architecture "

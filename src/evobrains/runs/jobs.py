@@ -44,7 +44,7 @@ from ..config import Config, config_from_dict
 from ..params import ConfigError
 from . import stopping
 from .atomic import atomic_write_bytes
-from .lock import LOCK_NAME, DirectoryLock
+from .lock import LOCK_NAME, DirectoryLock, exit_with_parent
 from .progress import Progress
 from .rundir import RunDir
 from .runner import RunResult, RunStopped, load_run_config, resume_run, run_experiment
@@ -116,7 +116,9 @@ def _local_worker_start(parent: int) -> None:
 
     numba.set_num_threads(1)  # the pool's processes share the cores between them
     signal.signal(signal.SIGINT, _on_sigint)
-    _exit_with_parent(parent)  # the pid from the parent: it may have died before we got here
+    # a killed reproduction must not leave workers finishing (and writing) its runs, or
+    # idling, behind it; the pid comes from the parent, which may have died before we got here
+    exit_with_parent(parent)
 
 
 def _on_sigint(signum: int, frame: object) -> None:
@@ -126,24 +128,6 @@ def _on_sigint(signum: int, frame: object) -> None:
     which the command forwards and a terminal's second Ctrl-C sends, change nothing, and an
     idle process prints no traceback."""
     stopping.ask()
-
-
-def _exit_with_parent(parent: int, period_s: float = 0.5) -> None:
-    """Leave when the process ``parent`` that started this one dies: a killed reproduction
-    must not leave workers finishing (and writing) its runs, or idling, behind it. A
-    reparented process sees a new parent id (POSIX); the run directories stay as a kill
-    leaves them, ready for ``evobrains resume``."""
-    import threading
-
-    if os.getppid() != parent:
-        os._exit(1)
-
-    def watch() -> None:
-        while os.getppid() == parent:
-            time.sleep(period_s)
-        os._exit(1)
-
-    threading.Thread(target=watch, name="exit-with-parent", daemon=True).start()
 
 
 def _local_job(config_toml: str, name: str, path: str) -> str:
@@ -162,11 +146,13 @@ def _run_in_processes(
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
     todo = [i for i, st in enumerate(states) if st != "finished"]
-    # spawn: a forked child of a process whose numba threads have started can hang
+    # spawn, not fork: a forked child of a process whose numba threads have started can hang;
+    # and a spawned child (fork, then exec) keeps no descriptor but its pipes, so none of this
+    # process's locks (the reproduction's .lock): a worker that outlived a kill for an instant
+    # would not keep `evobrains resume` out (forked children close theirs: runs/lock.py)
     ctx = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(min(workers, len(todo)), mp_context=ctx,
-                             initializer=_local_worker_start,
-                             initargs=(os.getpid(),)) as pool:  # fmt: skip
+    start = {"initializer": _local_worker_start, "initargs": (os.getpid(),)}
+    with ProcessPoolExecutor(min(workers, len(todo)), mp_context=ctx, **start) as pool:
         pending = {
             pool.submit(_local_job, jobs[i][0].to_toml(), jobs[i][0].name, str(jobs[i][1])): i
             for i in todo

@@ -1,5 +1,7 @@
 """Gymnasium interop: the env API checks, and env episodes equal native rollouts bit for bit."""
 
+import warnings
+
 import numpy as np
 import pytest
 
@@ -153,12 +155,106 @@ def test_render_frames():
     assert len(frames) == 2 and not np.array_equal(frames[0], frames[1])
 
 
-def test_human_mode_without_display_is_a_clear_error(monkeypatch):
+def _no_display(monkeypatch):
     monkeypatch.delenv("DISPLAY", raising=False)
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
     monkeypatch.setattr("sys.platform", "linux")
+
+
+def test_human_mode_without_display_is_a_clear_error(monkeypatch):
+    _no_display(monkeypatch)
     with pytest.raises(RuntimeError, match="needs a display.*rgb_array"):
         ForagingEnv(render_mode="human")
+
+
+def test_human_mode_through_make_without_display_is_the_same_error(monkeypatch):
+    """gymnasium.make must hand "human" to the env, not substitute its pygame wrapper."""
+    _no_display(monkeypatch)
+    with pytest.raises(RuntimeError, match="needs a display.*rgb_array"):
+        gym.make(interop.FORAGING_ID, render_mode="human")
+    env = ForagingEnv(render_mode="rgb_array")
+    assert env.metadata["render_modes"] == ["rgb_array"]  # what the env checkers try here
+    assert ForagingEnv.metadata["render_modes"] == ["rgb_array", "human"]  # what make reads
+    monkeypatch.setenv("DISPLAY", ":0")
+    assert ForagingEnv().metadata["render_modes"] == ["rgb_array", "human"]
+
+
+def test_symmetric_action_box_is_float32_and_maps_to_the_same_wheels():
+    env = gym.make(interop.FORAGING_ID, action_box="symmetric", **SHORT)
+    box = env.action_space
+    assert box.dtype == np.float32 and (box.low == -1).all() and (box.high == 1).all()
+    check_env(env.unwrapped)
+    unit = ForagingEnv(**SHORT)
+    assert unit.action_space.dtype == np.float64 and (unit.action_space.low == 0).all()
+    rng = np.random.default_rng(3)
+    a = rng.uniform(-1, 1, (200, 2)).astype(np.float32)
+    wheels = (a.astype(np.float64) + 1.0) * 0.5
+    sym, uni = iter(a), iter(wheels)
+    xs, rs = _run(env, lambda obs: next(sym), 11)
+    xu, ru = _run(unit, lambda obs: next(uni), 11)
+    np.testing.assert_array_equal(xs, xu)
+    np.testing.assert_array_equal(rs, ru)
+    venv = ForagingVectorEnv(2, action_box="symmetric", **SHORT)
+    assert venv.single_action_space == box and venv.action_space.shape == (2, 2)
+    with pytest.raises(ValueError, match="action_box.*'unit' or 'symmetric'"):
+        ForagingEnv(action_box=(-1, 1))
+
+
+def test_vector_env_restart_starts_the_next_episodes_now():
+    world = {"lifetime": 0.5, "environment": "changing"}  # T = 10
+    venv, ref = ForagingVectorEnv(3, **world), ForagingVectorEnv(3, **world)
+    venv.reset(seed=40)
+    ref.reset(seed=40)
+    a = np.full((3, 2), 0.7)
+    for _ in range(10):
+        venv.step(a)
+        _, _, _, trunc, _ = ref.step(a)
+    assert trunc.all()
+    obs, info = venv.restart(np.array([True, False, True]))
+    want, winfo = ref.step(a)[0], ref._infos()  # NEXT_STEP: the next step restarts them
+    np.testing.assert_array_equal(obs[[0, 2]], want[[0, 2]])
+    np.testing.assert_array_equal(info["episode_seed"][[0, 2]], winfo["episode_seed"][[0, 2]])
+    assert info["step"].tolist() == [0, 10, 0]
+
+
+def test_sb3_vec_env_adapter():
+    pytest.importorskip("stable_baselines3")
+    from stable_baselines3.common.env_checker import check_env as sb3_check_env
+    from stable_baselines3.common.vec_env import VecEnv
+
+    from evobrains.interop.sb3 import ForagingSB3VecEnv
+
+    world = {"lifetime": 0.5, "environment": "changing"}  # T = 10
+    env = ForagingSB3VecEnv(3, **world)
+    assert isinstance(env, VecEnv) and env.num_envs == 3
+    assert env.action_space.dtype == np.float32 and env.action_space.shape == (2,)
+    singles = [ForagingEnv(action_box="symmetric", **world) for _ in range(3)]
+    env.seed(100)
+    obs = env.reset()
+    want = [e.reset(seed=100 + i)[0] for i, e in enumerate(singles)]
+    np.testing.assert_array_equal(obs, np.array(want))
+    assert [i["episode_seed"] for i in env.reset_infos] == [100, 101, 102]
+    rng = np.random.default_rng(1)
+    for step in range(25):
+        a = rng.uniform(-1, 1, (3, 2)).astype(np.float32)
+        obs, rew, dones, infos = env.step(a)
+        assert rew.dtype == np.float32 and dones.all() == (step in (9, 19)) == dones.any()
+        for i, e in enumerate(singles):
+            so, sr, _, st, _ = e.step(a[i])
+            assert rew[i] == sr and dones[i] == st
+            if st:
+                np.testing.assert_array_equal(infos[i]["terminal_observation"], so)
+                assert infos[i]["TimeLimit.truncated"]
+                assert infos[i]["episode_seed"] == e.episode_seed  # the info of the last step
+                so = e.reset()[0]  # the next episode, from the env's own generator
+                assert env.reset_infos[i]["episode_seed"] == e.episode_seed
+            np.testing.assert_array_equal(obs[i], so)
+    assert env.get_attr("render_mode") == [None] * 3
+    assert env.env_method("scripted_actions")[0].shape == (3, 2)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # the symmetric float32 box draws no advice from SB3
+        sb3_check_env(ForagingEnv(action_box="symmetric", **world), warn=True)
+    env.close()
 
 
 def test_step_errors():

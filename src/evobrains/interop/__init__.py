@@ -4,6 +4,8 @@
   ``evobrains/Foraging-v0`` when this module is imported:
   ``gymnasium.make("evobrains/Foraging-v0", environment="changing")``,
   ``gymnasium.make_vec("evobrains/Foraging-v0", num_envs=64)``.
+* ``ForagingSB3VecEnv``: Stable-Baselines3's ``VecEnv`` over ``ForagingVectorEnv``
+  (module ``sb3``; needs stable-baselines3, imported only when used).
 * ``TransportEnv`` (PettingZoo ``ParallelEnv``), one agent per robot.
 * ``BrainPolicy``: an evolved foraging genome as a policy on the environments' observations.
 * ``evaluate_genomes``, ``genome_bounds``, ``problem_for``: the fitness function and box an
@@ -22,6 +24,7 @@ from typing import Any
 __all__ = [
     "ForagingEnv",
     "ForagingVectorEnv",
+    "ForagingSB3VecEnv",
     "TransportEnv",
     "BrainPolicy",
     "evaluate_genomes",
@@ -35,6 +38,7 @@ FORAGING_ID = "evobrains/Foraging-v0"
 _LAZY = {
     "ForagingEnv": "foraging_env",
     "ForagingVectorEnv": "foraging_env",
+    "ForagingSB3VecEnv": "sb3",
     "TransportEnv": "transport_env",
     "BrainPolicy": "policy",
     "evaluate_genomes": "optimize",

@@ -10,10 +10,11 @@ __all__ = ["INSTALL", "require"]
 INSTALL = "pip install 'evobrains[interop]'"
 
 
-def require(module: str, what: str) -> ModuleType:
-    """Import ``module`` or raise one ImportError line naming ``what`` needs it and the fix."""
+def require(module: str, what: str, install: str = INSTALL) -> ModuleType:
+    """Import ``module`` or raise one ImportError line naming ``what`` needs it and the fix
+    (``install``: the command that brings it)."""
     try:
         return importlib.import_module(module)
     except ImportError as e:
         top = module.split(".")[0]
-        raise ImportError(f"{what} needs {top}, which is not installed: {INSTALL}") from e
+        raise ImportError(f"{what} needs {top}, which is not installed: {install}") from e

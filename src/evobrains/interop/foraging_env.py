@@ -32,8 +32,22 @@ from . import render as R  # noqa: E402
 
 __all__ = ["ForagingEnv", "ForagingVectorEnv"]
 
-_RENDER_MODES = ["rgb_array"] + (["human"] if R.has_display() else [])
 _TRAIL = 400  # control steps of trail drawn behind the robot
+
+
+def _render_modes() -> list[str]:
+    """The render modes that work here: ``"human"`` only where a window can open."""
+    return ["rgb_array"] + (["human"] if R.has_display() else [])
+
+
+def _action_box(action_box: object) -> spaces.Box:
+    """One action (2,): ``"unit"`` Box(0, 1) float64 (the wheel outputs themselves) or
+    ``"symmetric"`` Box(-1, 1) float32 (wheel output = (a + 1) / 2)."""
+    if action_box == "unit":
+        return spaces.Box(0.0, 1.0, (2,), np.float64)
+    if action_box == "symmetric":
+        return spaces.Box(-1.0, 1.0, (2,), np.float32)
+    raise ValueError(f"action_box: got {action_box!r}; allowed: 'unit' or 'symmetric'")
 
 
 def _episode_seed(seed: object) -> int:
@@ -74,10 +88,14 @@ class _Episodes:
         return keep if t < _TRAIL else np.roll(self.trail[e], -(t % _TRAIL) - 1, axis=0)
 
 
-def _check_actions(a: np.ndarray, n: int) -> np.ndarray:
+def _check_actions(a: np.ndarray, n: int, box: str = "unit") -> np.ndarray:
+    """(n, 2) float64 wheel outputs of actions in ``box`` (the kernel clips them to [0, 1])."""
     out = np.ascontiguousarray(np.asarray(a, dtype=np.float64).reshape(n, 2))
     if not np.all(np.isfinite(out)):
-        raise ValueError(f"action: got {a!r}; allowed: finite wheel outputs in [0, 1]")
+        allowed = "in [0, 1]" if box == "unit" else "in [-1, 1]"
+        raise ValueError(f"action: got {a!r}; allowed: finite wheel outputs {allowed}")
+    if box == "symmetric":
+        out = (out + 1.0) * 0.5
     return out
 
 
@@ -103,7 +121,9 @@ class ForagingEnv(gym.Env):
 
     ## Action Space
     ``Box(0, 1, (2,), float64)``: left and right wheel outputs; speed ``max_speed * a``
-    (m/s). Values outside [0, 1] are clipped; non-finite values are an error.
+    (m/s). Values outside [0, 1] are clipped; non-finite values are an error. With
+    ``action_box="symmetric"``: ``Box(-1, 1, (2,), float32)``, the wheel output being
+    ``(a + 1) / 2`` (the box deep-RL libraries such as Stable-Baselines3 expect).
 
     ## Rewards
     +1 for entering the reach of the next landmark of the sequence (which advances), -1 for
@@ -121,25 +141,42 @@ class ForagingEnv(gym.Env):
     entered this step, -1 none), ``step``, ``episode_seed``.
 
     ## Arguments
-    ``ForagingEnv(render_mode=None, *, run_seed=0, **world)``: ``world`` are
+    ``ForagingEnv(render_mode=None, *, run_seed=0, action_box="unit", **world)``: ``world`` are
     :class:`~evobrains.worlds.foraging.ForagingParams` fields (``environment="changing"``,
     ``tactile_units=2``, ``lifetime=20.0``, ...); a misspelt one is a ``ConfigError``.
     ``run_seed`` fixes the landmark layout as a run's seed does. ``render_mode``:
-    ``"rgb_array"`` or ``"human"`` (a matplotlib window; needs a display).
+    ``"rgb_array"`` or ``"human"`` (a matplotlib window; needs a display, or it raises a
+    RuntimeError that says so, also through ``gymnasium.make``). ``action_box``: ``"unit"``
+    or ``"symmetric"`` (see Action Space).
 
     ``gymnasium.make("evobrains/Foraging-v0", **kwargs)`` after ``import evobrains.interop``.
     """
 
-    metadata = {"render_modes": _RENDER_MODES, "render_fps": 20}
+    # The class declares every mode it implements, so that gymnasium.make hands "human" to
+    # __init__ (which says when no display exists) instead of substituting its pygame
+    # HumanRendering wrapper; an instance's metadata lists the modes that work here, which
+    # is what the env checkers read.
+    metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 20}
 
-    def __init__(self, render_mode: str | None = None, *, run_seed: int = 0,
-                 **world: Any) -> None:  # fmt: skip
+    def __init__(
+        self,
+        render_mode: str | None = None,
+        *,
+        run_seed: int = 0,
+        action_box: str = "unit",
+        **world: Any,
+    ) -> None:
+        self.action_space = _action_box(action_box)
+        self.action_box = action_box
         self.world, self.landmarks, self.consts = _world(run_seed, world)
         self.run_seed = run_seed
         n_in = self.world.n_inputs
         self.observation_space = spaces.Box(0.0, 1.0, (n_in,), np.float64)
-        self.action_space = spaces.Box(0.0, 1.0, (2,), np.float64)
-        self.metadata = {**self.metadata, "render_fps": round(1.0 / self.world.control_period)}
+        self.metadata = {
+            **self.metadata,
+            "render_modes": _render_modes(),
+            "render_fps": round(1.0 / self.world.control_period),
+        }
         if render_mode is not None and render_mode not in ("rgb_array", "human"):
             raise ValueError(
                 f"render_mode: got {render_mode!r}; allowed: None, 'rgb_array', 'human'"
@@ -150,8 +187,9 @@ class ForagingEnv(gym.Env):
         self.episode_seed: int | None = None
 
     # -- the Gymnasium API -----------------------------------------------------------------
-    def reset(self, *, seed: int | None = None,
-              options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict]:  # fmt: skip
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict]:
         """Start episode ``seed`` (the native uint64 episode seed), or the next one drawn
         from ``np_random`` when ``seed`` is None."""
         if seed is not None:
@@ -159,8 +197,13 @@ class ForagingEnv(gym.Env):
         super().reset(seed=seed)
         s = seed if seed is not None else int(self.np_random.integers(2**64, dtype=np.uint64))
         self.episode_seed = int(s)
-        K.world_reset(np.ones(1, np.bool_), np.array([s], dtype=np.uint64), self.landmarks,
-                      self.consts, *self._ep.arrays())  # fmt: skip
+        K.world_reset(
+            np.ones(1, np.bool_),
+            np.array([s], dtype=np.uint64),
+            self.landmarks,
+            self.consts,
+            *self._ep.arrays(),
+        )
         self._ep.record()
         if self.render_mode == "human":
             self.render()
@@ -171,7 +214,8 @@ class ForagingEnv(gym.Env):
             raise RuntimeError("step() before reset(): call reset() first")
         if self._ep.it[1, 0] >= self.consts.steps:
             raise RuntimeError("step() after the episode was truncated: call reset()")
-        K.world_step(_check_actions(action, 1), self.landmarks, self.consts, *self._ep.arrays())
+        acts = _check_actions(action, 1, self.action_box)
+        K.world_step(acts, self.landmarks, self.consts, *self._ep.arrays())
         self._ep.record()
         truncated = bool(self._ep.it[1, 0] >= self.consts.steps)
         if self.render_mode == "human":
@@ -209,8 +253,12 @@ class ForagingEnv(gym.Env):
 
     def _info(self) -> dict[str, Any]:
         it = self._ep.it[:, 0]
-        return {"goal": int(it[3]), "visit": int(it[2]), "step": int(it[1]),
-                "episode_seed": self.episode_seed}  # fmt: skip
+        return {
+            "goal": int(it[3]),
+            "visit": int(it[2]),
+            "step": int(it[1]),
+            "episode_seed": self.episode_seed,
+        }
 
 
 def _phase_landmarks(env: Any, e: int) -> np.ndarray:
@@ -220,8 +268,14 @@ def _phase_landmarks(env: Any, e: int) -> np.ndarray:
 def _frame(env: Any, e: int) -> np.ndarray:
     f = env._ep.f[:, e]
     pose = np.array([f[0], f[1], np.arctan2(f[3], f[2])])
-    return R.foraging_frame(env.world.arena_size, _phase_landmarks(env, e), env.world.reach_radius,
-                            pose, env._ep.trail_of(e), int(env._ep.it[3, e]))  # fmt: skip
+    return R.foraging_frame(
+        env.world.arena_size,
+        _phase_landmarks(env, e),
+        env.world.reach_radius,
+        pose,
+        env._ep.trail_of(e),
+        int(env._ep.it[3, e]),
+    )
 
 
 class ForagingVectorEnv(VectorEnv):
@@ -246,16 +300,29 @@ class ForagingVectorEnv(VectorEnv):
     ``episode_seed``.
 
     ## Arguments
-    ``ForagingVectorEnv(num_envs, *, render_mode=None, run_seed=0, **world)`` as
-    :class:`ForagingEnv`; ``render()`` returns one frame per environment.
+    ``ForagingVectorEnv(num_envs, *, render_mode=None, run_seed=0, action_box="unit",
+    **world)`` as :class:`ForagingEnv`; ``render()`` returns one frame per environment.
+    :meth:`restart` starts chosen environments' next episodes at once (what a same-step
+    autoreset, as Stable-Baselines3's ``VecEnv`` does, needs:
+    :class:`evobrains.interop.sb3.ForagingSB3VecEnv`).
     ``gymnasium.make_vec("evobrains/Foraging-v0", num_envs=n, **kwargs)`` builds it.
     """
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": 20,
-                "autoreset_mode": AutoresetMode.NEXT_STEP}  # fmt: skip
+    metadata = {
+        "render_modes": ["rgb_array"],
+        "render_fps": 20,
+        "autoreset_mode": AutoresetMode.NEXT_STEP,
+    }
 
-    def __init__(self, num_envs: int, *, render_mode: str | None = None, run_seed: int = 0,
-                 **world: Any) -> None:  # fmt: skip
+    def __init__(
+        self,
+        num_envs: int,
+        *,
+        render_mode: str | None = None,
+        run_seed: int = 0,
+        action_box: str = "unit",
+        **world: Any,
+    ) -> None:
         if (
             isinstance(num_envs, bool)
             or not isinstance(num_envs, (int, np.integer))
@@ -266,7 +333,8 @@ class ForagingVectorEnv(VectorEnv):
         self.run_seed, self.num_envs = run_seed, int(num_envs)
         n_in = self.world.n_inputs
         self.single_observation_space = spaces.Box(0.0, 1.0, (n_in,), np.float64)
-        self.single_action_space = spaces.Box(0.0, 1.0, (2,), np.float64)
+        self.single_action_space = _action_box(action_box)
+        self.action_box = action_box
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         if render_mode not in (None, "rgb_array"):
@@ -284,8 +352,9 @@ class ForagingVectorEnv(VectorEnv):
             self._rngs[e] = seeding.np_random(None)[0]
         return int(self._rngs[e].integers(2**64, dtype=np.uint64))
 
-    def reset(self, *, seed: int | list[int] | None = None,
-              options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict]:  # fmt: skip
+    def reset(
+        self, *, seed: int | list[int] | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict]:
         """Start every environment's next episode (see Seeds)."""
         n = self.num_envs
         if seed is None:
@@ -303,8 +372,9 @@ class ForagingVectorEnv(VectorEnv):
             else:
                 self._rngs[e] = seeding.np_random(_episode_seed(s))[0]
                 self._seeds[e] = s
-        K.world_reset(np.ones(n, np.bool_), self._seeds, self.landmarks, self.consts,
-                      *self._ep.arrays())  # fmt: skip
+        K.world_reset(
+            np.ones(n, np.bool_), self._seeds, self.landmarks, self.consts, *self._ep.arrays()
+        )
         self._ep.record()
         self._autoreset[:] = False
         self._started = True
@@ -314,7 +384,7 @@ class ForagingVectorEnv(VectorEnv):
         """Step all environments; those whose episode ended last step start the next one."""
         if not self._started:
             raise RuntimeError("step() before reset(): call reset() first")
-        acts = _check_actions(actions, self.num_envs)
+        acts = _check_actions(actions, self.num_envs, self.action_box)
         K.world_step(acts, self.landmarks, self.consts, *self._ep.arrays())
         done = self._autoreset
         if done.any():
@@ -327,6 +397,20 @@ class ForagingVectorEnv(VectorEnv):
         terminated = np.zeros(self.num_envs, dtype=np.bool_)
         self._autoreset = truncated.copy()
         return self._ep.x.T.copy(), reward, terminated, truncated, self._infos()
+
+    def restart(self, mask: np.ndarray) -> tuple[np.ndarray, dict]:
+        """Start the next episode of the environments in ``mask`` (num_envs,) now, with the
+        seeds the NEXT_STEP autoreset would draw, and cancel their pending autoreset.
+        Returns (observations, infos) of all environments, as ``step`` does."""
+        if not self._started:
+            raise RuntimeError("restart() before reset(): call reset() first")
+        done = np.asarray(mask, dtype=np.bool_).reshape(self.num_envs)
+        for e in np.flatnonzero(done):
+            self._seeds[e] = self._draw(int(e))
+        K.world_reset(done, self._seeds, self.landmarks, self.consts, *self._ep.arrays())
+        self._ep.record()
+        self._autoreset &= ~done
+        return self._ep.x.T.copy(), self._infos()
 
     def render(self) -> tuple[np.ndarray, ...] | None:
         if self.render_mode is None:
@@ -343,7 +427,11 @@ class ForagingVectorEnv(VectorEnv):
     def _infos(self) -> dict[str, Any]:
         it, ones = self._ep.it, np.ones(self.num_envs, dtype=np.bool_)
         out: dict[str, Any] = {}
-        for k, v in (("goal", it[3]), ("visit", it[2]), ("step", it[1]),
-                     ("episode_seed", self._seeds)):  # fmt: skip
+        for k, v in (
+            ("goal", it[3]),
+            ("visit", it[2]),
+            ("step", it[1]),
+            ("episode_seed", self._seeds),
+        ):
             out[k], out["_" + k] = v.copy(), ones.copy()
         return out

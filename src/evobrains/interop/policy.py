@@ -56,6 +56,16 @@ class BrainPolicy:
         x = np.ascontiguousarray(np.asarray(obs, dtype=np.float64).reshape(self.n, -1).T)
         if x.shape[0] != self._dims[0]:
             raise ValueError(f"obs: got {np.shape(obs)}; allowed: ({self.n}, {self._dims[0]})")
-        block_step(self._W, self._off, self._dims, self._ctx, self._mem, x, self._h, self._m,
-                   self._y, self._work)  # fmt: skip
+        block_step(
+            self._W,
+            self._off,
+            self._dims,
+            self._ctx,
+            self._mem,
+            x,
+            self._h,
+            self._m,
+            self._y,
+            self._work,
+        )
         return self._y.T.copy()

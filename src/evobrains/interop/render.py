@@ -24,8 +24,15 @@ def has_display() -> bool:
     return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
 
 
-def foraging_frame(arena: float, landmarks: np.ndarray, reach: float, pose: np.ndarray,
-                   trail: np.ndarray, goal: int, size: int = 320) -> np.ndarray:  # fmt: skip
+def foraging_frame(
+    arena: float,
+    landmarks: np.ndarray,
+    reach: float,
+    pose: np.ndarray,
+    trail: np.ndarray,
+    goal: int,
+    size: int = 320,
+) -> np.ndarray:
     """(size, size, 3) uint8: the arena seen from above (y up), landmarks ``(3, 2)`` as
     squares with their reach circle (the goal's drawn thicker), the robot ``pose`` (x, y,
     heading) as a disc with a heading line, and its ``trail`` (k, 2) of past positions."""
@@ -55,9 +62,16 @@ def foraging_frame(arena: float, landmarks: np.ndarray, reach: float, pose: np.n
     return img
 
 
-def transport_frame(grid: tuple[int, int], pos: np.ndarray, table: np.ndarray,
-                    table_size: tuple[int, int], obstacles: np.ndarray, obstacle_size: int,
-                    goal: np.ndarray | None, cell: int = 12) -> np.ndarray:  # fmt: skip
+def transport_frame(
+    grid: tuple[int, int],
+    pos: np.ndarray,
+    table: np.ndarray,
+    table_size: tuple[int, int],
+    obstacles: np.ndarray,
+    obstacle_size: int,
+    goal: np.ndarray | None,
+    cell: int = 12,
+) -> np.ndarray:
     """(H*cell, W*cell, 3) uint8 of the transport grid (row 0 at the bottom): obstacles grey,
     the table brown, its goal (carry mode) outlined, robots as coloured squares."""
     W, H = grid

@@ -69,8 +69,12 @@ class TransportEnv(pz.ParallelEnv):
     ``ConfigError``. ``render_mode="rgb_array"`` gives frames of the grid.
     """
 
-    metadata = {"render_modes": ["rgb_array"], "name": "evobrains_transport_v0",
-                "is_parallelizable": True, "render_fps": 5}  # fmt: skip
+    metadata = {
+        "render_modes": ["rgb_array"],
+        "name": "evobrains_transport_v0",
+        "is_parallelizable": True,
+        "render_fps": 5,
+    }
 
     def __init__(self, render_mode: str | None = None, **world: Any) -> None:
         self.world = TransportParams.from_dict(world)
@@ -104,8 +108,9 @@ class TransportEnv(pz.ParallelEnv):
     def action_space(self, agent: str) -> spaces.Discrete:
         return self.action_spaces[agent]
 
-    def reset(self, seed: int | None = None,
-              options: dict[str, Any] | None = None) -> tuple[dict, dict]:  # fmt: skip
+    def reset(
+        self, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[dict, dict]:
         """Start episode ``seed`` (the native uint64 episode seed), or the next drawn one."""
         if seed is not None:
             if (
@@ -139,18 +144,32 @@ class TransportEnv(pz.ParallelEnv):
                 raise ValueError(f"actions[{a!r}]: got {act!r}; allowed: 0..8")
             moves[r] = int(act)
         before = self._fit.copy()
-        K.team_step(moves, self._pos, self._table, self._obs, self._consts, self._flags,
-                    self._pen, self._acc, self._fit, self._sense)  # fmt: skip
+        K.team_step(
+            moves,
+            self._pos,
+            self._table,
+            self._obs,
+            self._consts,
+            self._flags,
+            self._pen,
+            self._acc,
+            self._fit,
+            self._sense,
+        )
         self.t += 1
         done = self.t >= self.world.steps
         agents = self.agents
         obs = self._observations()
         rewards = {a: float(self._fit[r] - before[r]) for r, a in enumerate(agents)}
         infos = {
-            a: {"collision": int(self._pen[r, 0]), "away": int(self._pen[r, 1]),
-                "out_of_sight": int(self._pen[r, 2]), "fitness": float(self._fit[r])}
+            a: {
+                "collision": int(self._pen[r, 0]),
+                "away": int(self._pen[r, 1]),
+                "out_of_sight": int(self._pen[r, 2]),
+                "fitness": float(self._fit[r]),
+            }
             for r, a in enumerate(agents)
-        }  # fmt: skip
+        }
         terms = dict.fromkeys(agents, False)
         truncs = dict.fromkeys(agents, done)
         if done:
@@ -161,9 +180,15 @@ class TransportEnv(pz.ParallelEnv):
         if self.render_mode is None:
             return None
         w = self.world
-        return R.transport_frame((w.width, w.height), self._pos, self._table,
-                                 (w.table_width, w.table_height), self._obs, w.obstacle_size,
-                                 self._table[2:] if w.carry else None)  # fmt: skip
+        return R.transport_frame(
+            (w.width, w.height),
+            self._pos,
+            self._table,
+            (w.table_width, w.table_height),
+            self._obs,
+            w.obstacle_size,
+            self._table[2:] if w.carry else None,
+        )
 
     def close(self) -> None:
         return None
@@ -171,8 +196,11 @@ class TransportEnv(pz.ParallelEnv):
     @property
     def state_arrays(self) -> dict[str, np.ndarray]:
         """Copies of the world: robot cells (R, 2), table corner (2,), obstacles (n, 2)."""
-        return {"positions": self._pos.copy(), "table": self._table[:2].copy(),
-                "obstacles": self._obs.copy()}  # fmt: skip
+        return {
+            "positions": self._pos.copy(),
+            "table": self._table[:2].copy(),
+            "obstacles": self._obs.copy(),
+        }
 
     def _observations(self) -> dict[str, np.ndarray]:
         return {a: self._sense[self.possible_agents.index(a)].copy() for a in self.agents}

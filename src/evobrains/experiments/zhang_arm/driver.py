@@ -209,6 +209,25 @@ def _load_run(path: Path, name: str) -> ActiveResult:
     return res
 
 
+def _pool_context() -> dict:
+    """The method runs' process pool: forked on Linux (a run takes seconds, and the lock
+    module's fork hook ties each child to this process and closes its copies of our locks),
+    spawned elsewhere with the same tie, so that a kill of this process, SIGKILL included,
+    leaves no worker behind whatever the platform's default start method."""
+    import multiprocessing
+    import sys
+
+    from ...runs.lock import exit_with_parent
+
+    if sys.platform == "linux":
+        return {"mp_context": multiprocessing.get_context("fork")}
+    return {
+        "mp_context": multiprocessing.get_context("spawn"),
+        "initializer": exit_with_parent,
+        "initargs": (os.getpid(),),
+    }
+
+
 def reproduce(
     out_dir: Path,
     *,
@@ -249,8 +268,11 @@ def reproduce(
     ]
     # a continued reproduction keeps every finished method run; an unfinished one resumes
     # from its checkpoint (to the same result as a run never stopped)
-    done = {(j[0], j[1]) for j in jobs
-            if _legacy(Path(j[3])) or active_run_state(j[2], j[3]) == "finished"}  # fmt: skip
+    done = {
+        (j[0], j[1])
+        for j in jobs
+        if _legacy(Path(j[3])) or active_run_state(j[2], j[3]) == "finished"
+    }
     todo = [j for j in jobs if (j[0], j[1]) not in done]
     n_workers = workers if workers > 0 else (os.cpu_count() or 1)
     mode = "auto" if progress else "quiet"
@@ -261,7 +283,7 @@ def reproduce(
             for job in todo:
                 bar.update(1, method=job[0], seed=job[1], hand_mm=_run_job(job))
         else:
-            with ProcessPoolExecutor(max_workers=min(n_workers, len(todo))) as pool:
+            with ProcessPoolExecutor(min(n_workers, len(todo)), **_pool_context()) as pool:
                 for job, hand in zip(todo, pool.map(_run_job, todo)):
                     bar.update(1, method=job[0], seed=job[1], hand_mm=hand)
     meta = {
@@ -290,8 +312,9 @@ def build_report(out_dir: str | Path) -> Path:
 
 
 def _load_all(out_dir: Path, meta: dict[str, Any]) -> dict[str, list[ActiveResult]]:
-    return {m: [_load_run(_run_dir(out_dir, m, s), m) for s in meta["seeds"]]
-            for m in meta["methods"]}  # fmt: skip
+    return {
+        m: [_load_run(_run_dir(out_dir, m, s), m) for s in meta["seeds"]] for m in meta["methods"]
+    }
 
 
 def _analyse(out_dir: Path, meta: dict[str, Any]) -> tuple[list[Claim], Path]:

@@ -8,8 +8,6 @@ relative link of the Markdown files resolves. Each failure names file:line.
 import re
 from pathlib import Path
 
-import pytest
-
 ROOT = Path(__file__).resolve().parents[1]
 TEXT = {".md", ".py", ".toml", ".txt", ".sh", ".cfg", ".json", ".csv", ".yaml", ".yml", ""}
 SKIP_DIRS = {"__pycache__", ".venv", ".git", ".pytest_cache", ".hypothesis"}
@@ -51,7 +49,6 @@ def _hits(pattern: re.Pattern, roots: tuple[str, ...], allowed: re.Pattern | Non
     return hits
 
 
-@pytest.mark.xfail(strict=False, reason="hits left in files other engineers are cleaning")
 def test_no_history_words():
     hits = _hits(HISTORY, ("README.md", "docs", "src", "tests"), ALLOWED)
     assert not hits, "history words (say dates, commits, commands):\n" + "\n".join(hits)
@@ -63,7 +60,6 @@ def test_no_machine_paths():
     assert not hits, "absolute paths of one machine:\n" + "\n".join(hits)
 
 
-@pytest.mark.xfail(strict=False, reason="hits left in files other engineers are cleaning")
 def test_no_pointer_outside_the_repository():
     hits = _hits(OUTSIDE, ("README.md", "docs", "results", "examples", "src", "tests"))
     assert not hits, "pointers outside the repository:\n" + "\n".join(hits)

@@ -195,7 +195,30 @@ def test_the_wall_time_is_no_less_than_the_longest_run_left():
     s = {"dir": "d", "counts": {"finished": 0, "running": 1, "stopped": 0, "new": 0},
          "runs": [], "left_s": 1200.0, "longest_left_s": 1200.0, "left_unknown": 0,
          "workers": 16}  # fmt: skip
-    assert st.format_status(s).endswith("run time left: about 20 min (about 20 min on 16 workers)")
+    assert st.format_status(s).endswith(
+        "run time left: about 20 min (core time: one run per core) (about 20 min on 16 workers)"
+    )
     s = {**s, "left_unknown": 3}  # the runs left out come after the estimate they are not in
     tail = "(about 20 min on 16 workers), and 3 runs of no known pace yet"
     assert st.format_status(s).endswith(tail)
+
+
+def test_a_reproduction_before_it_starts_is_priced_by_another_of_its_kind(tmp_path, monkeypatch):
+    # the runs to come have no pace of their own; finished runs of the same kind elsewhere
+    # (an archive) price them, and runs of another kind stay unknown
+    run_experiment(config(1), tmp_path / "archive" / "a", progress="quiet")
+    run_experiment(config(2), tmp_path / "archive" / "b", progress="quiet")
+    other = load_config("gaot-demo", ["generations=9", "evaluation.episodes=1"], seed=5)
+    here = tmp_path / "here"
+    here.mkdir()
+    planned = [(config(3), here / "c"), (config(4), here / "d"), (other, here / "e")]
+    monkeypatch.setattr(st, "_planned", lambda root, args: planned)
+    alone = st.status(here)
+    assert alone["left_s"] == 0 and alone["left_unknown"] == 3
+    s = st.status(here, pace_from=(tmp_path / "archive",))
+    walls = [st.run_progress(tmp_path / "archive", tmp_path / "archive" / k).wall_s for k in "ab"]
+    assert s["left_s"] == pytest.approx(2 * sum(walls) / 2) and s["left_unknown"] == 1
+    assert s["borrowed_kinds"] == 1
+    assert "1 kinds of run priced at the pace of the same kind in" in st.format_status(s)
+    with pytest.raises(ConfigError, match="--pace-from: got"):
+        st.status(here, pace_from=(tmp_path / "none",))

@@ -150,9 +150,28 @@ def _planned(root: Path, args: dict[str, Any] | None) -> list[tuple[Any, Path]]:
     return list(planned(root, args)) if planned else []
 
 
-def status(path: str | Path) -> dict[str, Any]:
+def _finished_paces(other: Path) -> dict[str, list[float]]:
+    """The whole-run wall times of the finished runs under ``other``, by kind."""
+    if not Path(other).is_dir():
+        raise ConfigError(
+            f"--pace-from: got {str(other)!r}; allowed: a run directory, a reproduction or an "
+            "archive of one"
+        )
+    done, _ = finished_runs(Path(other))
+    out: dict[str, list[float]] = {}
+    for p in done:
+        r = run_progress(Path(other), p)
+        if r.state == "finished" and r.wall_s > 0:
+            out.setdefault(r.kind, []).append(r.wall_s)
+    return out
+
+
+def status(path: str | Path, pace_from: tuple[str | Path, ...] = ()) -> dict[str, Any]:
     """Every run under ``path`` (``path`` itself, for a run) and the planned ones not made
-    yet, with counts and the time left (module docstring)."""
+    yet, with counts and the time left (module docstring). ``pace_from``: other
+    reproductions or archives whose finished runs price the runs of the same kind here that
+    have no pace of their own (a reproduction before its first run ends: its core-hours
+    before it starts)."""
     root = Path(path)
     if not root.is_dir():
         raise ConfigError(f"DIR: got {str(root)!r}; allowed: a run directory or a reproduction")
@@ -180,7 +199,12 @@ def status(path: str | Path) -> dict[str, Any]:
     for r in rows:
         if r.state in ("running", "stopped") and r.left_s is not None and r.kind not in pace:
             projected.setdefault(r.kind, []).append(r.wall_s + r.left_s)
-    pace = {**projected, **pace}
+    borrowed: dict[str, list[float]] = {}
+    for other in pace_from:
+        for kind, walls in _finished_paces(Path(other)).items():
+            borrowed.setdefault(kind, []).extend(walls)
+    borrowed = {k: v for k, v in borrowed.items() if any(r.kind == k for r in rows)}
+    pace = {**borrowed, **projected, **pace}
     left, longest, unknown = 0.0, 0.0, 0
     for r in rows:
         if r.state == "finished":
@@ -206,6 +230,8 @@ def status(path: str | Path) -> dict[str, Any]:
         "longest_left_s": longest,
         "left_unknown": unknown,
         "workers": workers,
+        "paced_from": [str(p) for p in pace_from],
+        "borrowed_kinds": len(borrowed),
     }
 
 
@@ -244,10 +270,15 @@ def format_status(st: dict[str, Any], *, all_runs: bool = False) -> str:
 def _time_left(st: dict[str, Any]) -> str:
     if st["left_s"] == 0 and st["left_unknown"]:
         return f"run time left: not known yet (no pace for {st['left_unknown']} runs)"
-    text = f"run time left: about {_hours(st['left_s'])}"
+    text = f"run time left: about {_hours(st['left_s'])} (core time: one run per core)"
     if st["workers"] > 1:  # no sooner than the longest run left can end
         wall = max(st["left_s"] / st["workers"], st["longest_left_s"])
         text += f" (about {_hours(wall)} on {st['workers']} workers)"
     if st["left_unknown"]:  # what the estimate leaves out, after it: not read as the total
         text += f", and {st['left_unknown']} runs of no known pace yet"
+    if st.get("borrowed_kinds"):
+        text += (
+            f"; {st['borrowed_kinds']} kinds of run priced at the pace of the same kind in "
+            + ", ".join(st["paced_from"])
+        )
     return text

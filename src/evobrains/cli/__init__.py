@@ -17,139 +17,12 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from .bench import BENCHES
-from .bench.machine import cpu_info
-from .params import ConfigError
+from ..bench import BENCHES
+from ..bench.machine import cpu_info
+from ..params import ConfigError
+from .parser import command_parser
 
 __all__ = ["main"]
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> None:  # argparse's usage errors: exit 2, one line
-        self.print_usage(sys.stderr)
-        print(f"evobrains: error: {message}", file=sys.stderr)
-        raise SystemExit(2)
-
-
-def _parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="evobrains", description=__doc__.splitlines()[0])
-    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
-
-    sub.add_parser("presets", help="list presets with one-line descriptions")
-
-    run = sub.add_parser("run", help="run a preset or a TOML config")
-    run.add_argument("config", help="preset name or path to a .toml file")
-    run.add_argument(
-        "--set",
-        dest="overrides",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="override a key (section.key for tables)",
-    )
-    run.add_argument("--seed", type=int, default=None)
-    run.add_argument("--out", default=None, help="run directory (default runs/NAME-seedS)")
-    _backend_args(run)
-    run.add_argument("--quiet", action="store_true", help="no progress output")
-    run.add_argument("--no-report", action="store_true", help="skip report.html")
-
-    res = sub.add_parser("resume", help="continue a stopped or killed run or reproduction")
-    res.add_argument("dir")
-    res.add_argument("--backend", choices=("local", "ray"), default=None)
-    res.add_argument("--address", default=None)
-    res.add_argument("--workers", type=int, default=None)
-    res.add_argument(
-        "--generations",
-        type=int,
-        metavar="N",
-        help="continue the run, finished or not, to N generations in all: the run a config "
-        "with generations = N makes (only algorithms that never read their total)",
-    )
-    res.add_argument("--quiet", action="store_true")
-
-    rep = sub.add_parser("report", help="(re)build figures and DIR/report.html")
-    rep.add_argument("dir")
-    rep.add_argument("--quiet", action="store_true", help="no progress on the long steps")
-    rep.add_argument(
-        "--compare",
-        help="capi-doya-2005: another reproduction directory whose searches the report shows "
-        "beside this one's from now on (recorded in DIR/reproduce.json)",
-    )
-
-    arc = sub.add_parser(
-        "archive",
-        help="copy the finished runs of a run or reproduction without their checkpoints, "
-        "merging with what DEST holds (`evobrains report DEST` reads them; a copy of DEST "
-        "resumes)",
-    )
-    arc.add_argument("src", help="a run directory, or a reproduction")
-    arc.add_argument("dest", help="a new folder, or an archive of the same reproduction")
-    arc.add_argument(
-        "--unfinished",
-        action="store_true",
-        help="the unfinished runs too, whole, with their last checkpoint (a copy of DEST "
-        "resumes them)",
-    )
-
-    stp = sub.add_parser(
-        "status",
-        help="what a run or reproduction has done and has left: each run's state and "
-        "progress, and the time left (read-only: never blocks a writer)",
-    )
-    stp.add_argument("dir")
-    stp.add_argument("--all", action="store_true", help="list the finished runs too")
-    stp.add_argument("--json", action="store_true", help="print one JSON object")
-
-    rp = sub.add_parser("reproduce", help="reproduce a paper's experiments and claims")
-    rp.add_argument("paper", help="capi-doya-2005, zhang-arm or zhang-transport")
-    rp.add_argument("--seeds", type=int, default=None)
-    rp.add_argument("--seed-base", type=int, default=0)
-    rp.add_argument("--out", default=None)
-    rp.add_argument("--quick", action="store_true", help="a small budget for smoke tests")
-    rp.add_argument(
-        "--variant",
-        help="capi-doya-2005: paper (default), strong (the strongest search measured); "
-        "zhang-arm: fair (default), as-read; zhang-transport: paper (default), saturating-s",
-    )
-    rp.add_argument(
-        "--variant-file",
-        metavar="NAME_OR_PATH",
-        help="capi-doya-2005: another of its variants, by name (`evobrains variants "
-        "capi-doya-2005` lists them), or a variant file of your own (TOML: note, overrides, "
-        "[brains], [environments], or members)",
-    )
-    rp.add_argument(
-        "--arms",
-        help="capi-doya-2005: a comma-separated subset of the arms "
-        "(changing-lrnn, fixed-ffnn, ...)",
-    )
-    rp.add_argument(
-        "--compare",
-        help="capi-doya-2005: another reproduction directory whose searches the report "
-        "shows beside this one's (e.g. the paper variant beside --variant strong)",
-    )
-    _backend_args(rp)
-    rp.add_argument("--quiet", action="store_true")
-
-    var = sub.add_parser("variants", help="list a paper's variants: name, episodes a run, note")
-    var.add_argument("paper", help="capi-doya-2005, zhang-arm or zhang-transport")
-
-    b = sub.add_parser("bench", help="throughput of the kernels and of whole searches")
-    b.add_argument("--json", action="store_true", help="print one JSON object")
-    b.add_argument("--quick", action="store_true", help="smaller problem sizes")
-    b.add_argument("--only", choices=tuple(BENCHES), default=None)
-    return p
-
-
-def _backend_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--backend", choices=("local", "ray"), default=None)
-    p.add_argument("--address", default=None, help="ray: 'auto' or HOST:PORT")
-    p.add_argument(
-        "--workers",
-        type=int,
-        help="ray: number of workers; reproduce on the local backend: runs side by side "
-        "(default: one per core; 1: one after another)",
-    )
 
 
 def _evaluation_overrides(args: argparse.Namespace) -> list[str]:
@@ -171,7 +44,7 @@ def _default_out(name: str) -> Path:
 def cmd_presets(args: argparse.Namespace) -> int:
     import tomllib
 
-    from .config import preset_names, preset_path
+    from ..config import preset_names, preset_path
 
     names = preset_names()
     width = max(len(n) for n in names)
@@ -183,9 +56,9 @@ def cmd_presets(args: argparse.Namespace) -> int:
 
 def _report_run(run_dir: Path) -> None:
     """The run report, when the run's config asks for it (``traces``)."""
-    from .config import ArmConfig
-    from .report import build_run_report
-    from .runs import RunDir, load_run_config
+    from ..config import ArmConfig
+    from ..report import build_run_report
+    from ..runs import RunDir, load_run_config
 
     config = load_run_config(RunDir(run_dir))
     if isinstance(config, ArmConfig) or config.run.traces:
@@ -202,8 +75,8 @@ def _print_active(result: Any, run_dir: Path) -> None:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    from .config import ArmConfig, load_config
-    from .runs import run_active, run_experiment
+    from ..config import ArmConfig, load_config
+    from ..runs import run_active, run_experiment
 
     overrides = [*args.overrides, *_evaluation_overrides(args)]
     config = load_config(args.config, overrides, seed=args.seed)
@@ -228,9 +101,9 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def cmd_resume(args: argparse.Namespace) -> int:
-    from .experiments.reproduce import is_reproduction
-    from .experiments.reproduce import resume as resume_reproduction
-    from .runs import resume_active, resume_run
+    from ..experiments.reproduce import is_reproduction
+    from ..experiments.reproduce import resume as resume_reproduction
+    from ..runs import resume_active, resume_run
 
     if args.generations is not None and (is_reproduction(args.dir)
                                          or _is_active_run(Path(args.dir))):  # fmt: skip
@@ -283,15 +156,15 @@ def cmd_resume(args: argparse.Namespace) -> int:
 
 def _is_active_run(path: Path) -> bool:
     """Whether ``path`` holds an arm run (its config.toml says ``task = "arm"``)."""
-    from .config import ArmConfig
-    from .runs import RunDir, load_run_config
+    from ..config import ArmConfig
+    from ..runs import RunDir, load_run_config
 
     rd = RunDir(path).require()
     return isinstance(load_run_config(rd), ArmConfig)
 
 
 def cmd_report(args: argparse.Namespace) -> int:
-    from .experiments.reproduce import build_report, is_reproduction
+    from ..experiments.reproduce import build_report, is_reproduction
 
     path = Path(args.dir)
     if is_reproduction(path):
@@ -301,7 +174,7 @@ def cmd_report(args: argparse.Namespace) -> int:
         raise ConfigError(f"--compare: got {args.compare!r} for {args.dir!r}; allowed: only "
                           "with a reproduction directory")  # fmt: skip
     else:
-        from .report import build_run_report
+        from ..report import build_run_report
 
         out = build_run_report(path)
     print(out)
@@ -309,7 +182,7 @@ def cmd_report(args: argparse.Namespace) -> int:
 
 
 def cmd_archive(args: argparse.Namespace) -> int:
-    from .experiments.archive import archive
+    from ..experiments.archive import archive
 
     dest = Path(args.dest)
     print(archive(args.src, dest, unfinished=args.unfinished).summary(dest))
@@ -317,15 +190,15 @@ def cmd_archive(args: argparse.Namespace) -> int:
 
 
 def cmd_status(args: argparse.Namespace) -> int:
-    from .experiments.status import format_status, status
+    from ..experiments.status import format_status, status
 
-    st = status(args.dir)
+    st = status(args.dir, tuple(args.pace_from))
     print(json.dumps(st, indent=1) if args.json else format_status(st, all_runs=args.all))
     return 0
 
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
-    from .experiments.reproduce import reproduce
+    from ..experiments.reproduce import reproduce
 
     out = Path(args.out) if args.out else _default_out(args.paper)
     claims = reproduce(
@@ -348,7 +221,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
 
 
 def cmd_variants(args: argparse.Namespace) -> int:
-    from .experiments.reproduce import format_variants
+    from ..experiments.reproduce import format_variants
 
     print(format_variants(args.paper))
     return 0
@@ -397,7 +270,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
     import contextlib
     import io
 
-    from .report.html import environment
+    from ..report.html import environment
 
     names = [args.only] if args.only else list(BENCHES)
     result: dict = {}
@@ -456,12 +329,12 @@ def _stdout_closed() -> bool:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from .evaluate.ray_backend import EXIT_CLUSTER_LOST, ClusterLost
-    from .runs.atomic import EXIT_WRITE_FAILED, WRITE_ERRNOS, WriteFailed
-    from .runs.checkpoint import CheckpointError
-    from .runs.runner import RunStopped
+    from ..evaluate.ray_backend import EXIT_CLUSTER_LOST, ClusterLost
+    from ..runs.atomic import EXIT_WRITE_FAILED, WRITE_ERRNOS, WriteFailed
+    from ..runs.checkpoint import CheckpointError
+    from ..runs.runner import RunStopped
 
-    args = _parser().parse_args(argv)
+    args = command_parser(__doc__.splitlines()[0]).parse_args(argv)
     try:
         code = COMMANDS[args.command](args)
         sys.stdout.flush()  # a closed pipe fails here, inside the handlers, not at exit
@@ -492,7 +365,3 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("evobrains: interrupted", file=sys.stderr)
         return 130
-
-
-if __name__ == "__main__":  # pragma: no cover
-    raise SystemExit(main())

@@ -1,0 +1,5 @@
+"""``python -m evobrains.cli``: the ``evobrains`` command."""
+
+from . import main
+
+raise SystemExit(main())

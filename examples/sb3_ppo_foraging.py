@@ -36,9 +36,7 @@ try:
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import VecMonitor
 except ImportError:  # pragma: no cover - depends on the install
-    raise SystemExit(
-        "this example needs stable-baselines3: pip install stable-baselines3"
-    ) from None
+    raise SystemExit("this example needs stable-baselines3: pip install -e '.[sb3]'") from None
 
 from evobrains.interop import ForagingVectorEnv  # noqa: E402
 from evobrains.interop.sb3 import ForagingSB3VecEnv  # noqa: E402

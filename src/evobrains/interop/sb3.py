@@ -31,7 +31,7 @@ import numpy as np
 
 from ._extras import require
 
-INSTALL_SB3 = "pip install stable-baselines3 sb3-contrib"
+INSTALL_SB3 = "pip install 'evobrains[sb3]' (stable-baselines3, sb3-contrib)"
 _vec_env = require(
     "stable_baselines3.common.vec_env", "evobrains.interop.sb3.ForagingSB3VecEnv", INSTALL_SB3
 )

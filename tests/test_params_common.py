@@ -50,10 +50,14 @@ def bad_values(c: Constraint) -> list[object]:
     """Values that ``c`` must reject."""
     if isinstance(c, Interval):
         out: list[object] = ["text", True]
+        # just outside a closed end: one below an int's, the next float past a float's (a
+        # bound of 1e300 is not left by adding 1)
+        below = (lambda x: x - 1) if c.kind is int else (lambda x: math.nextafter(x, -math.inf))
+        above = (lambda x: x + 1) if c.kind is int else (lambda x: math.nextafter(x, math.inf))
         if c.low is not None:
-            out.append(c.low if c.closed in ("right", "neither") else c.low - 1)
+            out.append(c.low if c.closed in ("right", "neither") else below(c.low))
         if c.high is not None:
-            out.append(c.high if c.closed in ("left", "neither") else c.high + 1)
+            out.append(c.high if c.closed in ("left", "neither") else above(c.high))
         out.append(0.5 if c.kind is int else math.nan)
         return out
     if isinstance(c, Options):

@@ -2,4 +2,5 @@
 
 from . import main
 
-raise SystemExit(main())
+if __name__ == "__main__":  # a module walk that imports this file runs nothing
+    raise SystemExit(main())

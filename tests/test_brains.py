@@ -4,11 +4,17 @@ import numpy as np
 import pytest
 
 from evobrains.brains import BRAINS, PACKED_BRAINS, BrainParams, Packing, ffnn, grnn, lrnn
+from evobrains.experiments.capi_doya_2005 import driver
 
 PAPER_LENGTHS = {"ffnn": 46, "grnn": 76, "lrnn": 147}  # Capi & Doya 2005, sec. 2.2
+PAPER_BRAINS = sorted({arm.brain for arm in driver.ARMS})  # the brains the reproduction runs
 
 
-@pytest.mark.parametrize("name", PACKED_BRAINS)
+def test_the_paper_gives_a_length_for_every_brain_the_reproduction_runs():
+    assert set(PAPER_LENGTHS) == set(PAPER_BRAINS) <= set(PACKED_BRAINS)
+
+
+@pytest.mark.parametrize("name", PAPER_BRAINS)
 def test_paper_genome_lengths(name):
     assert BRAINS[name].layout(7, 2).size == PAPER_LENGTHS[name]
 

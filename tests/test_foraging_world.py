@@ -7,6 +7,8 @@ import pytest
 
 from evobrains.brains import BrainParams
 from evobrains.config import load_config, preset_names
+from evobrains.evolution import ALGORITHMS, QualityDiversity
+from evobrains.experiments.capi_doya_2005 import driver
 from evobrains.params import ConfigError
 from evobrains.tasks import TASKS
 from evobrains.worlds.foraging import ForagingParams, ForagingProblem
@@ -157,13 +159,15 @@ def test_spec_docstring_headings():
 def test_task_presets_and_describe():
     assert "foraging" in TASKS
     names = [n for n in preset_names() if n.startswith("foraging-")]
+    algorithm = {n: load_config(n).run.algorithm for n in names}
     beyond = [n for n in names if "-strong" in n or "-ribs" in n]  # not GAOT's budget
-    assert beyond == ["foraging-lrnn-changing-ribs-cma-me", "foraging-lrnn-changing-strong",
-                      "foraging-lrnn-changing-strong-pool",
-                      "foraging-lrnn-changing-strong-sparse-long"]  # fmt: skip
-    assert [load_config(n).run.algorithm for n in beyond] == ["ribs_cma_me", *["map_elites"] * 3]
+    # the searches beyond the paper's GA are the quality-diversity ones, pyribs' under -ribs
+    assert beyond == [n for n in names if issubclass(ALGORITHMS[algorithm[n]][1], QualityDiversity)]
+    assert all((algorithm[n] == "ribs_cma_me") == ("-ribs" in n) for n in beyond)
     names = [n for n in names if n not in beyond]
-    assert len(names) == 7
+    # the others are the paper's GA, one preset for each arm the reproduction runs
+    assert set(names) == {arm.preset for arm in driver.ARMS}
+    assert {algorithm[n] for n in names} == {"gaot"}
     for n in names:
         c = load_config(n)
         assert (c.run.population, c.run.generations) == (500, 100)

@@ -1,10 +1,12 @@
 """Evolutionary algorithms (ask/tell, no evaluation inside) and GAOT's operators.
 
-``ALGORITHMS`` maps a config's ``algorithm`` name to its (params class, algorithm class).
+``ALGORITHMS`` maps a config's ``algorithm`` name to its (params class, algorithm class); each
+algorithm class is an :class:`AskTell` (one a file), and one whose tell takes behaviour
+descriptors a :class:`QualityDiversity`.
 """
 
 from .archive import ArchiveParams, ArchiveSearch, GridArchive
-from .base import EvalRequest, GenerationStats, population_stats
+from .base import AskTell, EvalRequest, GenerationStats, QualityDiversity, population_stats
 from .cma_me import CmaMe, CmaMeParams
 from .gaot import GaotGA, GaotParams
 from .map_elites import MapElites, MapElitesParams
@@ -34,6 +36,7 @@ __all__ = [
     "ALGORITHMS",
     "ArchiveParams",
     "ArchiveSearch",
+    "AskTell",
     "CmaMe",
     "CmaMeParams",
     "GridArchive",
@@ -41,6 +44,7 @@ __all__ = [
     "RibsCmaMeParams",
     "MapElites",
     "MapElitesParams",
+    "QualityDiversity",
     "EvalRequest",
     "GaotGA",
     "GaotParams",

@@ -27,14 +27,15 @@ request a re-score of every elite there, and its tell rebuilds the map from thos
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from ..params import Boolean, ConfigError, Interval, Options, Params, param
 from .base import (
-    AskTell,
     EvalRequest,
     GenerationStats,
+    QualityDiversity,
     checkpoint_meta,
     generator_from,
     restore_counters,
@@ -211,7 +212,7 @@ def told_values(req: EvalRequest | None, fitness: np.ndarray, descriptors: np.nd
     return f, d
 
 
-class ArchiveSearch(AskTell):
+class ArchiveSearch(QualityDiversity):
     """What MAP-Elites and CMA-ME share: the archive, the re-scored elites, ask/tell
     bookkeeping and checkpoints. A subclass makes the children (:meth:`_children`), may
     learn from how they fared (:meth:`_learn`), and names its extra state arrays
@@ -219,7 +220,6 @@ class ArchiveSearch(AskTell):
 
     name = "archive"
     first_generation = 0
-    wants_descriptors = True
     state_arrays: tuple[str, ...] = ()
     # children waiting for their confirming scores (fixed capacity, so they checkpoint as
     # arrays of one shape): genome, first score, first descriptors; ``queue_size`` are in use
@@ -367,7 +367,9 @@ class ArchiveSearch(AskTell):
         self._pending = EvalRequest(genomes, np.arange(genomes.shape[0]), self.generation + 1, 0)
         return self._pending
 
-    def tell(self, fitness: np.ndarray, descriptors: np.ndarray | None = None) -> object:
+    def tell(
+        self, fitness: np.ndarray, descriptors: np.ndarray | None = None
+    ) -> GenerationStats | None:
         req = self._pending
         f, d = told_values(req, fitness, descriptors, self.params.descriptors)
         n = req.genomes.shape[0]
@@ -431,7 +433,7 @@ class ArchiveSearch(AskTell):
         return np.vstack(out).copy()
 
     # -- checkpoint -------------------------------------------------------------------------
-    def state(self) -> tuple[dict[str, np.ndarray], dict]:
+    def state(self) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
         """Plain arrays and JSON-able scalars; only between generations."""
         if self._pending is not None:
             raise RuntimeError("state() is only defined between generations")

@@ -1,10 +1,13 @@
-"""What every algorithm shares: the evaluation request and per-generation statistics."""
+"""What every algorithm shares: the declared ask/tell interface (:class:`AskTell`, and
+:class:`QualityDiversity` for a tell with descriptors), the evaluation request and
+per-generation statistics."""
 
 from __future__ import annotations
 
 import math
+from abc import ABC, abstractmethod
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar, Self
 
 import numpy as np
 from threadpoolctl import ThreadpoolController
@@ -17,6 +20,7 @@ __all__ = [
     "EvalRequest",
     "GenerationStats",
     "PopulationCheckpoint",
+    "QualityDiversity",
     "checkpoint_meta",
     "one_blas_thread",
     "generator_from",
@@ -69,8 +73,9 @@ class EvalRequest:
     def episode_seeds(self, seed: int, episodes: int) -> np.ndarray:
         """(M, episodes) uint64: the episode seeds of the asked rows in run ``seed``."""
         if self.seed_keys is None:
-            return seeding.episode_seeds(seed, self.generation, self.ids, episodes,
-                                         phase=self.phase)  # fmt: skip
+            return seeding.episode_seeds(
+                seed, self.generation, self.ids, episodes, phase=self.phase
+            )
         ids, phases = self.seed_rows()
         return seeding.episode_seeds(seed, self.generation, ids, episodes, phase=phases)
 
@@ -95,7 +100,7 @@ def population_stats(generation: int, evaluations: int, fitness: np.ndarray) -> 
     return GenerationStats(generation, evaluations, float(f.max()), float(mean), std)
 
 
-def checkpoint_meta(algo: Any) -> dict[str, Any]:
+def checkpoint_meta(algo: AskTell) -> dict[str, Any]:
     """The JSON-able scalars every algorithm's checkpoint holds: name, counters, generator."""
     return {
         "algorithm": algo.name,
@@ -113,23 +118,89 @@ def generator_from(cls: Any, meta: dict[str, Any]) -> np.random.Generator:
     return generator_from_state(meta["rng"])
 
 
-def restore_counters(algo: Any, meta: dict[str, Any]) -> None:
+def restore_counters(algo: AskTell, meta: dict[str, Any]) -> None:
     algo.generation = int(meta["generation"])
     algo.evaluations = int(meta["evaluations"])
     algo.started = bool(meta["started"])
 
 
-class AskTell:
-    """The ask/tell bookkeeping of every algorithm: ``ask`` returns its pending request again
-    until ``tell`` (so a caller may ask twice), and a finished search refuses to ask."""
+class AskTell(ABC):
+    """The declared interface of every algorithm of ``ALGORITHMS``, and its ask/tell
+    bookkeeping: ``ask`` returns its pending request again until ``tell`` (so a caller may
+    ask twice), and a finished search refuses to ask.
 
-    name: str
+    A caller drives it so (``runs/runner.py`` does, with checkpoints between generations)::
+
+        while not algo.done:
+            req = algo.ask()
+            fitness = evaluate(req.genomes, req.episode_seeds(seed, episodes)).mean(axis=1)
+            stats = algo.tell(fitness)  # None: the generation is not complete yet
+            if stats is not None:
+                arrays, meta = algo.state()  # a checkpoint; from_state resumes it
+
+    Nothing is evaluated inside, so any evaluator or backend can serve it. A subclass that
+    leaves out one of the abstract methods cannot be instantiated. An algorithm whose tell
+    also takes behaviour descriptors derives from :class:`QualityDiversity` instead.
+    """
+
+    name: ClassVar[str]  # its key in ALGORITHMS, and in its checkpoints
+    first_generation: ClassVar[int]  # the label of the first generation's metrics row
     layout: Any
     rng: np.random.Generator
     generation: int
     generations: int
+    evaluations: int
     started: bool
     _pending: EvalRequest | None
+
+    @abstractmethod
+    def ask(self) -> EvalRequest:
+        """The rows to evaluate next: an :class:`EvalRequest` of genomes ``(M, G)`` float64
+        within the layout's bounds, their ids, generation and phase (which seed their
+        episodes); ``M`` may be 0. The same request again until :meth:`tell`; a finished
+        search (:attr:`done`) raises RuntimeError."""
+
+    @abstractmethod
+    def tell(self, fitness: np.ndarray) -> GenerationStats | None:
+        """The fitness ``(M,)`` of the asked rows, in their order (higher is better; each the
+        mean over the row's episodes; finite). Returns the generation's statistics when the
+        tell completes a generation, None when the generation asks for more rows first (GAOT's
+        evaluations within a cycle, an archive rebuilt in a new world). Without a pending ask
+        it raises RuntimeError; with a wrong count or non-finite values, ValueError."""
+
+    @abstractmethod
+    def state(self) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+        """The checkpoint, only between generations (RuntimeError otherwise): plain arrays
+        (an npz's content, no objects) and JSON-able scalars (:func:`checkpoint_meta`: name,
+        counters, the generator's state), together everything that decides what the search
+        does next."""
+
+    @classmethod
+    @abstractmethod
+    def from_state(
+        cls,
+        layout: Any,
+        params: Any,
+        arrays: dict[str, np.ndarray],
+        meta: dict[str, Any],
+        *,
+        population: int,
+        generations: int,
+    ) -> Self:
+        """The inverse of :meth:`state`: the algorithm built from the config's layout, params,
+        population and generations and one checkpoint of it, which asks and tells from there
+        on bit for bit as the one checkpointed would have. ValueError (or KeyError) when the
+        checkpoint is of another algorithm or does not fit the config."""
+
+    @abstractmethod
+    def best(self) -> tuple[np.ndarray, float]:
+        """The fittest genome so far and its (stored) fitness."""
+
+    @staticmethod
+    def total_dependence(params: Any) -> str:
+        """Why a run cannot be continued past its ``generations`` to the result a longer run
+        gives ('' when it can). Unless an algorithm says otherwise, it may read its total."""
+        return "may read its total"
 
     @property
     def done(self) -> bool:
@@ -150,17 +221,37 @@ class AskTell:
         return None
 
 
+class QualityDiversity(AskTell):
+    """The quality-diversity extension: an algorithm whose :meth:`tell` also takes the rows'
+    behaviour descriptors (MAP-Elites, CMA-ME, pyribs' CMA-ME). The runner asks the evaluator
+    for them when ``isinstance(algo, QualityDiversity)``, and a run of one needs a task that
+    gives descriptors. Its :meth:`candidates` are what the run's held-out selection
+    re-scores."""
+
+    # the type is the declaration; the flag stays for readers that look an algorithm up by
+    # name without importing this module's types (report/archive_map.py, variant files)
+    wants_descriptors: ClassVar[bool] = True
+
+    @abstractmethod
+    def tell(
+        self, fitness: np.ndarray, descriptors: np.ndarray | None = None
+    ) -> GenerationStats | None:
+        """The fitness ``(M,)`` and behaviour descriptors ``(M, D)`` (each in [0, 1]; NaN
+        reads as 0) of the asked rows, in their order. ``descriptors`` is required: None
+        raises ValueError (its default keeps the signature of :meth:`AskTell.tell`). Returns
+        as :meth:`AskTell.tell` does."""
+
+    @abstractmethod
+    def candidates(self, k: int) -> np.ndarray:
+        """The ``k`` fittest elites of each search, fittest first, ``(<= k * searches, G)``."""
+
+
 class PopulationCheckpoint(AskTell):
     """Checkpointing shared by the population algorithms: the state between generations is
     the population, its stored fitness, the counters and the generator's state."""
 
-    name: str
     pop: np.ndarray
     fitness: np.ndarray
-    generation: int
-    evaluations: int
-    started: bool
-    rng: np.random.Generator
 
     def _take_fitness(self, fitness: np.ndarray) -> tuple[EvalRequest, np.ndarray]:
         """The pending request and its checked fitness; clears the request."""
@@ -205,7 +296,9 @@ class PopulationCheckpoint(AskTell):
         *,
         population: int,
         generations: int,
-    ) -> Any:
+    ) -> Self:
+        """The population, its stored fitness, the counters and the generator, as
+        checkpointed (:meth:`AskTell.from_state`)."""
         rng = generator_from(cls, meta)
         algo = cls(layout, params, population=population, generations=generations, rng=rng)
         if arrays["population"].shape != (population, layout.size):
@@ -216,4 +309,8 @@ class PopulationCheckpoint(AskTell):
         algo.pop = np.array(arrays["population"], dtype=np.float64)
         algo.fitness = np.array(arrays["fitness"], dtype=np.float64)
         restore_counters(algo, meta)
+        algo._restored()
         return algo
+
+    def _restored(self) -> None:
+        """What a subclass does once its checkpointed state is back (GAOT: freezes it)."""

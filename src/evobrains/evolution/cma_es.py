@@ -10,6 +10,10 @@ tunes a start genome's genes inside their bounds (the capacity certificates' wei
 its bounds, so one step size serves genes of different ranges); children are clipped into the
 box and the update reads them clipped, as the emitters do. The state is plain arrays
 (:meth:`CmaEs.state`), so a caller can checkpoint it without pickle.
+
+:class:`CmaEs` is a tool of other code, not an algorithm of ``ALGORITHMS``, and so not an
+:class:`.base.AskTell`: it searches a start genome's neighbourhood rather than a layout,
+its ask returns the genes themselves and its tell takes them back with their fitness.
 """
 
 from __future__ import annotations

@@ -412,12 +412,9 @@ class GaotGA(PopulationCheckpoint):
                   for k, v in (("population", self.pop), ("fitness", self.fitness))}  # fmt: skip
         return arrays, checkpoint_meta(self)
 
-    @classmethod
-    def from_state(cls, *args: Any, **kwargs: Any) -> GaotGA:
-        algo = super().from_state(*args, **kwargs)
-        if algo.started:
-            algo._freeze()
-        return algo
+    def _restored(self) -> None:
+        if self.started:
+            self._freeze()
 
     def _two_rows(self) -> tuple[int, int]:
         a, c = self.rng.integers(0, self.population, size=2)

@@ -26,7 +26,7 @@ best of its cell). With ``reevaluate`` > 0, that share of each generation's rows
 random elites on fresh episodes; an elite's fitness is then the mean of all its scores, so
 luck washes out of the cells that matter.
 
-``tell(fitness, descriptors)``: the algorithm needs the descriptors (``wants_descriptors``);
+``tell(fitness, descriptors)``: the algorithm needs the descriptors (a ``QualityDiversity``);
 the problem gives them (``evaluate_descriptors``). State is plain arrays plus the
 generator's state, so a run resumes bit for bit.
 """

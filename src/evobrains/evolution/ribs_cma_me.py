@@ -41,9 +41,9 @@ import numpy as np
 from ..params import ConfigError, Interval, Options, param
 from .archive import GridParams, told_values
 from .base import (
-    AskTell,
     EvalRequest,
     GenerationStats,
+    QualityDiversity,
     checkpoint_meta,
     generator_from,
     one_blas_thread,
@@ -88,13 +88,12 @@ def _ribs() -> Any:
     return ribs
 
 
-class RibsCmaMe(AskTell):
+class RibsCmaMe(QualityDiversity):
     """Ask/tell CMA-ME of pyribs. ``population`` rows per generation, split evenly between
     the emitters (the first ``population % emitters`` get one more)."""
 
     name = "ribs_cma_me"
     first_generation = 0
-    wants_descriptors = True
 
     @staticmethod
     def total_dependence(params: RibsCmaMeParams) -> str:

@@ -37,6 +37,7 @@ from ..evaluate.base import descriptor_count
 from ..evaluate.ray_backend import ClusterLost
 from ..evolution import ALGORITHMS
 from ..evolution.archive import check_restarts
+from ..evolution.base import AskTell, QualityDiversity
 from ..params import ConfigError
 from ..tasks import TASKS, Problem, build_problem
 from . import stopping
@@ -74,8 +75,7 @@ class RunResult:
 
 def _check_descriptors(config: Config, problem: Problem) -> None:
     """An algorithm that needs behaviour descriptors needs a problem that gives them."""
-    cls = ALGORITHMS[config.run.algorithm][1]
-    if not getattr(cls, "wants_descriptors", False):
+    if not issubclass(ALGORITHMS[config.run.algorithm][1], QualityDiversity):
         return
     have, want = descriptor_count(problem), config.algorithm.descriptors
     if have == 0:
@@ -126,7 +126,7 @@ def _check_training_start(config: Config) -> None:
         )
 
 
-def _make_algorithm(config: Config, problem: Problem) -> Any:
+def _make_algorithm(config: Config, problem: Problem) -> AskTell:
     _check_descriptors(config, problem)
     _check_selection(config, problem)
     cls = ALGORITHMS[config.run.algorithm][1]
@@ -320,7 +320,7 @@ def _loop(
     config: Config,
     rd: RunDir,
     stage: Stage,
-    algo: Any,
+    algo: AskTell,
     *,
     progress: str,
     stop_after: int | None,
@@ -330,7 +330,7 @@ def _loop(
     episodes = config.evaluation.episodes
     t0 = time.perf_counter()
     first = ALGORITHMS[run.algorithm][1].first_generation
-    wants = getattr(algo, "wants_descriptors", False)
+    with_descriptors = isinstance(algo, QualityDiversity)
     done_before = (algo.generation - first + 1) if algo.started else 0
     total = run.generations - first + 1
     last_state: tuple | None = None
@@ -351,7 +351,7 @@ def _loop(
                 evaluator = stage.evaluator
                 req = algo.ask()
                 seeds = req.episode_seeds(run.seed, episodes)
-                if wants:
+                if with_descriptors:
                     fit, desc = evaluator(req.genomes, seeds, descriptors=True)
                     stats = algo.tell(np.asarray(fit, dtype=np.float64).mean(axis=1), desc)
                 else:
@@ -421,8 +421,8 @@ def _loop(
     return RunResult(rd.path, genome, fitness, algo.generation, algo.evaluations, wall)
 
 
-def _select(config: Config, evaluator: Evaluator, algo: Any, problem: Problem) -> tuple | None:
-    """With ``evaluation.select_top = k`` and an algorithm that offers candidates: re-score
+def _select(config: Config, evaluator: Evaluator, algo: AskTell, problem: Problem) -> tuple | None:
+    """With ``evaluation.select_top = k`` and a quality-diversity algorithm: re-score
     its k best on ``select_episodes`` held-out selection episodes (the same for each, never
     the test episodes) and keep the best mean. A lucky score on a few episodes is how
     archives mislead; choosing the reported genome is part of the search. With
@@ -430,7 +430,7 @@ def _select(config: Config, evaluator: Evaluator, algo: Any, problem: Problem) -
     episodes come first: a deceptive task's fittest candidate can be one that does not do
     the task's step the gate measures (Capi & Doya: one that does not alternate at the nest)."""
     ev = config.evaluation
-    if ev.select_top < 1 or not hasattr(algo, "candidates"):
+    if ev.select_top < 1 or not isinstance(algo, QualityDiversity):
         return None
     if ev.select_world == "test":  # the run's test world, on its selection episodes
         spec = config.problem_spec()
@@ -443,11 +443,13 @@ def _select(config: Config, evaluator: Evaluator, algo: Any, problem: Problem) -
     return _select_in(config, evaluator, algo, problem)
 
 
-def _select_in(config: Config, evaluator: Evaluator, algo: Any, problem: Problem) -> tuple:
+def _select_in(
+    config: Config, evaluator: Evaluator, algo: QualityDiversity, problem: Problem
+) -> tuple:
     ev = config.evaluation
     cands = algo.candidates(ev.select_top)
-    seeds = np.repeat(seeding.selection_seeds(config.run.seed, ev.select_episodes)[None],
-                      cands.shape[0], axis=0)  # fmt: skip
+    selection = seeding.selection_seeds(config.run.seed, ev.select_episodes)
+    seeds = np.repeat(selection[None], cands.shape[0], axis=0)
     info: dict[str, Any] = {"candidates": int(cands.shape[0]), "episodes": ev.select_episodes}
     if ev.select_world != "search":
         info["world"] = ev.select_world

@@ -30,16 +30,17 @@ from typing import Any
 import numpy as np
 
 from ...evolution import ALGORITHMS
+from ...evolution.base import QualityDiversity
 from .readings import t_rise
 
 __all__ = ["archive_search", "archive_order_and_rise"]
 
 
 def archive_search(R: dict[str, list[dict[str, Any]]], arms: tuple[str, ...]) -> bool:
-    """Whether the runs of ``arms`` searched with an archive of elites (an algorithm that
-    wants behaviour descriptors) rather than a population."""
+    """Whether the runs of ``arms`` searched with an archive of elites (a quality-diversity
+    algorithm, told behaviour descriptors) rather than a population."""
     algos = {r["config"].run.algorithm for a in arms for r in R.get(a, [])}
-    return bool(algos) and all(getattr(ALGORITHMS[a][1], "wants_descriptors", False) for a in algos)
+    return bool(algos) and all(issubclass(ALGORITHMS[a][1], QualityDiversity) for a in algos)
 
 
 def _paper_world_curve(r: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:

@@ -23,6 +23,7 @@ __all__ = [
     "EPISODE",
     "WORLD",
     "TUNING",
+    "BOOTSTRAP",
     "stream",
     "generator",
     "generator_from_state",
@@ -41,6 +42,7 @@ EPISODE = 0x455053  # per (generation, phase, individual, episode) rollout seeds
 WORLD = 0x574C44  # layouts fixed for a whole run (the 'fixed environment')
 TUNING = 0x54554E  # a hand-built controller's constants tuned per layout (report ceilings)
 ACTIVE = 0x414354  # active-learning loops (example generation, network init)
+BOOTSTRAP = 0x425354  # resampling a measurement (a level's bootstrap over its episodes)
 TEST_GENERATION = 10**6  # the generation number of held-out test episodes
 
 

@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from ...seeding import TUNING, generator
+from ...seeding import BOOTSTRAP, generator
 from ..verdicts import clopper_pearson
 from .registry import REGISTRY
 
@@ -96,11 +96,11 @@ def confirmations(data: dict[str, Any]) -> list[dict[str, Any]]:
 def bar_probability(confirm: dict[str, Any], arm: str, *, seed: int, n_boot: int = 2000) -> float:
     """The share of bootstrap resamples of the confirmation episodes on which the genome is
     at the bar (:data:`LEVELS`' first): how firmly one run's level is read, given its
-    episodes. Its generator is a named stream of the run seed (``seeding.TUNING``, counter
-    ``n_boot``), so the same reading gives the same share."""
+    episodes. Its generator is a named stream of the run seed (``seeding.BOOTSTRAP``), so the
+    same reading gives the same share."""
     f, dep = confirm["episode_fitness"], confirm["episode_departures"]
     _, f_min, a_min = levels_for(arm)[0]
-    rng = generator(seed, TUNING, 0xBA2, n_boot)
+    rng = generator(seed, BOOTSTRAP, 0, n_boot)
     idx = rng.integers(0, f.size, size=(n_boot, f.size))
     fit = f[idx].mean(axis=1)
     d = dep[idx].sum(axis=1)
@@ -116,7 +116,7 @@ def bar_count(confirmed: list[dict[str, Any]], arm: str, *, n_draws: int = 20000
     rows = [c for c in confirmed if c["arm"] == arm]
     at = sum(c["level"] == "bar" for c in rows)
     p = np.array([c.get("p_bar", float(c["level"] == "bar")) for c in rows])
-    rng = generator(len(rows), TUNING, 0xBA3, n_draws)
+    rng = generator(len(rows), BOOTSTRAP, 1, n_draws)
     draws = (rng.random((n_draws, p.size)) < p).sum(axis=1) if p.size else np.zeros(1)
     lo, hi = clopper_pearson(at, len(rows))
     return {

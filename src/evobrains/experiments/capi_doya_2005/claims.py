@@ -22,7 +22,7 @@ from ..claims import Claim
 from ..verdicts import judge
 from .archive_claims import archive_order_and_rise, archive_search
 from .bars import CONFIRM_EPISODES
-from .readings import BRAINS, ENVS, t_rise
+from .readings import BRAINS, ENVS, alternation, t_rise
 from .registry import REGISTRY
 from .state_codes import memory_code_accuracy, seq_pos, state_goal_accuracy
 
@@ -118,15 +118,13 @@ def confirm_reading(problem: Any, genome: np.ndarray, seeds: np.ndarray) -> dict
     the alternation pools (for a bootstrap over episodes)."""
     f, c = problem.evaluate_visits(genome[None], seeds[None])
     f, c = f.reshape(-1), c.reshape(-1, c.shape[-1])
-    departures = c[:, 2:4].astype(np.float64)
-    total = departures.sum(axis=0)
     return {
         "episodes": int(f.size),
         "fitness": float(f.mean()),
         "fitness_se": float(f.std() / np.sqrt(f.size)),
-        "nest_alternation": float(total[1] / total[0]) if total[0] else float("nan"),
+        "nest_alternation": alternation(c),
         "episode_fitness": f,
-        "episode_departures": departures,
+        "episode_departures": c[:, 2:4].astype(np.float64),
     }
 
 

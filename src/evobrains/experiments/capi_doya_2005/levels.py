@@ -40,7 +40,7 @@ from ..claims import nanmean
 from .bars import CONFIRM_EPISODES, LEVELS, _level, confirmations, levels_for
 from .certificates import certificates_for, lrnn_certificate, tune_gains
 from .pose_memory import DISTIL_EPISODES
-from .readings import BRAINS, ENVS
+from .readings import BRAINS, ENVS, alternation
 from .row_cache import digest, reused
 
 __all__ = [
@@ -77,11 +77,6 @@ def env_problem(env: str, brain: str, *, seed: int) -> Any:
             "foraging-lrnn-changing-2tactile", seed=seed, overrides=(f'brain.name="{brain}"',)
         )
     return problem_for(f"foraging-{brain}-{env}", seed=seed)
-
-
-def _alternation(counts: np.ndarray) -> float:
-    c = counts.reshape(-1, counts.shape[-1]).sum(axis=0)
-    return float(c[3] / c[2]) if c[2] else float("nan")
 
 
 def _choice_seeds(seed: int, episodes: int | None = None) -> np.ndarray:
@@ -131,7 +126,7 @@ def measure_levels(
                 chosen[name] = chosen.get(name, 0) + 1
                 f, c = pr.evaluate_visits(np.repeat(g[None], episodes, axis=0), ts[:, None])
                 cert.append(float(f.mean()))
-                alt.append(_alternation(c))
+                alt.append(alternation(c))
             if cert:
                 row["certificate"] = {
                     "fitness": float(np.mean(cert)),
@@ -325,7 +320,7 @@ def layout_ceilings(
                 "arm": r["arm"],
                 "seed": s,
                 "fitness": float(f.mean()),
-                "nest_alternation": _alternation(c),
+                "nest_alternation": alternation(c),
                 "tuning_fitness": tuned,
                 "gains": list(astuple(gains)),  # MotorGains' field order
                 **key,

@@ -36,12 +36,12 @@ from .certificates import MotorGains, certificates_for, lrnn_certificate
 from .levels import (
     BRAINS,
     ENVS,
-    _alternation,
     _choice_seeds,
     _mean_fitness,
     cached_ceilings,
     env_problem,
 )
+from .readings import alternation
 from .row_cache import digest, reused
 
 __all__ = [
@@ -154,7 +154,7 @@ def tuned_certificates(seeds: list[int], envs: tuple[str, ...], episodes: int, *
                 f, c = pr.evaluate_visits(np.repeat(g[None], episodes, axis=0), test[:, None])
                 out.append({"arm": arm, "seed": int(s), **key, "tuning_start": s0,
                             "tuning": st, "sigma0": sigmas[k], "fitness": float(f.mean()),
-                            "nest_alternation": _alternation(c),
+                            "nest_alternation": alternation(c),
                             "genome": [float(v) for v in g]})  # fmt: skip
                 if progress is not None:
                     progress(out[-1])

@@ -88,8 +88,7 @@ def test_a_tell_of_descriptors_is_declared_by_the_type(name):
     cls = ALGORITHMS[name][1]
     params = inspect.signature(cls.tell).parameters
     assert ("descriptors" in params) == issubclass(cls, QualityDiversity)
-    # the flag, kept for readers that look an algorithm up by name, follows the type
-    assert getattr(cls, "wants_descriptors", False) == issubclass(cls, QualityDiversity)
+    assert not hasattr(cls, "wants_descriptors")  # the type is the declaration, no flag
 
 
 class _Untold(AskTell):

@@ -228,10 +228,6 @@ class QualityDiversity(AskTell):
     gives descriptors. Its :meth:`candidates` are what the run's held-out selection
     re-scores."""
 
-    # the type is the declaration; the flag stays for readers that look an algorithm up by
-    # name without importing this module's types (report/archive_map.py, variant files)
-    wants_descriptors: ClassVar[bool] = True
-
     @abstractmethod
     def tell(
         self, fitness: np.ndarray, descriptors: np.ndarray | None = None

@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from ..evolution import ALGORITHMS
+from ..evolution import ALGORITHMS, QualityDiversity
 from ..params import ConfigError
 from ..runs import RunDir, load_run_config
 from ..runs.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
@@ -38,7 +38,7 @@ def _map_algorithm(config: Any) -> type | None:
     steady-state EA, an active-learning arm run, which has no algorithm)."""
     name = getattr(config.run, "algorithm", None)
     cls = ALGORITHMS[name][1] if name in ALGORITHMS else None
-    return cls if getattr(cls, "wants_descriptors", False) else None
+    return cls if isinstance(cls, type) and issubclass(cls, QualityDiversity) else None
 
 
 def _elites(rd: RunDir, config: Any, problem: Any) -> tuple[dict[str, np.ndarray], int] | None:

@@ -27,7 +27,7 @@ from pathlib import Path
 from typing import Any
 
 from ...config import parse_override
-from ...evolution import ALGORITHMS
+from ...evolution import ALGORITHMS, QualityDiversity
 from ...params import ConfigError, suggest
 
 __all__ = ["FOLDER", "Variant", "parse_variant", "read_variant", "study_names", "study_variant"]
@@ -81,7 +81,7 @@ class Variant:
             if path == ["algorithm"]:
                 algorithm = value
         cls = ALGORITHMS.get(algorithm, (None, None))[1] if algorithm else None
-        return bool(getattr(cls, "wants_descriptors", False))
+        return isinstance(cls, type) and issubclass(cls, QualityDiversity)
 
 
 def _fail(where: str, key: str, value: Any, allowed: str) -> ConfigError:

@@ -51,11 +51,11 @@ def test_search_throughput_splits_the_time_outside_the_kernel():
     """The paper GA's quick search: its own rollout calls are timed, and the three shares
     (in one batch, the batches' extra, outside the calls) add up to the wall time."""
     from evobrains.bench import search
-    from evobrains.worlds import foraging
+    from evobrains.worlds.foraging import problem
 
-    inner = foraging.rollout
+    inner = problem.rollout
     r = search.measure("paper_ga", quick=True)
-    assert foraging.rollout is inner  # the timing wrapper is gone again
+    assert problem.rollout is inner  # the timing wrapper is gone again
     assert 0.0 < r["kernel_calls_s"] < r["wall_s"]
     assert r["episodes"] == r["evaluations"] * r["episodes_per_evaluation"]
     kernel_s = r["episodes"] / r["kernel_episodes_per_s"]

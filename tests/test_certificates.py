@@ -167,7 +167,7 @@ def test_a_construction_outside_the_bounds_is_refused_not_clipped():
 def _memory_run(genome, n_inputs, xs):
     """The decoded LRNN's memory states after each input vector of ``xs`` (reference step)."""
     from evobrains.brains import lrnn
-    from evobrains.worlds.foraging_ref import brain_step
+    from evobrains.worlds.foraging.reference import brain_step
 
     net = lrnn.decode(genome, lrnn.layout(n_inputs, 2))
     m, out = list(net["m0"]), []
@@ -202,7 +202,7 @@ def test_two_tactile_lrnn_ends_its_nest_phase_at_the_nest():
     """In traced episodes (compiled kernel) to_nest goes off within 15 steps of an
     in-order nest visit (about 8, the robot crossing it) far more often than anywhere else."""
     from evobrains.experiments.capi_doya_2005.certificates import lrnn_certificate
-    from evobrains.worlds.foraging_physics import NEST
+    from evobrains.worlds.foraging.physics import NEST
 
     pr = env_problem("2tactile", "lrnn", seed=2)
     g = lrnn_certificate(6)

@@ -133,7 +133,7 @@ def test_stack_rows_are_zeroed_c_arrays_and_bound_the_block():
     from numba import njit
 
     from evobrains.kernels.stack import stack_zeros_2d
-    from evobrains.worlds.foraging_kernel import STACK_BYTES, stack_block
+    from evobrains.worlds.foraging.brain_rollout import STACK_BYTES, stack_block
 
     @njit
     def fill(r, c):

@@ -12,7 +12,7 @@ from evobrains.experiments.capi_doya_2005.certificates import lrnn_certificate
 from evobrains.params import ConfigError
 from evobrains.tasks import build_problem
 from evobrains.worlds.foraging import FOOD, NEST, WATER
-from evobrains.worlds.foraging_training import exchange_food_water, exchanged_episodes
+from evobrains.worlds.foraging.training import exchange_food_water, exchanged_episodes
 
 EXCHANGE_TAG = int.from_bytes(b"exchange", "big")
 

@@ -10,7 +10,7 @@ from conftest import certificate_and_random
 from evobrains.config import load_config
 from evobrains.params import ConfigError
 from evobrains.tasks import build_problem
-from evobrains.worlds.foraging_training import (
+from evobrains.worlds.foraging.training import (
     exchange_food_water,
     exchanged_episodes,
     swap_world_episodes,

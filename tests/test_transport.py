@@ -9,8 +9,8 @@ import pytest
 from evobrains.brains.multinet import MultinetParams
 from evobrains.params import ConfigError
 from evobrains.seeding import episode_seeds
-from evobrains.worlds import transport_kernel as K
 from evobrains.worlds.transport import STAT_NAMES, TransportParams, TransportProblem
+from evobrains.worlds.transport import physics as K
 
 SMALL_BRAIN = MultinetParams(rings=3, per_ring=8, som_rows=3, som_cols=3, max_iterations=10)
 

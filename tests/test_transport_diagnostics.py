@@ -45,7 +45,7 @@ def test_saturating_s_caps_the_movement_reward():
     brain = SMALL_BRAIN
     pos = np.array([[0, 0]])
     tc = TransportParams(steps=50, s_saturation=0.5).consts(brain)
-    from evobrains.worlds.transport_kernel import robot_fitness
+    from evobrains.worlds.transport.physics import robot_fitness
 
     f25, _ = robot_fitness(0, pos, 10, 14, tc, 0.0, 25.0, 0.0)
     f50, _ = robot_fitness(0, pos, 10, 14, tc, 0.0, 50.0, 0.0)

@@ -1,5 +1,5 @@
-"""The compiled transport kernel against its pure-Python twin (``worlds/transport_ref.py``),
-bit for bit, as the foraging kernel is checked against ``worlds/foraging_ref.py``."""
+"""The compiled transport kernel against its pure-Python twin (``worlds/transport/reference.py``),
+bit for bit, as the foraging kernel is checked against ``worlds/foraging/reference.py``."""
 
 from __future__ import annotations
 

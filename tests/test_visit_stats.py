@@ -5,7 +5,7 @@ import numpy as np
 from evobrains.interop import problem_for
 from evobrains.worlds.foraging import episode_stats, nest_alternation, swap_first_visit
 from evobrains.worlds.foraging import layout_phases as _phase
-from evobrains.worlds.foraging_kernel import N_VISIT_STATS
+from evobrains.worlds.foraging.brain_rollout import N_VISIT_STATS
 
 
 def test_visit_counts_match_traces():

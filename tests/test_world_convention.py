@@ -9,9 +9,9 @@ import pytest
 
 from evobrains.worlds.arm import Arm
 from evobrains.worlds.foraging import ForagingProblem
-from evobrains.worlds.foraging_kernel import WorldConsts
+from evobrains.worlds.foraging.brain_rollout import WorldConsts
 from evobrains.worlds.transport import TransportProblem
-from evobrains.worlds.transport_kernel import TransportConsts
+from evobrains.worlds.transport.physics import TransportConsts
 
 HEADINGS = ("## Description", "## Observations", "## Actions", "## Arguments")
 

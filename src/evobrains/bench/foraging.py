@@ -24,7 +24,7 @@ from numba import njit, prange
 from ..brains import PACKED_BRAINS, BrainParams
 from ..kernels import rng
 from ..worlds.foraging import ForagingParams, ForagingProblem
-from ..worlds.foraging_kernel import WorldConsts
+from ..worlds.foraging.brain_rollout import WorldConsts
 
 __all__ = ["run", "plain_rollout"]
 
@@ -45,7 +45,7 @@ def plain_rollout(
     views of its packed row, its state in small arrays (swapped, not copied), libm math, the
     same start, Box-Muller noise from the same xoshiro stream, the same five physics substeps
     per control step with visits scored at every substep. Nothing in it is slow on purpose;
-    it is not the bit-for-bit twin (that is ``worlds.foraging_ref``): libm's last ulp differs
+    it is not the bit-for-bit twin (that is ``worlds.foraging.reference``): libm's last ulp differs
     from the kernel's branch-free math, so a few episodes in a thousand end differently."""
     n_in, n_out, H, M = dims
     R = packed.shape[0]

@@ -43,7 +43,7 @@ from ..config import load_config
 from ..evolution import GaotGA
 from ..runs.runner import run_experiment
 from ..tasks import build_problem
-from ..worlds import foraging
+from ..worlds.foraging import problem as foraging_problem
 
 __all__ = ["run", "SEARCHES", "gaot_cycle_ms"]
 
@@ -101,9 +101,10 @@ def gaot_cycle_ms(layout: Any, params: Any, population: int, generations: int, *
 @contextmanager
 def _timed_rollouts() -> Iterator[list[float]]:
     """Seconds spent in the foraging world's compiled rollout while the block runs (the
-    module's name rebound to a timing wrapper, and back)."""
+    name ``ForagingProblem`` calls it by, in its module, rebound to a timing wrapper, and
+    back)."""
     spent = [0.0]
-    inner = foraging.rollout
+    inner = foraging_problem.rollout
 
     def timed(*args: Any) -> Any:
         t0 = time.perf_counter()
@@ -112,11 +113,11 @@ def _timed_rollouts() -> Iterator[list[float]]:
         finally:
             spent[0] += time.perf_counter() - t0
 
-    foraging.rollout = timed
+    foraging_problem.rollout = timed
     try:
         yield spent
     finally:
-        foraging.rollout = inner
+        foraging_problem.rollout = inner
 
 
 def measure(name: str, quick: bool = False, repeats: int | None = None) -> dict[str, Any]:

@@ -1,7 +1,7 @@
 """Throughput of the transport team kernel: robot-steps per second.
 
 ``run()`` times, in one process and one run, (a) the production kernel
-(:func:`evobrains.worlds.transport_rollout.evaluate_kernel`: sparse CSR recurrent
+(:func:`evobrains.worlds.transport.brain_rollout.evaluate_kernel`: sparse CSR recurrent
 weights, preallocated state, ``prange`` over (team, episode) pairs) and (b) a plain numba
 baseline of the same work: the same rollout with the recurrent weights as a dense masked
 84 x 84 matrix updated by array expressions, on one thread. Both do the same episodes;
@@ -20,8 +20,8 @@ import numpy as np
 
 from ..brains.multinet import MultinetParams
 from ..kernels.rng import splitmix_state
-from ..worlds import transport_kernel as K
 from ..worlds.transport import TransportParams, TransportProblem
+from ..worlds.transport import physics as K
 
 __all__ = ["run"]
 

@@ -1,7 +1,7 @@
 """Gymnasium environments of the foraging world, stepped by its compiled kernel.
 
 ``ForagingEnv`` (one episode) and ``ForagingVectorEnv`` (n episodes in one kernel call) run
-:func:`evobrains.worlds.foraging_step.world_step`, built from the same @njit world functions
+:func:`evobrains.worlds.foraging.stepping.world_step`, built from the same @njit world functions
 as the native rollout (sensing, drive, visits), so no physics is written twice.
 
 Seeds. ``reset(seed=s)`` starts the episode the native rollout runs with the uint64 episode
@@ -26,8 +26,8 @@ from gymnasium.utils import seeding  # noqa: E402
 from gymnasium.vector import AutoresetMode, VectorEnv  # noqa: E402
 from gymnasium.vector.utils import batch_space  # noqa: E402
 
-from ..worlds import foraging_step as K  # noqa: E402
 from ..worlds.foraging import ForagingParams, make_world  # noqa: E402
+from ..worlds.foraging import stepping as K  # noqa: E402
 from . import render as R  # noqa: E402
 
 __all__ = ["ForagingEnv", "ForagingVectorEnv"]

@@ -1,6 +1,6 @@
 """PettingZoo environment of the transport world, stepped by its compiled kernel.
 
-:class:`TransportEnv` runs :func:`evobrains.worlds.transport_kernel.team_step`, built from
+:class:`TransportEnv` runs :func:`evobrains.worlds.transport.physics.team_step`, built from
 the functions the native team rollout calls (``move_team``, ``robot_penalty``,
 ``robot_fitness``, ``sense``), so the grid physics is written once.
 """
@@ -18,8 +18,8 @@ pz = require("pettingzoo", "evobrains.interop.TransportEnv")
 from gymnasium import spaces  # noqa: E402
 
 from ..brains.multinet import MultinetParams  # noqa: E402
-from ..worlds import transport_kernel as K  # noqa: E402
 from ..worlds.transport import TransportParams  # noqa: E402
+from ..worlds.transport import physics as K  # noqa: E402
 from . import render as R  # noqa: E402
 
 __all__ = ["TransportEnv"]

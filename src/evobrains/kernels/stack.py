@@ -5,11 +5,11 @@ weights, inputs and memory from other arrays. With every array on numba's heap, 
 tell that the rows it stores to are not rows it loads from, so each unit's loop over agents
 began with a runtime overlap check of its store against every source row (24-25 pointer
 pairs for an LRNN hidden or memory unit, about 100 instructions, per unit and step: the
-optimised IR of ``foraging_kernel._rollout``). An ``alloca`` whose address never leaves the
-function cannot alias heap memory, so with the brain's state and scratch rows here LLVM drops
-those checks: the paper GA's blocks of 8-24 agents run 5-9 % faster (docs/performance.md);
-large blocks are unchanged. Keep such arrays small: they live on the thread's
-stack until the function returns (``foraging_kernel.STACK_BYTES`` bounds them).
+optimised IR of ``worlds.foraging.brain_rollout._rollout``). An ``alloca`` whose address
+never leaves the function cannot alias heap memory, so with the brain's state and scratch
+rows here LLVM drops those checks: the paper GA's blocks of 8-24 agents run 5-9 % faster
+(docs/performance.md); large blocks are unchanged. Keep such arrays small: they live on the thread's
+stack until the function returns (``brain_rollout.STACK_BYTES`` bounds them).
 """
 
 from __future__ import annotations

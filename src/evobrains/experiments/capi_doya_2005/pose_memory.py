@@ -57,8 +57,8 @@ from collections.abc import Callable
 import numpy as np
 
 from ...seeding import tuning_seeds
-from ...worlds import foraging_step as K
 from ...worlds.foraging import ForagingParams, make_world
+from ...worlds.foraging import stepping as K
 
 __all__ = ["handedness", "mirror_inputs", "pose_policy", "distil", "mirror_weights", "act"]
 

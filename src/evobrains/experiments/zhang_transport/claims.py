@@ -26,8 +26,8 @@ from ...brains import multinet as M
 from ...kernels.rng import splitmix_state
 from ...runs import RunDir, load_checkpoint, load_run_config
 from ...tasks import build_problem
-from ...worlds import transport_kernel as K
 from ...worlds.transport import STAT_NAMES, TransportProblem
+from ...worlds.transport import physics as K
 from ..claims import Claim, bootstrap_ci
 from ..verdicts import judge, load_registry
 

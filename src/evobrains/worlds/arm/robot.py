@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..params import Interval, Options, Params, param
+from ...params import Interval, Options, Params, param
 
 __all__ = [
     "ArmParams",

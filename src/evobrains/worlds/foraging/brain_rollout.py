@@ -1,19 +1,19 @@
 """The compiled foraging world's brain rollout, and the visit and memory counts it keeps.
 
 One world, written once. The physics, one agent's start, noise, sensing, wheels, substeps
-and heading (:mod:`.foraging_physics`), is inlined (``inline="always"``) into two drivers:
+and heading (:mod:`.physics`), is inlined (``inline="always"``) into two drivers:
 
 * :func:`rollout` / :func:`_run_block`: N agents x T steps with the brain inside, the hot path
   of evolution. Agents are cut into blocks of ``block`` rows; each block's packed brain rows are
   transposed to (P, B), so every weight and every state variable is a contiguous vector over
   agents and LLVM vectorises each loop over ``a`` (AVX-512: 8 agents per instruction). Math is
-  the branch-free :mod:`..kernels.fastmath`; choices are selects. Blocks run in parallel
+  the branch-free :mod:`...kernels.fastmath`; choices are selects. Blocks run in parallel
   (``prange``). With the paper's five physics substeps a control step's substeps run
-  fused, one agent at a time, its state in registers (:func:`.foraging_physics.substep`);
+  fused, one agent at a time, its state in registers (:func:`.physics.substep`);
   other substep counts go substep by substep over the block (the same arithmetic).
   An agent's result depends only on its own packed row and seed, never on its block, its lane
   or the thread, so fitness is the same bit for bit with any thread count or chunking.
-* :func:`.foraging_step.world_reset` / :func:`.foraging_step.world_step` (in their own
+* :func:`.stepping.world_reset` / :func:`.stepping.world_step` (in their own
   module): one control step of n independent episodes, with
   the actions given from outside (``evobrains.interop``'s ``ForagingEnv`` and
   ``ForagingVectorEnv``). Each episode keeps its own step counter, so episodes may be at
@@ -21,7 +21,7 @@ and heading (:mod:`.foraging_physics`), is inlined (``inline="always"``) into tw
 
 Both drivers make the same calls in the same order, so an episode stepped through
 :func:`world_step` with the actions a rollout's policy took gives that rollout's rewards bit
-for bit. :mod:`.foraging_ref` is the readable one-agent version of the same episode; tests
+for bit. :mod:`.reference` is the readable one-agent version of the same episode; tests
 require exact agreement.
 """
 
@@ -30,11 +30,11 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from ..brains._common import fixed_step, sizes_tag, tag_size
-from ..kernels import fastmath as fm
-from ..kernels.lanes import share_block, simd_lanes
-from ..kernels.stack import stack_zeros_2d
-from .foraging_physics import (  # re-exported: the kernel's API names them
+from ...brains._common import fixed_step, sizes_tag, tag_size
+from ...kernels import fastmath as fm
+from ...kernels.lanes import share_block, simd_lanes
+from ...kernels.stack import stack_zeros_2d
+from .physics import (  # re-exported: the kernel's API names them
     FOOD,
     NEST,
     POLICIES,
@@ -130,7 +130,7 @@ def memory_goal_stats(M: int, goal: int, m: np.ndarray, st: np.ndarray, a: int) 
 
 
 # -- driver 1: the brain rollout ---------------------------------------------------------------
-# the bytes a block's brain rows may take on the thread's stack (..kernels.stack): 256 KB,
+# the bytes a block's brain rows may take on the thread's stack (...kernels.stack): 256 KB,
 # 1,092 agents of an LRNN; an agent's result never depends on its block
 STACK_BYTES = 1 << 18
 

@@ -1,13 +1,13 @@
 """One Cyber Rodent in the foraging world, as compiled per-agent functions: the physics that
-both compiled drivers inline (:mod:`.foraging_kernel`'s brain rollout and
-:mod:`.foraging_step`'s stepping from outside) and that :mod:`.foraging_ref` spells out.
+both compiled drivers inline (:mod:`.brain_rollout`'s brain rollout and
+:mod:`.stepping`'s stepping from outside) and that :mod:`.reference` spells out.
 
 Each function acts on column ``a`` of structure-of-arrays state (``px[a]``, ``inside[j, a]``,
 ...) or on one agent's values: :func:`start_agent`, :func:`draw_noise`, :func:`sense` (a
 range of agents: as one loop it keeps its SIMD form when inlined), :func:`scripted_wheels`,
 :func:`wheels` / :func:`set_wheels`, :func:`substep` (with :func:`agent_state` and
 :func:`store_state`) / :func:`substep_agent`, :func:`unit_heading` / :func:`end_step_agent`.
-Math is the branch-free :mod:`..kernels.fastmath`; choices are selects, so a loop over
+Math is the branch-free :mod:`...kernels.fastmath`; choices are selects, so a loop over
 agents vectorises.
 """
 
@@ -18,8 +18,8 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from ..kernels import fastmath as fm
-from ..kernels import rng
+from ...kernels import fastmath as fm
+from ...kernels import rng
 
 __all__ = [
     "WorldConsts",

@@ -11,45 +11,24 @@ from typing import Any
 
 import numpy as np
 
-from ..brains import BRAINS, BrainParams, Packing
-from ..genome import check_genomes
-from ..params import Boolean, ConfigError, Derived, Interval, ListOf, Options, Params, param, whole
-from ..seeding import world_seed
-from . import foraging_ref
-from .foraging_kernel import FOOD, N_VISIT_STATS, NEST, POLICIES, WATER, WorldConsts, rollout
-from .foraging_stats import (  # the statistics of episodes, re-exported: part of this API
-    descriptor,
-    episode_stats,
-    layout_phases,
-    memory_information,
-    nest_alternation,
-    swap_first_visit,
-)
-from .foraging_training import (
-    TrainingParams,
-    exchange_food_water,
-    exchanged_episodes,
-    swap_world_episodes,
-)
+from ...brains import BRAINS, BrainParams, Packing
+from ...genome import check_genomes
+from ...params import Boolean, ConfigError, Derived, Interval, ListOf, Options, Params, param, whole
+from ...seeding import world_seed
+from . import reference
+from .brain_rollout import FOOD, N_VISIT_STATS, NEST, POLICIES, WATER, WorldConsts, rollout
+from .stats import descriptor
+from .training import exchange_food_water, exchanged_episodes, swap_world_episodes
 
 __all__ = [
     "ForagingParams",
     "BehaviourParams",
-    "TrainingParams",
     "DESCRIPTORS",
     "ForagingProblem",
     "make_world",
     "place_landmarks",
     "LANDMARKS",
     "COLOURS",
-    "episode_stats",
-    "nest_alternation",
-    "memory_information",
-    "swap_first_visit",
-    "layout_phases",
-    "FOOD",
-    "WATER",
-    "NEST",
 ]
 
 LANDMARKS = ("food", "water", "nest")  # ids 0, 1, 2
@@ -193,7 +172,7 @@ def make_world(world: ForagingParams, seed: int = 0, *,
     layout ``world.layout_index``, and the kernel's constants: what every driver of the
     compiled world (rollout, ``world_step``) reads. With ``swaps`` (changing environment;
     training episodes, ``[training] swaps``) the first two phases alternate instead, changing
-    ``swaps`` times, evenly spaced (``foraging_kernel.layout_phase``)."""
+    ``swaps`` times, evenly spaced (``brain_rollout.layout_phase``)."""
     rng = np.random.default_rng(world_seed(seed, world.layout_index))
     base = place_landmarks(world, rng)
     second = base[[WATER, FOOD, NEST]] if world.change == "swap" else _relocate(world, base, rng)
@@ -270,7 +249,7 @@ class ForagingProblem:
     ``training_swaps`` > 0 (changing environment) the problem is a search's training world,
     food and water swapping that many times an episode (``TrainingParams``); with
     ``training_exchange`` > 0, that share of its episodes (by seed,
-    ``foraging_training.exchanged_episodes``) has food and water in each other's place
+    ``training.exchanged_episodes``) has food and water in each other's place
     throughout; with ``training_swap_share`` < 1 only that share (``swap_world_episodes``)
     has the swaps, the others the test world's two changes. Both apply to evaluations
     (fitness, visits, descriptors); traces and the scripted policies show the run's layout.
@@ -348,11 +327,11 @@ class ForagingProblem:
         [in order, out of order, nest departures after the first, those that alternate,
         changes of layout while the goal is food or water, those whose first visit after
         is the goal]
-        (``foraging_kernel.visit_stats``). The counts come from the same compiled rollout
+        (``brain_rollout.visit_stats``). The counts come from the same compiled rollout
         as :meth:`evaluate`, at its speed, for searches that use behaviour descriptors.
         With ``memory``, the counts have ``6 + 4 * 2**S`` columns (S = :attr:`state_units`:
         the memory units, or the hidden units of a brain without them): then the control
-        steps per (state pattern, goal) pair (``foraging_kernel.memory_goal_stats``; see
+        steps per (state pattern, goal) pair (``brain_rollout.memory_goal_stats``; see
         :func:`memory_information`)."""
         return self._rollout_counts(genomes, seeds, counted=True, memory=memory)
 
@@ -487,7 +466,7 @@ class ForagingProblem:
             g = check_genomes(genome, self.layout)[0]
             net = self.brain.decode(g, self.layout)
         c = self.consts._replace(policy=POLICIES[policy])
-        return foraging_ref.episode(net, int(seed), self.landmarks, c)
+        return reference.episode(net, int(seed), self.landmarks, c)
 
     def describe(self, genome: np.ndarray) -> dict[str, Any]:
         """JSON-able phenotype: brain name, unit counts, weight matrices as lists."""

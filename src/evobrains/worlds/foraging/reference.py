@@ -1,6 +1,6 @@
 """A readable one-agent foraging episode, for tests only: the compiled kernel must match it.
 
-It follows :mod:`.foraging_kernel` step by step in plain Python, but reads the brain from
+It follows :mod:`.brain_rollout` step by step in plain Python, but reads the brain from
 its *decoded* matrices (only the used units, no padding), so it checks the packing too.
 Math and random draws are the same functions the kernel inlines (:mod:`._fastmath`,
 :mod:`._rng`), called one value at a time.
@@ -13,9 +13,9 @@ from typing import Any
 
 import numpy as np
 
-from ..kernels import fastmath as fm
-from ..kernels import rng
-from .foraging_physics import FOOD, NEST, WATER, WorldConsts, clip, steer_to, target_landmark
+from ...kernels import fastmath as fm
+from ...kernels import rng
+from .physics import FOOD, NEST, WATER, WorldConsts, clip, steer_to, target_landmark
 
 
 def _sig_sum(terms: list[tuple[np.ndarray, list[float]]], unit: int) -> float:

@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from .foraging_kernel import N_VISIT_STATS, NEST
+from .brain_rollout import N_VISIT_STATS, NEST
 
 __all__ = [
     "DESCRIPTOR_VISITS",
@@ -46,7 +46,7 @@ def descriptor(name: str, c: np.ndarray, episodes: int) -> np.ndarray:
     return memory_information(c)
 
 
-# the descriptors that are a share of one visit count in another (foraging_kernel.visit_stats)
+# the descriptors that are a share of one visit count in another (brain_rollout.visit_stats)
 _SHARES = {"nest_alternation": (2, 3), "swap_first_visit": (4, 5)}
 
 
@@ -81,7 +81,7 @@ def swap_first_visit(visit: np.ndarray, goal: np.ndarray, phase: np.ndarray) -> 
     and water swap) that come while the goal is food or water, and those whose first
     visit afterwards is that goal. A controller that picks its way by the colour gets them
     right; one that has learnt where food and water lie enters the other one. The
-    readable twin of the rollout's count (``foraging_kernel.swap_stats``), by the changes
+    readable twin of the rollout's count (``brain_rollout.swap_stats``), by the changes
     rather than step by step: the report calls it on every test episode."""
     visits = np.flatnonzero(np.asarray(visit) >= 0)
     at = np.flatnonzero(np.diff(np.asarray(phase))) + 1  # the steps where the layout changed

@@ -2,7 +2,7 @@
 step at a time, with the actions given (``evobrains.interop``'s ``ForagingEnv`` and
 ``ForagingVectorEnv``).
 
-The same inlined physics as the brain rollout (:mod:`.foraging_kernel`), called in the same
+The same inlined physics as the brain rollout (:mod:`.brain_rollout`), called in the same
 order, so an episode stepped here with the actions a rollout's policy took gives that
 rollout's rewards bit for bit. Each episode keeps its own step counter, so episodes may be at
 different times.
@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .foraging_physics import (
+from .physics import (
     FOOD,
     NEST,
     WATER,

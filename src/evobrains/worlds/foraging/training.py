@@ -25,9 +25,9 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from ..kernels.rng import splitmix64, to_unit
-from ..params import Interval, Params, param
-from .foraging_physics import FOOD, NEST, WATER
+from ...kernels.rng import splitmix64, to_unit
+from ...params import Interval, Params, param
+from .physics import FOOD, NEST, WATER
 
 __all__ = ["TrainingParams", "exchanged_episodes", "swap_world_episodes", "exchange_food_water"]
 

@@ -3,7 +3,7 @@
 One rollout function serves evaluation (no recording) and traces (recording): the record
 arrays have length 0 when not asked for. Every (individual, episode) pair is independent
 and writes only its own output row, so :func:`evaluate_kernel` gives bit-identical results
-with any number of threads. The world's own steps are those of :mod:`.transport_kernel`.
+with any number of threads. The world's own steps are those of :mod:`.physics`.
 """
 
 from __future__ import annotations
@@ -11,9 +11,9 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from ..brains.multinet import S_OUT, S_WEXC, S_WINH, cognitron_update, think
-from ..kernels.rng import splitmix_state
-from .transport_kernel import (
+from ...brains.multinet import S_OUT, S_WEXC, S_WINH, cognitron_update, think
+from ...kernels.rng import splitmix_state
+from .physics import (
     N_SENSORS,
     N_STATS,
     ST_AWAY,

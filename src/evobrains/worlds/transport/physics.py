@@ -1,10 +1,10 @@
 """The compiled transport world: its constants, layout, detectors, moves and penalties.
 
 One world, written once: the @njit functions here are the grid physics of one team, called
-by two drivers, the brain rollout of :mod:`.transport_rollout` (evolution's hot path) and
+by two drivers, the brain rollout of :mod:`.brain_rollout` (evolution's hot path) and
 :func:`team_reset` / :func:`team_sense` / :func:`team_step` (one move at a time, with the
 moves given from outside: ``evobrains.interop``'s ``TransportEnv``). Both make the same calls
-in the same order. :mod:`.transport_ref` is the readable pure-Python twin; tests require
+in the same order. :mod:`.reference` is the readable pure-Python twin; tests require
 exact agreement.
 """
 
@@ -15,7 +15,7 @@ from typing import NamedTuple
 import numba as nb
 import numpy as np
 
-from ..kernels.rng import splitmix_randint, splitmix_state
+from ...kernels.rng import splitmix_randint, splitmix_state
 
 
 class TransportConsts(NamedTuple):

@@ -10,19 +10,19 @@ from typing import Any
 
 import numpy as np
 
-from ..brains.multinet import (
+from ...brains.multinet import (
     SCALARS,
     MultinetParams,
     build_topology,
     decode_genomes,
     multinet_layout,
 )
-from ..genome import check_genomes
-from ..params import Boolean, Derived, Interval, Params, param
-from . import transport_kernel as K
-from . import transport_ref
-from .transport_kernel import STAT_NAMES, TransportConsts
-from .transport_rollout import evaluate_kernel, rollout
+from ...genome import check_genomes
+from ...params import Boolean, Derived, Interval, Params, param
+from . import physics as K
+from . import reference
+from .brain_rollout import evaluate_kernel, rollout
+from .physics import STAT_NAMES, TransportConsts
 
 __all__ = ["TransportParams", "TransportProblem", "STAT_NAMES"]
 
@@ -250,12 +250,12 @@ class TransportProblem:
         """The same episode by the pure-Python twin (slow; for tests): positions (T+1, R, 2),
         per-robot F (R,) and robot 0's signed recurrent weights at the end (E,)."""
         g = check_genomes(genome, self.layout)[0]
-        return transport_ref.episode(self, g, int(seed))
+        return reference.episode(self, g, int(seed))
 
     def initial_weights(self, genome: np.ndarray) -> np.ndarray:
         """(E,) signed recurrent weights a brain starts with: the topology's patterns scaled
         by the genome's w_exc / w_inh."""
-        from ..brains.multinet import S_WEXC, S_WINH
+        from ...brains.multinet import S_WEXC, S_WINH
 
         g = check_genomes(genome, self.layout)
         scal, _ = decode_genomes(g, self.brain, self.layout)
@@ -269,7 +269,7 @@ class TransportProblem:
         which the trace records (``rnn_state``); replaying the same compiled update on those
         states gives the learned weights exactly.
         """
-        from ..brains.multinet import S_DECAY, S_HEBB, hebbian_update
+        from ...brains.multinet import S_DECAY, S_HEBB, hebbian_update
 
         g = check_genomes(genome, self.layout)
         scal, _ = decode_genomes(g, self.brain, self.layout)
@@ -296,7 +296,7 @@ class TransportProblem:
         constant input row of ``inputs`` (M, 24); per RNN iteration. ``weights`` (E,): the
         signed recurrent weights to freeze, e.g. :meth:`learned_weights`; default the
         genome's initial ones (:meth:`initial_weights`)."""
-        from ..brains.multinet import network_lyapunov
+        from ...brains.multinet import network_lyapunov
 
         g = check_genomes(genome, self.layout)
         scal, _ = decode_genomes(g, self.brain, self.layout)

@@ -2,10 +2,10 @@
 
 It re-derives every step from the spec (detectors, eq. 2 traces, SOM, eq. 3, the Cognitron
 rule, moves, eq. 7-10) with plain Python floats and lists. It shares only the layout draw
-(:func:`~.transport_kernel.make_layout`, integer logic on the episode's PRNG) with the kernel.
+(:func:`~.physics.make_layout`, integer logic on the episode's PRNG) with the kernel.
 The operation order follows the spec formulas, so agreement is exact (bit for bit), which a
 chaotic RNN needs: a 1-ulp difference would grow into different moves within a few steps.
-For tests only (:meth:`~.transport.TransportProblem.reference_trace`).
+For tests only (:meth:`~.problem.TransportProblem.reference_trace`).
 """
 
 from __future__ import annotations
@@ -15,9 +15,9 @@ from typing import Any
 
 import numpy as np
 
-from ..brains.multinet import decode_genomes
-from ..kernels.rng import splitmix_state
-from .transport_kernel import make_layout
+from ...brains.multinet import decode_genomes
+from ...kernels.rng import splitmix_state
+from .physics import make_layout
 
 __all__ = ["episode"]
 
@@ -49,7 +49,7 @@ def cheb_rect(p: tuple, corner: tuple, size: tuple) -> int:
 
 def episode(problem: Any, genome: np.ndarray, seed: int) -> dict[str, Any]:
     """One team episode of ``genome`` with episode ``seed`` on ``problem`` (a
-    :class:`~.transport.TransportProblem`): positions, F per robot, and robot 0's signed
+    :class:`~.problem.TransportProblem`): positions, F per robot, and robot 0's signed
     recurrent weights at the end."""
     wp, bp, topo = problem.world, problem.brain, problem.topology
     (scal,), (u0,) = decode_genomes(genome[None, :], bp, problem.layout)

@@ -22,7 +22,8 @@ from pathlib import Path
 import numpy as np
 
 from evobrains.config import load_config
-from evobrains.experiments.capi_doya_2005.levels import _alternation, env_problem
+from evobrains.experiments.capi_doya_2005.levels import env_problem
+from evobrains.experiments.capi_doya_2005.readings import alternation
 from evobrains.runs import resume_run, run_experiment
 from evobrains.seeding import held_out_seeds
 
@@ -47,7 +48,7 @@ def run_one(name: str, seed: int, generations: int, out: Path) -> dict:
     test = held_out_seeds(seed, 20)
     f, counts = problem.evaluate_visits(np.repeat(genome[None], 20, axis=0), test[:, None])
     return {"algorithm": name, "seed": seed, "test_fitness": float(f.mean()),
-            "nest_alternation": _alternation(counts), "selection_fitness": best["fitness"],
+            "nest_alternation": alternation(counts), "selection_fitness": best["fitness"],
             "evaluations": best["evaluations"]}  # fmt: skip
 
 

@@ -2,7 +2,7 @@ import pytest
 
 from evobrains.config import load_config
 from evobrains.report import build_run_report
-from evobrains.report.archive_map import _elites
+from evobrains.report.elite_map import _elites
 from evobrains.report.run_report import RUN_FIGURES
 from evobrains.runs import RunDir, run_experiment
 from evobrains.tasks import TASKS, build_problem
@@ -78,7 +78,7 @@ def test_a_ribs_run_reported_without_pyribs_says_why_it_has_no_map(tmp_path, mon
 
 def test_an_archived_quality_diversity_run_keeps_its_map_without_its_checkpoint(tmp_path):
     from evobrains.experiments.archive import archive
-    from evobrains.report.archive_map import ELITES
+    from evobrains.report.elite_map import ELITES
 
     small = ["population=24", "generations=3", "map_elites.initial=30", "evaluation.episodes=1"]
     cfg = load_config("foraging-lrnn-changing-strong", small, seed=2)

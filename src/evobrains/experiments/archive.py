@@ -4,7 +4,7 @@ A finished run is its ``config.toml``, ``run.json``, ``best.json`` and ``metrics
 an arm run's ``result.json`` and ``examples.csv``): a few hundred KB, against the megabytes
 of its checkpoint, which a finished run no longer needs (a quality-diversity run keeps its
 archive's map, ``elites.npz``, read from the checkpoint by
-:func:`..report.archive_map.save_elites`, and added to an archived run that lacks it when
+:func:`..report.elite_map.save_elites`, and added to an archived run that lacks it when
 the run is archived again). ``evobrains archive SRC DEST`` copies those files of every
 finished run under SRC (one run directory, or a reproduction with all of its runs) to the
 same place under DEST, and merges them with what DEST holds, so that the runs of one
@@ -47,7 +47,7 @@ from pathlib import Path
 from typing import Any
 
 from ..params import ConfigError
-from ..report.archive_map import ELITES, save_elites
+from ..report.elite_map import ELITES, save_elites
 from ..runs import RunDir
 from ..runs.atomic import atomic_write_bytes, atomic_write_json, write_errors
 from ..runs.checkpoint import CheckpointError, load_checkpoint

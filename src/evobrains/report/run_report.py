@@ -1,6 +1,6 @@
 """The report of one run directory: fitness curves, the task's own figures, the config.
 
-A quality-diversity run's report also maps its archive (:mod:`.archive_map`).
+A quality-diversity run's report also maps its archive (:mod:`.elite_map`).
 
 ``evobrains run`` (at the end of a run) and ``evobrains report DIR`` call
 :func:`build_run_report`; it reads only the run directory, so it rebuilds a report without
@@ -24,7 +24,7 @@ from ..runs.atomic import WriteFailed
 from ..runs.lock import DirectoryLock
 from ..tasks import build_problem
 from . import arm, foraging, transport
-from .archive_map import archive_figure
+from .elite_map import archive_figure
 from .figures import plt, save_figure
 from .html import write_html_report
 

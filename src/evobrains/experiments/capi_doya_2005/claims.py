@@ -20,8 +20,8 @@ from ...tasks import build_problem
 from ...worlds.foraging import episode_stats
 from ..claims import Claim
 from ..verdicts import judge
-from .archive_claims import archive_order_and_rise, archive_search
 from .bars import CONFIRM_EPISODES
+from .qd_readings import archive_order_and_rise, archive_search
 from .readings import BRAINS, ENVS, alternation, t_rise
 from .registry import REGISTRY
 from .state_codes import memory_code_accuracy, seq_pos, state_goal_accuracy

@@ -19,9 +19,9 @@ from typing import Any
 
 import numpy as np
 
-from .archive_claims import archive_search
 from .claims import BRAINS, REGISTRY
 from .levels import ENVS, LEVELS
+from .qd_readings import archive_search
 
 #: memory-encodes-goal's accuracy threshold, as its registry states it
 MEMORY_ACCURACY_MIN = REGISTRY.claim("memory-encodes-goal").conditions[0].spec["threshold"]

@@ -339,7 +339,7 @@ def write_report(
 ) -> Path:
     held = sum(c.passed for c in claims)
     variant = info.get("variant", "paper")
-    from .archive_claims import archive_search
+    from .qd_readings import archive_search
 
     R = data["runs"]
     # what the runs ran, not what the variant is called (a user's own file may name anything)

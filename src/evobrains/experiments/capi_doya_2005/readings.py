@@ -1,5 +1,5 @@
 """What the claims read the same way under every search: the paper's three brains and a
-curve's rise time (:mod:`.claims` for a GA's population, :mod:`.archive_claims` for an
+curve's rise time (:mod:`.claims` for a GA's population, :mod:`.qd_readings` for an
 archive of elites)."""
 
 from __future__ import annotations

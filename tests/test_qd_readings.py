@@ -6,11 +6,11 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from evobrains.experiments.capi_doya_2005.archive_claims import (
+from evobrains.experiments.capi_doya_2005.explain import explain
+from evobrains.experiments.capi_doya_2005.qd_readings import (
     archive_order_and_rise,
     archive_search,
 )
-from evobrains.experiments.capi_doya_2005.explain import explain
 from evobrains.experiments.capi_doya_2005.registry import REGISTRY
 from evobrains.experiments.verdicts import judge
 

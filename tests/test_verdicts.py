@@ -9,12 +9,8 @@ import numpy as np
 import pytest
 
 from evobrains.experiments.claims import read_claims, write_claims
-from evobrains.experiments.verdicts import (
-    clopper_pearson,
-    effect_size,
-    judge,
-    load_registry,
-)
+from evobrains.experiments.statistics import clopper_pearson, effect_size
+from evobrains.experiments.verdicts import judge, load_registry
 from evobrains.params import ConfigError
 
 STUDIES = Path(__file__).resolve().parents[1] / "src" / "evobrains" / "experiments"
@@ -233,7 +229,7 @@ def test_an_unreadable_registry_says_so(tmp_path):
 def test_the_batched_mann_whitney_p_is_scipys():
     from scipy import stats
 
-    from evobrains.experiments.verdicts import _mw_p_greater
+    from evobrains.experiments.statistics import _mw_p_greater
 
     rng = np.random.default_rng(7)
     for _ in range(20):
@@ -247,7 +243,7 @@ def test_the_batched_mann_whitney_p_is_scipys():
 
 
 def test_seeds_for_power_by_construction():
-    from evobrains.experiments.verdicts import seeds_for_power
+    from evobrains.experiments.statistics import seeds_for_power
 
     apart = seeds_for_power(np.arange(10.0) + 100, np.arange(10.0), alpha=0.05)
     assert apart == 5  # every draw of A above every draw of B

@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from ..runs.atomic import atomic_write_json
+from .statistics import bootstrap_ci, mann_whitney_greater
 
 __all__ = [
     "ALPHA",
@@ -76,53 +77,6 @@ def read_claims(path: str | Path) -> list[Claim]:
         )
         for d in data
     ]
-
-
-def mann_whitney_greater(a: Sequence[float], b: Sequence[float]) -> dict[str, float]:
-    """Is A stochastically greater than B? U statistic, one- and two-sided p-values.
-
-    With fewer than two values on a side no test is possible: p-values are NaN.
-    """
-    from scipy import stats
-
-    a = np.asarray(a, dtype=np.float64)
-    b = np.asarray(b, dtype=np.float64)
-    out = {
-        "n_a": int(a.size),
-        "n_b": int(b.size),
-        "mean_a": float(a.mean()) if a.size else float("nan"),
-        "mean_b": float(b.mean()) if b.size else float("nan"),
-    }
-    if a.size < 2 or b.size < 2 or (np.ptp(np.concatenate([a, b])) == 0):
-        out.update(u=float("nan"), p_greater=float("nan"), p_two_sided=float("nan"))
-        return out
-    one = stats.mannwhitneyu(a, b, alternative="greater")
-    two = stats.mannwhitneyu(a, b, alternative="two-sided")
-    out.update(u=float(one.statistic), p_greater=float(one.pvalue), p_two_sided=float(two.pvalue))
-    return out
-
-
-def bootstrap_ci(
-    values: Sequence[float],
-    rng: np.random.Generator,
-    *,
-    other: Sequence[float] | None = None,
-    n_boot: int = 4000,
-    level: float = 0.95,
-) -> dict[str, float]:
-    """Percentile bootstrap interval of mean(values) (or mean(values) - mean(other))."""
-    a = np.asarray(values, dtype=np.float64)
-    b = None if other is None else np.asarray(other, dtype=np.float64)
-    est = a.mean() - (b.mean() if b is not None else 0.0)
-    if a.size < 2 or (b is not None and b.size < 2):
-        return {"estimate": float(est), "low": float("nan"), "high": float("nan")}
-    ia = rng.integers(0, a.size, size=(n_boot, a.size))
-    boots = a[ia].mean(axis=1)
-    if b is not None:
-        ib = rng.integers(0, b.size, size=(n_boot, b.size))
-        boots = boots - b[ib].mean(axis=1)
-    lo, hi = np.quantile(boots, [(1 - level) / 2, 1 - (1 - level) / 2])
-    return {"estimate": float(est), "low": float(lo), "high": float(hi)}
 
 
 def nanmean(values: Sequence[float] | np.ndarray) -> float | None:

@@ -41,7 +41,15 @@ from typing import Any
 import numpy as np
 
 from ..params import ConfigError
-from .claims import Claim, mann_whitney_greater
+from .claims import Claim
+from .statistics import (
+    POWER_GRID,
+    clopper_pearson,
+    effect_size,
+    mann_whitney_greater,
+    seeds_for_power,
+    wilcoxon_greater,
+)
 
 __all__ = [
     "Condition",
@@ -50,9 +58,6 @@ __all__ = [
     "SeedSet",
     "load_registry",
     "judge",
-    "clopper_pearson",
-    "effect_size",
-    "seeds_for_power",
 ]
 
 OPS: dict[str, Callable[[float, float], bool]] = {
@@ -246,89 +251,6 @@ def load_registry(path: str | Path) -> Registry:
     )
 
 
-def clopper_pearson(k: int, n: int, level: float = 0.95) -> tuple[float, float]:
-    """Exact binomial interval of a share k / n."""
-    from scipy import stats
-
-    if n == 0:
-        return float("nan"), float("nan")
-    a = (1 - level) / 2
-    lo = 0.0 if k == 0 else float(stats.beta.ppf(a, k, n - k + 1))
-    hi = 1.0 if k == n else float(stats.beta.ppf(1 - a, k + 1, n - k))
-    return lo, hi
-
-
-def effect_size(a: np.ndarray, b: np.ndarray, *, n_boot: int = 4000) -> dict[str, float]:
-    """The common-language effect size P(A > B) + P(A = B) / 2 (Vargha-Delaney A) and a
-    percentile bootstrap 95 % interval of mean(A) - mean(B); its generator is seeded by the
-    values themselves, so the same data give the same interval."""
-    from .claims import bootstrap_ci
-
-    a, b = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
-    if a.size == 0 or b.size == 0:
-        return {
-            "a12": float("nan"),
-            "diff": float("nan"),
-            "low": float("nan"),
-            "high": float("nan"),
-        }
-    a12 = float(
-        ((a[:, None] > b[None]).sum() + 0.5 * (a[:, None] == b[None]).sum()) / a.size / b.size
-    )
-    words = np.frombuffer(np.concatenate([a, b]).tobytes(), dtype=np.uint32)
-    rng = np.random.default_rng(np.random.SeedSequence(words.tolist()))
-    ci = bootstrap_ci(a, rng, other=b, n_boot=n_boot)
-    return {"a12": a12, "diff": ci["estimate"], "low": ci["low"], "high": ci["high"]}
-
-
-POWER_GRID = (5, 10, 15, 20, 30, 40, 60, 80, 100, 150, 200)
-
-
-def _mw_p_greater(ca: np.ndarray, cb: np.ndarray) -> np.ndarray:
-    """One-sided Mann-Whitney p (A > B) per row, from each row's counts of each distinct
-    value ((rows, K), values in ascending order): the normal approximation with the tie
-    correction and a continuity correction, as scipy's 'asymptotic' method computes it."""
-    from scipy import stats
-
-    na, nb = ca.sum(axis=1), cb.sum(axis=1)
-    c = ca + cb
-    below = np.cumsum(c, axis=1) - c  # values smaller than each distinct value
-    rank_sum = (ca * (below + (c + 1) / 2)).sum(axis=1)
-    u = rank_sum - na * (na + 1) / 2
-    n = na + nb
-    ties = (c**3 - c).sum(axis=1)
-    sd = np.sqrt(na * nb / 12 * ((n + 1) - ties / (n * (n - 1))))
-    with np.errstate(invalid="ignore", divide="ignore"):
-        z = (u - na * nb / 2 - 0.5) / sd
-    return np.where(sd > 0, stats.norm.sf(z), 1.0)
-
-
-def seeds_for_power(
-    a: np.ndarray, b: np.ndarray, *, alpha: float, power: float = 0.8, sims: int = 2000
-) -> int | None:
-    """The fewest units per side (of :data:`POWER_GRID`) at which a one-sided Mann-Whitney
-    test at ``alpha`` would show A > B with probability ``power``, if A and B were drawn
-    from the values measured (a bootstrap of each side; the test's normal approximation with
-    the tie correction). None when even the largest would not: the difference measured, if
-    real, is too small to decide with that many units. Seeded by the values themselves."""
-    a, b = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
-    if a.size < 2 or b.size < 2 or np.ptp(np.concatenate([a, b])) == 0:
-        return None
-    values = np.unique(np.concatenate([a, b]))
-    ia, ib = np.searchsorted(values, a), np.searchsorted(values, b)
-    words = np.frombuffer(np.concatenate([a, b]).tobytes(), dtype=np.uint32)
-    rng = np.random.default_rng(np.random.SeedSequence([*words.tolist(), 0x50]))
-    for n in POWER_GRID:
-        # a draw's counts of each distinct value, for both sides at once
-        da = ia[rng.integers(0, a.size, (sims, n))]
-        db = ib[rng.integers(0, b.size, (sims, n))]
-        ca = np.stack([np.bincount(r, minlength=values.size) for r in da])
-        cb = np.stack([np.bincount(r, minlength=values.size) for r in db])
-        if np.mean(_mw_p_greater(ca, cb) < alpha) >= power:
-            return n
-    return None
-
-
 def _array(m: Mapping[str, Any], name: str) -> np.ndarray:
     return np.asarray(m[name], dtype=np.float64).reshape(-1)
 
@@ -369,7 +291,7 @@ def _evaluate(cond: Condition, m: Mapping[str, Any]) -> dict[str, Any]:
         p = (
             mann_whitney_greater(a, b)["p_greater"]
             if s["test"] == "mann_whitney_greater"
-            else (_wilcoxon_greater(a, b))
+            else (wilcoxon_greater(a, b))
         )
         out.update(p=float(p), alpha=s["alpha"], n_a=int(a.size), n_b=int(b.size))
         out.update(effect_size(a, b), passed=bool(p < s["alpha"]))
@@ -389,14 +311,6 @@ def _evaluate(cond: Condition, m: Mapping[str, Any]) -> dict[str, Any]:
         terms = " and ".join(f"{w['value']} {w['op']} {w['threshold']}" for w in s["where"])
         out["rule"] = f"share of units with {terms} >= {s['share']}"
     return out
-
-
-def _wilcoxon_greater(a: np.ndarray, b: np.ndarray) -> float:
-    from scipy import stats
-
-    if a.size != b.size or a.size < 2 or np.all(a == b):
-        return float("nan")
-    return float(stats.wilcoxon(a, b, alternative="greater").pvalue)
 
 
 def _decisive(o: dict[str, Any]) -> Any:

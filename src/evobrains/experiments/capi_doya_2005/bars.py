@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from ...seeding import BOOTSTRAP, generator
-from ..verdicts import clopper_pearson
+from ..statistics import clopper_pearson
 from .registry import REGISTRY
 
 __all__ = [

@@ -2,9 +2,9 @@
 
 ``claims.json`` is a list of objects with keys ``id``, ``claim``, ``measured``, ``passed``
 (and ``note``); a claim judged by a claims registry (:mod:`.verdicts`) also has ``rule``,
-``source`` and ``registry_sha256``. Statistics: a one-sided Mann-Whitney U test for "A > B"
-across seeds, and a bootstrap interval for a mean or a difference of means. ``ALPHA`` is every
-study's one-sided significance level.
+``source`` and ``registry_sha256``. The statistics (one-sided Mann-Whitney U for "A > B"
+across seeds, a bootstrap interval of a mean or a difference of means) are
+:mod:`.statistics`', re-exported here. ``ALPHA`` is every study's one-sided significance level.
 """
 
 from __future__ import annotations
